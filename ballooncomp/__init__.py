@@ -1,0 +1,81 @@
+"""ballooncomp: hot-air-balloon competition tasks as reinforcement-learning problems.
+
+>>> import ballooncomp
+>>> env = ballooncomp.make("paper", vertical_speed=0.25)
+>>> obs, info = env.reset(seed=0)
+
+Gymnasium ids (registered on import): ``ballooncomp/JDG-v0`` (the paper's reference scenario),
+``ballooncomp/HWZ-v0``, ``ballooncomp/XDT-v0``, and ``ballooncomp/Balloon-v0`` for any scenario
+(``scenario=`` a file, mapping or built-in name).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import gymnasium
+
+from ballooncomp.config import Scenario, load_scenario
+from ballooncomp.errors import ConfigError
+from ballooncomp.registry import get_task, register_task, task_ids
+
+__version__ = "0.1.0"
+
+#: Gymnasium id → built-in scenario, one per built-in task
+ENV_IDS = {
+    "ballooncomp/JDG-v0": "paper",
+    "ballooncomp/HWZ-v0": "hwz",
+    "ballooncomp/XDT-v0": "xdt",
+}
+GENERIC_ID = "ballooncomp/Balloon-v0"
+
+for _env_id, _scenario in {**ENV_IDS, GENERIC_ID: "paper"}.items():
+    if _env_id not in gymnasium.registry:
+        gymnasium.register(
+            id=_env_id,
+            entry_point="ballooncomp.envs.single:BalloonEnv",
+            vector_entry_point="ballooncomp.envs.vector:BalloonVectorEnv",
+            kwargs={"scenario": _scenario},
+        )
+
+
+def _env_id(scenario: Any, overrides: dict[str, Any]) -> str:
+    if isinstance(scenario, str) and scenario in gymnasium.registry:
+        return scenario
+    overrides["scenario"] = scenario
+    return GENERIC_ID
+
+
+def make(scenario: str | Path | dict | Scenario = "paper", **overrides: Any) -> gymnasium.Env:
+    """A single-balloon environment, through ``gymnasium.make`` (so with its usual wrappers).
+
+    ``scenario``: a Gymnasium id, a built-in scenario name, a file, a mapping or a Scenario.
+    ``overrides``: ``render_mode``, Gymnasium's ``max_episode_steps`` and friends, or scenario
+    fields (``vertical_speed=0.25``, ``**{"task.radius": 0.05}``).
+    """
+    env_id = _env_id(scenario, overrides)
+    return gymnasium.make(env_id, **overrides)
+
+
+def make_vec(
+    scenario: str | Path | dict | Scenario = "paper", num_envs: int = 1, **overrides: Any
+) -> gymnasium.vector.VectorEnv:
+    """The native vector environment: ``num_envs`` balloons in one numpy batch."""
+    env_id = _env_id(scenario, overrides)
+    return gymnasium.make_vec(
+        env_id, num_envs=num_envs, vectorization_mode="vector_entry_point", **overrides
+    )
+
+
+__all__ = [
+    "ENV_IDS",
+    "ConfigError",
+    "Scenario",
+    "get_task",
+    "load_scenario",
+    "make",
+    "make_vec",
+    "register_task",
+    "task_ids",
+]

@@ -1,0 +1,449 @@
+"""Scenarios: validated descriptions of a competition (wind, balloon, task, time limit).
+
+Load one with :func:`load_scenario` from a YAML, TOML or JSON file, a mapping, or the name of a
+built-in (``"paper"``, ``"hwz"``, ``"xdt"``). Bad input raises :class:`ConfigError` with one
+line per problem naming the field, the bad value and what to do; nothing starts.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import numpy as np
+import tomllib
+import yaml
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    model_serializer,
+    model_validator,
+)
+
+from ballooncomp import registry
+from ballooncomp.errors import ConfigError, FieldProblem, explain, problems
+from ballooncomp.task import TaskConfig
+from ballooncomp.world import GridWind, LayerWind, StationWind, WindField, WindSchedule
+from ballooncomp.world.schedule import WindRandomization
+
+
+class StrictModel(BaseModel):
+    """Unknown keys, NaN and infinities are errors; validated configs are immutable."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+Unit = Annotated[float, Field(ge=0.0, le=1.0)]
+Point = tuple[Unit, Unit, Unit]
+Speed = Annotated[float, Field(ge=0.0, le=1.0)]
+Convention = Literal["math", "meteorological"]
+
+_CONVENTION = (
+    "math: the direction the wind blows towards, counter-clockwise from +x (the paper's); "
+    "meteorological: where it comes from, clockwise from north"
+)
+
+
+def _array_problems(name: str, values: Any, shape: tuple[int, ...]) -> list:
+    actual = np.shape(values)
+    if actual != shape:
+        return [
+            (
+                (name,),
+                f"has shape {actual} but wind.shape is {shape}: give shape[0] × shape[1] × "
+                "shape[2] values, indexed [ix][iy][iz]",
+            )
+        ]
+    return []
+
+
+class GridWindConfig(StrictModel):
+    """A regular grid of stations, evenly spaced on [0, 1] per axis, ends included."""
+
+    kind: Literal["grid"] = "grid"
+    shape: tuple[
+        Annotated[int, Field(ge=1, le=1000)],
+        Annotated[int, Field(ge=1, le=1000)],
+        Annotated[int, Field(ge=1, le=1000)],
+    ] = Field(description="stations per axis (x, y, z)")
+    direction_deg: list[list[list[float]]] = Field(
+        description="wind direction per station, degrees, [ix][iy][iz]"
+    )
+    speed: list[list[list[Speed]]] = Field(
+        description="wind speed per station, cube units per step, [ix][iy][iz]"
+    )
+    convention: Convention = Field("math", description=_CONVENTION)
+    lookup: Literal["nearest", "linear"] = Field(
+        "nearest", description="nearest station (the paper's) or trilinear interpolation"
+    )
+
+    @model_validator(mode="after")
+    def _shapes(self) -> GridWindConfig:
+        problems = _array_problems("direction_deg", self.direction_deg, self.shape)
+        problems += _array_problems("speed", self.speed, self.shape)
+        if problems:
+            raise FieldProblem(problems)
+        return self
+
+    def build(self) -> WindField:
+        return GridWind(self.shape, self.direction_deg, self.speed, self.convention, self.lookup)
+
+
+class StationsWindConfig(StrictModel):
+    """Stations at explicit positions."""
+
+    kind: Literal["stations"] = "stations"
+    positions: list[Point] = Field(min_length=1, description="station positions in the cube")
+    direction_deg: list[float] = Field(description="wind direction per station, degrees")
+    speed: list[Speed] = Field(description="wind speed per station, cube units per step")
+    convention: Convention = Field("math", description=_CONVENTION)
+    lookup: Literal["nearest", "idw"] = Field(
+        "nearest", description="nearest station, or inverse-distance weighting"
+    )
+    power: float = Field(2.0, gt=0.0, description="the inverse-distance exponent (idw only)")
+
+    @model_validator(mode="after")
+    def _lengths(self) -> StationsWindConfig:
+        count = len(self.positions)
+        problems = [
+            (
+                (name,),
+                f"has {len(values)} values but there are {count} positions; give one per station",
+            )
+            for name, values in (("direction_deg", self.direction_deg), ("speed", self.speed))
+            if len(values) != count
+        ]
+        if problems:
+            raise FieldProblem(problems)
+        return self
+
+    def build(self) -> WindField:
+        return StationWind(
+            self.positions, self.direction_deg, self.speed, self.convention, self.lookup, self.power
+        )
+
+
+class LayersWindConfig(StrictModel):
+    """Horizontally uniform layers: one wind per altitude, as in a pilots' wind briefing."""
+
+    kind: Literal["layers"] = "layers"
+    altitudes: list[Unit] = Field(min_length=1, description="layer altitudes, increasing")
+    direction_deg: list[float] = Field(description="wind direction per layer, degrees")
+    speed: list[Speed] = Field(description="wind speed per layer, cube units per step")
+    convention: Convention = Field("math", description=_CONVENTION)
+    lookup: Literal["nearest", "linear"] = Field(
+        "nearest", description="nearest layer, or linear in altitude"
+    )
+
+    @model_validator(mode="after")
+    def _layers(self) -> LayersWindConfig:
+        count = len(self.altitudes)
+        problems = [
+            (
+                (name,),
+                f"has {len(values)} values but there are {count} altitudes; give one per layer",
+            )
+            for name, values in (("direction_deg", self.direction_deg), ("speed", self.speed))
+            if len(values) != count
+        ]
+        if any(b <= a for a, b in zip(self.altitudes, self.altitudes[1:], strict=False)):
+            problems.append((("altitudes",), f"must increase strictly, got {self.altitudes}"))
+        if problems:
+            raise FieldProblem(problems)
+        return self
+
+    def build(self) -> WindField:
+        return LayerWind(
+            self.altitudes, self.direction_deg, self.speed, self.convention, self.lookup
+        )
+
+
+StaticWindConfig = Annotated[
+    GridWindConfig | StationsWindConfig | LayersWindConfig, Field(discriminator="kind")
+]
+
+
+class WindKeyframe(StrictModel):
+    step: int = Field(ge=0, description="the step from which this wind applies")
+    wind: StaticWindConfig
+
+
+class ScheduleWindConfig(StrictModel):
+    """Wind that changes over an episode: keyframes held or blended linearly."""
+
+    kind: Literal["schedule"] = "schedule"
+    interpolation: Literal["hold", "linear"] = Field(
+        "hold", description="hold each keyframe until the next, or blend linearly"
+    )
+    keyframes: list[WindKeyframe] = Field(min_length=1, description="the first at step 0")
+
+    @model_validator(mode="after")
+    def _keyframes(self) -> ScheduleWindConfig:
+        steps = [frame.step for frame in self.keyframes]
+        if steps[0] != 0 or any(b <= a for a, b in zip(steps, steps[1:], strict=False)):
+            raise FieldProblem.at(
+                ("keyframes",), f"steps must start at 0 and increase, got {steps}"
+            )
+        first = self.keyframes[0].wind.build()
+        for number, frame in enumerate(self.keyframes[1:], start=1):
+            if not first.same_geometry(frame.wind.build()):
+                raise FieldProblem.at(
+                    ("keyframes", number, "wind"),
+                    "must have the same stations and lookup as keyframe 0 (only winds may change)",
+                )
+        return self
+
+    def build(self) -> WindSchedule:
+        return WindSchedule(
+            [frame.step for frame in self.keyframes],
+            [frame.wind.build() for frame in self.keyframes],
+            self.interpolation,
+        )
+
+
+WindConfig = Annotated[
+    GridWindConfig | StationsWindConfig | LayersWindConfig | ScheduleWindConfig,
+    Field(discriminator="kind"),
+]
+
+
+class WindRandomizationConfig(StrictModel):
+    """Per-episode wind changes, drawn from the environment's seeded generator."""
+
+    rotation_deg: float = Field(0.0, ge=0.0, le=180.0, description="turn the field by up to ± this")
+    speed_scale: tuple[Annotated[float, Field(ge=0.0)], Annotated[float, Field(ge=0.0)]] = Field(
+        (1.0, 1.0), description="multiply speeds by a factor drawn from [low, high]"
+    )
+    noise: float = Field(0.0, ge=0.0, le=1.0, description="add up to ± this to each u and v")
+
+    @model_validator(mode="after")
+    def _range(self) -> WindRandomizationConfig:
+        low, high = self.speed_scale
+        if low > high:
+            raise FieldProblem.at(
+                ("speed_scale",), f"low {low} exceeds high {high}; give [low, high]"
+            )
+        return self
+
+    def build(self) -> WindRandomization:
+        return WindRandomization(self.rotation_deg, self.speed_scale, self.noise)
+
+
+class BalloonConfig(StrictModel):
+    start: Point = Field((0.5, 0.5, 0.0), description="launch position (x, y, z) in the cube")
+    vertical_speed: float = Field(
+        0.025,
+        gt=0.0,
+        le=1.0,
+        description="climb or sink per step in cube units; the paper's final task uses 0.025",
+    )
+
+
+class TaskSpec(BaseModel):
+    """The task: ``id`` names a registered task; the other keys are its parameters."""
+
+    model_config = ConfigDict(frozen=True)
+
+    id: str
+    params: TaskConfig
+
+    @model_validator(mode="before")
+    @classmethod
+    def _resolve(cls, data: Any) -> Any:
+        if isinstance(data, TaskSpec) or (isinstance(data, Mapping) and "params" in data):
+            return data
+        if not isinstance(data, Mapping):
+            raise FieldProblem.at(
+                (), f"must be a mapping with 'id' and the task's parameters, got {data!r}"
+            )
+        data = dict(data)
+        if "id" not in data:
+            raise FieldProblem.at(
+                ("id",), f"is required: name the task, one of {', '.join(registry.task_ids())}"
+            )
+        task_id = data.pop("id")
+        try:
+            task_class = registry.get_task(str(task_id))
+        except registry.UnknownTaskError as error:
+            raise FieldProblem.at(("id",), str(error)) from None
+        except registry.TaskLoadError as error:
+            raise FieldProblem.at(("id",), str(error)) from None
+        try:
+            params = task_class.Config.model_validate(data)
+        except ValidationError as error:
+            found = problems(error, task_class.Config)
+            raise FieldProblem([(tuple(path), message) for path, message in found]) from None
+        return {"id": task_id, "params": params}
+
+    @model_serializer(mode="plain")
+    def _flat(self) -> dict[str, Any]:
+        return {"id": self.id, **self.params.model_dump(mode="json")}
+
+
+class Scenario(StrictModel):
+    """A complete competition: the wind, the balloon, the task and the episode length."""
+
+    name: str = Field("custom", description="a label for listings and figures")
+    max_steps: int = Field(200, ge=1, description="steps before an episode is truncated")
+    actions: Literal[2, 3] = Field(
+        2, description="2: descend, ascend (the paper's); 3: descend, hold, ascend"
+    )
+    wind: WindConfig
+    wind_randomization: WindRandomizationConfig | None = Field(
+        None, description="per-episode rotation, speed scaling and noise of the wind"
+    )
+    balloon: BalloonConfig = BalloonConfig()
+    task: TaskSpec
+
+    @model_validator(mode="after")
+    def _task_fits(self) -> Scenario:
+        task_class = registry.get_task(self.task.id)
+        found = task_class.scenario_problems(self.task.params, self.max_steps)
+        if found:
+            raise FieldProblem([(("task", *path), message) for path, message in found])
+        return self
+
+    @model_validator(mode="after")
+    def _strongest_wind(self) -> Scenario:
+        randomization = self.wind_randomization
+        if randomization is None:
+            return self
+        wind = self.wind.build()
+        tables = wind.tables if isinstance(wind, WindSchedule) else wind.table[None]
+        strongest = float(np.abs(tables).max()) * randomization.speed_scale[1]
+        strongest += randomization.noise * np.sqrt(2)
+        if strongest > 1.0:
+            raise FieldProblem.at(
+                ("wind_randomization",),
+                f"the strongest wind could reach {strongest:.3g} cube units per step; keep "
+                "speed × speed_scale[1] + noise·√2 at most 1",
+            )
+        return self
+
+    def build_wind(self) -> WindField | WindSchedule:
+        return self.wind.build()
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data (JSON-safe) that :func:`load_scenario` turns back into this scenario."""
+        return self.model_dump(mode="json", exclude_none=True)
+
+
+# --------------------------------------------------------------------------- loading
+
+#: short keyword overrides → dotted paths into a scenario
+ALIASES = {
+    "vertical_speed": "balloon.vertical_speed",
+    "start": "balloon.start",
+    "goal": "task.goal",
+    "goals": "task.goals",
+    "radius": "task.radius",
+    "time_limit": "task.time_limit",
+}
+
+
+def read_config_file(path: Path) -> Any:
+    """Parse a YAML, TOML or JSON file; syntax errors become a one-line ConfigError."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError([f"file not found: {path}"]) from None
+    except OSError as error:
+        raise ConfigError([f"cannot read {path}: {error.strerror}"]) from None
+    suffix = path.suffix.lower()
+    try:
+        if suffix in (".yaml", ".yml"):
+            return yaml.safe_load(text)
+        if suffix == ".toml":
+            return tomllib.loads(text)
+        if suffix == ".json":
+            return json.loads(text)
+    except (yaml.YAMLError, tomllib.TOMLDecodeError, json.JSONDecodeError) as error:
+        detail = " ".join(str(error).split())
+        raise ConfigError([f"{path} is not valid {suffix[1:].upper()}: {detail}"]) from None
+    raise ConfigError([f"{path}: unknown file type {suffix!r}; use .yaml, .yml, .toml or .json"])
+
+
+def set_path(data: dict[str, Any], dotted: str, value: Any) -> None:
+    """Set ``data["a"]["b"] = value`` for ``dotted == "a.b"``, creating mappings on the way."""
+    keys = dotted.split(".")
+    node = data
+    for key in keys[:-1]:
+        child = node.get(key)
+        if not isinstance(child, dict):
+            child = {} if child is None else dict(child) if isinstance(child, Mapping) else child
+            if not isinstance(child, dict):
+                raise ConfigError(
+                    [f"{dotted}: {key!r} is not a mapping, cannot set {keys[-1]!r} in it"]
+                )
+            node[key] = child
+        node = child
+    node[keys[-1]] = value
+
+
+def apply_overrides(data: Mapping[str, Any], overrides: Mapping[str, Any]) -> dict[str, Any]:
+    """A deep copy of ``data`` with ``overrides`` (aliases or dotted paths) applied."""
+    result = json.loads(json.dumps(data, default=_jsonable))
+    for key, value in overrides.items():
+        set_path(result, ALIASES.get(key, key), _jsonable(value))
+    return result
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, BaseModel):
+        return value.model_dump(mode="json")
+    if isinstance(value, tuple):
+        return list(value)
+    return value
+
+
+def scenario_data(source: str | Path | Mapping[str, Any] | Scenario) -> tuple[dict[str, Any], str]:
+    """The raw data of a scenario source, and a label for error messages."""
+    from ballooncomp import scenarios
+
+    if isinstance(source, Scenario):
+        return source.to_dict(), f"scenario {source.name!r}"
+    if isinstance(source, Mapping):
+        return dict(source), "the given mapping"
+    if isinstance(source, str) and source in scenarios.BUILTIN:
+        return scenarios.builtin(source), f"built-in scenario {source!r}"
+    path = Path(source)
+    if not path.exists():
+        raise ConfigError(
+            [
+                f"no scenario file {str(source)!r} and no built-in scenario of that name; "
+                f"built-ins: {', '.join(scenarios.BUILTIN)}"
+            ]
+        )
+    data = read_config_file(path)
+    if not isinstance(data, Mapping):
+        raise ConfigError(
+            [f"{path} must hold a mapping of scenario fields, got {type(data).__name__}"]
+        )
+    return dict(data), str(path)
+
+
+def load_scenario(
+    source: str | Path | Mapping[str, Any] | Scenario = "paper", **overrides: Any
+) -> Scenario:
+    """Load and validate a scenario; ``overrides`` set fields by alias or dotted path.
+
+    >>> load_scenario("paper", vertical_speed=0.25).balloon.vertical_speed
+    0.25
+    >>> load_scenario("paper", **{"task.radius": 0.05}).task.params.radius
+    0.05
+    """
+    data, label = scenario_data(source)
+    if overrides:
+        data = apply_overrides(data, overrides)
+    try:
+        return Scenario.model_validate(data)
+    except ValidationError as error:
+        raise ConfigError(explain(error, Scenario), label) from None

@@ -1,0 +1,1 @@
+"""The front ends: thin views of one :class:`~ballooncomp.simulator.Simulator`."""

@@ -1,0 +1,169 @@
+"""Matplotlib pictures of a flight: the paper's three panels (3-D, x–y, x–z).
+
+Each panel shows the trajectory, the start, the goals of the task and the wind stations, with
+each station's wind as an arrow in the map views. Matplotlib is imported here, never at
+``import ballooncomp``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+TRAJECTORY = "tab:red"
+GOAL = "tab:green"
+STATION = "tab:blue"
+
+
+class FlightFigure:
+    """A reusable figure; :meth:`draw` updates it with new trajectories and returns RGB pixels."""
+
+    def __init__(
+        self,
+        stations: np.ndarray,
+        station_winds: np.ndarray,
+        goals: np.ndarray,
+        radius: float | None = None,
+        title: str = "",
+        size: tuple[float, float] = (12.0, 4.0),
+        dpi: int = 80,
+    ) -> None:
+        from matplotlib.figure import Figure
+
+        self.figure = Figure(figsize=size, dpi=dpi, layout="constrained")
+        self.axes3d = self.figure.add_subplot(1, 3, 1, projection="3d")
+        self.axes_xy = self.figure.add_subplot(1, 3, 2)
+        self.axes_xz = self.figure.add_subplot(1, 3, 3)
+        if title:
+            self.figure.suptitle(title)
+        self._lines: list = []
+        self._markers: list = []
+        self._static(stations, station_winds, goals, radius)
+
+    def _static(
+        self, stations: np.ndarray, winds: np.ndarray, goals: np.ndarray, radius: float | None
+    ) -> None:
+        from matplotlib.patches import Circle
+
+        ax3, axy, axz = self.axes3d, self.axes_xy, self.axes_xz
+        ax3.scatter(*stations.T, color=STATION, s=12, label="wind station")
+        ax3.set(xlim=(0, 1), ylim=(0, 1), zlim=(0, 1), xlabel="x", ylabel="y", zlabel="z")
+        ax3.set_title("3-D")
+        # Map views: arrows show each station's wind (u, v), scaled to be visible.
+        speed = np.hypot(winds[:, 0], winds[:, 1])
+        scale = 0.12 / max(float(speed.max()), 1e-12)
+        axy.quiver(
+            stations[:, 0],
+            stations[:, 1],
+            winds[:, 0] * scale,
+            winds[:, 1] * scale,
+            color=STATION,
+            angles="xy",
+            scale_units="xy",
+            scale=1,
+            width=0.006,
+        )
+        axz.quiver(
+            stations[:, 0],
+            stations[:, 2],
+            winds[:, 0] * scale,
+            np.zeros(len(stations)),
+            color=STATION,
+            angles="xy",
+            scale_units="xy",
+            scale=1,
+            width=0.006,
+        )
+        for axes, (first, second), labels in (
+            (axy, (0, 1), ("x", "y")),
+            (axz, (0, 2), ("x", "z (altitude)")),
+        ):
+            axes.set(xlim=(-0.05, 1.05), ylim=(-0.05, 1.05), xlabel=labels[0], ylabel=labels[1])
+            axes.set_aspect("equal")
+            axes.set_title(f"{labels[0]}–{labels[1].split()[0]}")
+            for goal in goals:
+                axes.plot(goal[first], goal[second], "*", color=GOAL, markersize=12)
+                if radius:
+                    axes.add_patch(
+                        Circle((goal[first], goal[second]), radius, color=GOAL, alpha=0.25)
+                    )
+        for goal in goals:
+            ax3.scatter(*goal, color=GOAL, marker="*", s=90)
+
+    def draw(
+        self, trajectories: Sequence[np.ndarray], labels: Sequence[str] | None = None
+    ) -> np.ndarray:
+        """Show the given trajectories, each (T, 3); returns the figure as (H, W, 3) uint8."""
+        for artist in self._lines + self._markers:
+            artist.remove()
+        self._lines, self._markers = [], []
+        colours = [TRAJECTORY] if len(trajectories) == 1 else [None] * len(trajectories)
+        for number, path in enumerate(trajectories):
+            path = np.asarray(path, dtype=np.float64).reshape(-1, 3)
+            colour = colours[number]
+            label = labels[number] if labels else None
+            (line3d,) = self.axes3d.plot(path[:, 0], path[:, 1], path[:, 2], color=colour, lw=1.5)
+            colour = line3d.get_color()
+            (line_xy,) = self.axes_xy.plot(
+                path[:, 0], path[:, 1], color=colour, lw=1.5, label=label
+            )
+            (line_xz,) = self.axes_xz.plot(
+                path[:, 0], path[:, 2], color=colour, lw=1.5, marker=".", ms=3
+            )
+            self._lines += [line3d, line_xy, line_xz]
+            start = self.axes_xz.plot(path[0, 0], path[0, 2], "o", color=colour, ms=5)[0]
+            now = self.axes_xz.plot(path[-1, 0], path[-1, 2], "^", color=colour, ms=7)[0]
+            self._markers += [start, now]
+        if labels:
+            self._markers.append(self.axes_xy.legend(loc="upper right", fontsize=7))
+        return self.pixels()
+
+    def pixels(self) -> np.ndarray:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+        canvas = self.figure.canvas
+        if not isinstance(canvas, FigureCanvasAgg):
+            canvas = FigureCanvasAgg(self.figure)
+        canvas.draw()
+        return np.asarray(canvas.buffer_rgba())[..., :3].copy()
+
+    def save(self, path: str) -> None:
+        self.figure.savefig(path, dpi=120)
+
+
+class HumanWindow:
+    """Shows frames in a matplotlib window when the backend can; silent where it cannot."""
+
+    def __init__(self, fps: int) -> None:
+        import matplotlib
+        import matplotlib.pyplot as plt
+
+        self._plt = plt
+        self._interactive = matplotlib.get_backend().lower() not in {
+            "agg",
+            "pdf",
+            "ps",
+            "svg",
+            "cairo",
+            "template",
+        }
+        self._image = None
+        self._pause = 1.0 / fps
+
+    def show(self, frame: np.ndarray) -> None:
+        if not self._interactive:
+            return  # no screen: nothing to show, and no warning to emit
+        if self._image is None:
+            figure = self._plt.figure("ballooncomp")
+            self._image = figure.add_subplot().imshow(frame)
+            self._image.axes.set_axis_off()
+            self._plt.show(block=False)
+        else:
+            self._image.set_data(frame)
+        self._plt.pause(self._pause)
+
+    def close(self) -> None:
+        if self._image is not None:
+            self._plt.close(self._image.figure)
+            self._image = None

@@ -1,0 +1,227 @@
+"""The native vector environment: E balloons in E independent environments, one numpy batch."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from gymnasium.error import ResetNeeded
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from ballooncomp.config import Scenario, load_scenario
+from ballooncomp.envs.observation import Observer, balloon_space
+from ballooncomp.envs.single import InvalidActionError, action_space, describe_actions
+from ballooncomp.simulator import Simulator
+
+_MODES = {
+    "nextstep": AutoresetMode.NEXT_STEP,
+    "next_step": AutoresetMode.NEXT_STEP,
+    "disabled": AutoresetMode.DISABLED,
+}
+
+
+def _seeds(seed: int | list[int | None] | None, count: int) -> list[int | None]:
+    if seed is None:
+        return [None] * count
+    if isinstance(seed, (int, np.integer)):
+        return [int(seed) + i for i in range(count)]
+    seeds = list(seed)
+    if len(seeds) != count:
+        raise ValueError(f"got {len(seeds)} seeds for {count} environments; give one each")
+    return seeds
+
+
+class BalloonVectorEnv(VectorEnv):
+    """``num_envs`` copies of :class:`~ballooncomp.envs.single.BalloonEnv`, stepped as one batch.
+
+    Equal, step for step, to ``num_envs`` single environments seeded ``seed, seed + 1, ...``
+    (what ``gymnasium.make_vec(..., vectorization_mode="sync")`` builds), only without a Python
+    loop over environments.
+
+    Autoreset: ``next_step`` (Gymnasium's default; the step after an episode ends resets that
+    environment and returns its first observation with reward 0) or ``disabled`` (reset
+    finished environments yourself with ``reset(options={"reset_mask": mask})``). Declared in
+    ``metadata["autoreset_mode"]``.
+
+    ``info["position"]`` is (E, 3) float64; :meth:`results` gives the competition results.
+    Observation entries that do not change between steps (station positions, static winds,
+    the task's fixed goals) are read-only broadcast views, shared between steps: copy them
+    before writing into them. The others are fresh arrays every step.
+    """
+
+    metadata = {
+        "render_modes": ["rgb_array"],
+        "render_fps": 10,
+        "autoreset_mode": AutoresetMode.NEXT_STEP,
+    }
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        scenario: str | Path | dict | Scenario = "paper",
+        render_mode: str | None = None,
+        autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
+        **overrides: Any,
+    ) -> None:
+        mode = _MODES.get(str(getattr(autoreset_mode, "value", autoreset_mode)).lower())
+        if mode is None:
+            raise ValueError(
+                f"autoreset_mode {autoreset_mode!r} is not supported; use 'next_step' or 'disabled'"
+            )
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(
+                f"render_mode {render_mode!r} is not supported; use 'rgb_array' or None"
+            )
+        if int(num_envs) < 1:
+            raise ValueError(f"num_envs must be at least 1, got {num_envs}")
+        self.metadata = {**type(self).metadata, "autoreset_mode": mode}
+        self.num_envs = int(num_envs)
+        self.scenario = load_scenario(scenario, **overrides)
+        self.sim = Simulator(self.scenario, self.num_envs, 1)
+        self.observer = Observer(self.sim)
+        self.render_mode = render_mode
+        self.single_observation_space = balloon_space(self.sim)
+        self.single_action_space = action_space(self.sim)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self._rngs: list[np.random.Generator] = []
+        self._done = np.zeros(self.num_envs, dtype=bool)
+        self._has_task_action = self.sim.task_actions > 1
+        self._trajectories: list[list[np.ndarray]] = []
+        self._figure = None
+
+    def reset(
+        self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        super().reset(seed=seed if not isinstance(seed, list) else None)
+        mask = None if options is None else options.get("reset_mask")
+        if mask is None or not self._rngs:
+            ids = np.arange(self.num_envs)
+            if seed is None and self._rngs:
+                seeds = None
+            else:
+                seeds = _seeds(seed, self.num_envs)
+        else:
+            mask = np.asarray(mask, dtype=bool)
+            if mask.shape != (self.num_envs,):
+                raise ValueError(
+                    f"options['reset_mask'] must have shape ({self.num_envs},), got {mask.shape}"
+                )
+            ids = np.flatnonzero(mask)
+            seeds = (
+                None
+                if seed is None
+                else [s for s, m in zip(_seeds(seed, self.num_envs), mask, strict=True) if m]
+            )
+        if seeds is not None:
+            fresh = [seeding.np_random(s)[0] for s in seeds]
+            if len(ids) == self.num_envs:
+                self._rngs = fresh
+            else:
+                for env, rng in zip(ids, fresh, strict=True):
+                    self._rngs[env] = rng
+        self.sim.reset(ids, self._rngs)
+        self._done[ids] = False
+        if self.render_mode:
+            self._record(ids, reset=True)
+        return self._observe(), self._info()
+
+    def step(
+        self, actions: Any
+    ) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        if not self._rngs:
+            raise ResetNeeded("step() called before reset(): call envs.reset(seed=...) first")
+        vertical, task_action = self._split(actions)
+        autoreset = self.metadata["autoreset_mode"] is AutoresetMode.NEXT_STEP
+        if not autoreset and self._done.any():
+            raise ResetNeeded(
+                f"environments {np.flatnonzero(self._done).tolist()} have ended: reset them with "
+                "reset(options={'reset_mask': mask}) before stepping (autoreset is disabled)"
+            )
+        reward, terminated, truncated = self.sim.step(vertical, task_action)
+        reward, terminated, truncated = reward[:, 0], terminated[:, 0], truncated[:, 0]
+        restarted = self._done if autoreset else None
+        if restarted is not None and restarted.any():
+            ids = np.flatnonzero(restarted)
+            self.sim.reset(ids, self._rngs)
+            reward[ids], terminated[ids], truncated[ids] = 0.0, False, False
+        self._done = terminated | truncated
+        if self.render_mode:
+            self._record(np.flatnonzero(restarted) if restarted is not None else [], reset=True)
+        return self._observe(), reward, terminated, truncated, self._info()
+
+    def _split(self, actions: Any) -> tuple[np.ndarray, np.ndarray | None]:
+        values = np.asarray(actions)
+        shape = (self.num_envs, 2) if self._has_task_action else (self.num_envs,)
+        if values.shape != shape or not np.issubdtype(values.dtype, np.integer):
+            raise InvalidActionError(
+                f"actions must be an integer array of shape {shape}, got "
+                f"{values.dtype} {values.shape}; each action is {describe_actions(self.sim)}"
+            )
+        if self._has_task_action:
+            vertical, task = values[:, 0:1], values[:, 1:2]
+            bad = (
+                (vertical < 0)
+                | (vertical >= self.sim.world.num_actions)
+                | (task < 0)
+                | (task >= self.sim.task_actions)
+            )
+        else:
+            vertical, task = values[:, None], None
+            bad = (vertical < 0) | (vertical >= self.sim.world.num_actions)
+        if bad.any():
+            env = int(np.flatnonzero(bad.any(axis=-1))[0])
+            raise InvalidActionError(
+                f"actions[{env}] = {values[env].tolist()} is outside the action space; each "
+                f"action is {describe_actions(self.sim)}"
+            )
+        return vertical, task
+
+    def _observe(self) -> dict[str, np.ndarray]:
+        return {name: value[:, 0] for name, value in self.observer.batch().items()}
+
+    def _info(self) -> dict[str, Any]:
+        return {"position": self.sim.world.coords[:, :, 0].T.copy()}
+
+    def results(self) -> np.ndarray:
+        """Each environment's competition result now, (E,) float (NaN: no result).
+
+        Read it when an episode ends (before the autoreset step) to rank or score flights.
+        """
+        return self.sim.task.results(self.sim.world)[:, 0]
+
+    # -------------------------------------------------------------- render
+    def _record(self, reset_ids: Any, reset: bool) -> None:
+        positions = self.sim.world.coords[:, :, 0].T.copy()
+        if not self._trajectories:
+            self._trajectories = [[p] for p in positions]
+            return
+        reset_set = set(np.atleast_1d(reset_ids).tolist())
+        for env, position in enumerate(positions):
+            if env in reset_set:
+                self._trajectories[env] = [position]
+            else:
+                self._trajectories[env].append(position)
+
+    def render(self) -> tuple[np.ndarray, ...] | None:
+        """One frame per environment (rgb_array), each the three-panel flight picture."""
+        if self.render_mode is None:
+            return None
+        from ballooncomp.envs.render import FlightFigure
+
+        if self._figure is None:
+            world, task = self.sim.world, self.sim.task
+            self._figure = FlightFigure(
+                world.wind.stations,
+                world.station_winds()[0],
+                task.goal_points(),
+                getattr(task.config, "radius", None),
+                title=self.scenario.name,
+            )
+        return tuple(self._figure.draw([np.array(path)]) for path in self._trajectories)
+
+    def close_extras(self, **kwargs: Any) -> None:
+        self._figure = None

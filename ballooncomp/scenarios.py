@@ -1,0 +1,51 @@
+"""Built-in scenarios, by name. ``paper`` is REFERENCE.md §1 exactly (examples/scenarios/paper.yaml
+holds the same scenario as a file; a test keeps the two equal)."""
+
+from __future__ import annotations
+
+import copy
+from typing import Any
+
+# Every column (ix, iy) alike: bottom layer 0° at 0.01, the two upper layers 180° at 0.05.
+_COLUMN_DIRECTION = [0, 180, 180]
+_COLUMN_SPEED = [0.01, 0.05, 0.05]
+PAPER_WIND: dict[str, Any] = {
+    "kind": "grid",
+    "shape": [2, 2, 3],
+    "direction_deg": [[_COLUMN_DIRECTION] * 2] * 2,
+    "speed": [[_COLUMN_SPEED] * 2] * 2,
+    "convention": "math",
+    "lookup": "nearest",
+}
+
+BUILTIN: dict[str, dict[str, Any]] = {
+    "paper": {
+        "name": "paper",
+        "max_steps": 200,
+        "wind": PAPER_WIND,
+        "balloon": {"start": [0.5, 0.5, 0.0], "vertical_speed": 0.025},
+        "task": {"id": "jdg", "goal": [0.4, 0.5, 0.0], "radius": 0.03},
+    },
+    # Hesitation Waltz in the paper's wind: the upwind goal needs the paper's loop through the
+    # upper layer; the downwind one a long hop along the ground.
+    "hwz": {
+        "name": "hwz",
+        "max_steps": 200,
+        "wind": PAPER_WIND,
+        "balloon": {"start": [0.5, 0.5, 0.0], "vertical_speed": 0.025},
+        "task": {"id": "hwz", "goals": [[0.4, 0.5, 0.0], [0.7, 0.5, 0.0]], "radius": 0.03},
+    },
+    # Maximum Distance Time: as far from the launch as possible in 100 steps.
+    "xdt": {
+        "name": "xdt",
+        "max_steps": 100,
+        "wind": PAPER_WIND,
+        "balloon": {"start": [0.5, 0.5, 0.0], "vertical_speed": 0.025},
+        "task": {"id": "xdt", "time_limit": 100},
+    },
+}
+
+
+def builtin(name: str) -> dict[str, Any]:
+    """A fresh copy of a built-in scenario's data (callers may change it freely)."""
+    return copy.deepcopy(BUILTIN[name])

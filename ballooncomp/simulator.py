@@ -1,0 +1,82 @@
+"""One world and one task over a batch: the part every front end shares.
+
+A front end (single, vector, parallel) is a view of a :class:`Simulator`: it turns actions into
+arrays, calls :meth:`Simulator.step`, and presents the arrays it gets back in its own API.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import NamedTuple
+
+import numpy as np
+
+from ballooncomp import registry
+from ballooncomp.config import Scenario
+from ballooncomp.task import Batch, Task
+from ballooncomp.world import World
+
+
+class Outcome(NamedTuple):
+    """One step's result per balloon, each (E, N).
+
+    ``terminated``: the flight ended by the rules (left the cube, or the task finished it).
+    ``truncated``: still flying when the scenario's ``max_steps`` ran out.
+    """
+
+    reward: np.ndarray
+    terminated: np.ndarray
+    truncated: np.ndarray
+
+
+class Simulator:
+    """The batched world and its task for E environments × N balloons."""
+
+    def __init__(self, scenario: Scenario, num_envs: int = 1, num_balloons: int = 1) -> None:
+        self.scenario = scenario
+        randomization = scenario.wind_randomization
+        self.world = World(
+            scenario.build_wind(),
+            num_envs,
+            num_balloons,
+            max_steps=scenario.max_steps,
+            actions=scenario.actions,
+            randomization=None if randomization is None else randomization.build(),
+        )
+        task_class = registry.get_task(scenario.task.id)
+        self.task: Task = task_class(
+            scenario.task.params, Batch(num_envs, num_balloons, scenario.max_steps)
+        )
+        self.start = np.array(scenario.balloon.start, dtype=np.float64)
+        self.vertical_speed = float(scenario.balloon.vertical_speed)
+
+    @property
+    def num_envs(self) -> int:
+        return self.world.num_envs
+
+    @property
+    def num_balloons(self) -> int:
+        return self.world.num_balloons
+
+    @property
+    def task_actions(self) -> int:
+        return type(self.task).task_actions
+
+    def reset(self, env_ids: np.ndarray, rngs: Sequence[np.random.Generator]) -> None:
+        """Launch new episodes in ``env_ids`` (indices or a slice).
+
+        ``rngs[env]`` is environment ``env``'s generator: a sequence over all E envs, indexed
+        only where a random draw is needed (so resetting costs nothing per env otherwise).
+        """
+        self.world.reset(env_ids, self.start, self.vertical_speed, rngs)
+        self.task.reset(self.world, env_ids, rngs)
+
+    def step(self, vertical: np.ndarray, task_action: np.ndarray | None = None) -> Outcome:
+        """Advance every environment one step; ``vertical`` (E, N) are climb-action indices."""
+        moved = self.world.step(vertical)
+        verdict = self.task.step(self.world, moved.left, task_action)
+        finished = verdict.finished
+        alive = self.world.alive
+        alive &= ~finished
+        truncated = moved.truncated[:, None] & alive
+        return Outcome(verdict.reward, moved.left | finished, truncated)

@@ -1,0 +1,158 @@
+"""The task plug-in contract.
+
+A task is what turns a flight into a competition: where the goals are, what the pilot observes of
+them, the reward, when the task ends a balloon's flight, and each balloon's competition *result*
+(for ranking). The world (physics) knows none of this.
+
+Every method works on the whole batch, E environments × N balloons, with numpy arrays shaped
+(E, N, ...). A task instance belongs to one batch: it may keep per-balloon state (marks dropped,
+goals declared, a chosen goal) as arrays of that shape, and resets it in :meth:`Task.reset`.
+
+Write a task by subclassing :class:`Task`, declaring a pydantic ``Config`` for its parameters, and
+registering it under the entry-point group ``ballooncomp.tasks`` (see docs/tasks.md). Check it with
+:func:`ballooncomp.testing.check_task`.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import ClassVar, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict
+
+from ballooncomp.world import World
+
+
+class TaskConfig(BaseModel):
+    """Base for a task's parameters: unknown keys and NaN or infinite numbers are errors."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+@dataclass(frozen=True)
+class ObservationKey:
+    """One entry a task adds to the observation: per balloon, ``shape`` floats in [low, high]."""
+
+    shape: tuple[int, ...]
+    low: float
+    high: float
+    description: str = ""
+
+
+@dataclass(frozen=True)
+class TaskStep:
+    """A task's verdict on one step, each (E, N).
+
+    ``reward``: this step's reward. ``finished``: the task ends the balloon's flight (goal
+    reached, marker dropped for good, the task's own time limit), a *termination*.
+    """
+
+    reward: np.ndarray
+    finished: np.ndarray
+
+
+@dataclass(frozen=True)
+class Batch:
+    """The shape of the batch a task instance serves, and the scenario's episode length."""
+
+    num_envs: int
+    num_balloons: int
+    max_steps: int
+
+
+class Task(ABC):
+    """A competition task, batched over E environments × N balloons.
+
+    Class attributes to set:
+      * ``Config`` — a :class:`TaskConfig` subclass, the task's part of a scenario file;
+      * ``better`` — ``"smaller"`` or ``"larger"``: which results rank higher;
+      * ``task_actions`` — choices of the task's own action beside up/down (1 = none). With
+        more than one, the action becomes (vertical, task) and :meth:`step` receives the task
+        part, e.g. 0 = nothing, 1 = drop a marker;
+      * ``name`` — the competition name, e.g. "Judge Declared Goal".
+
+    The call order in an episode: ``reset`` for the envs that start, then per step the world
+    moves and ``step`` judges it; ``results`` may be read at any time.
+    """
+
+    Config: ClassVar[type[TaskConfig]] = TaskConfig
+    better: ClassVar[Literal["smaller", "larger"]] = "smaller"
+    task_actions: ClassVar[int] = 1
+    name: ClassVar[str] = ""
+
+    def __init__(self, config: TaskConfig, batch: Batch) -> None:
+        self.config = config
+        self.batch = batch
+        self.shape = (batch.num_envs, batch.num_balloons)
+
+    # ----------------------------------------------------------- to implement
+    @abstractmethod
+    def observation_keys(self) -> dict[str, ObservationKey]:
+        """The task's part of each balloon's observation, e.g. ``{"goal": ObservationKey((3,),...)}``."""
+
+    @abstractmethod
+    def observe(self, world: World) -> dict[str, np.ndarray]:
+        """Values for :meth:`observation_keys`, each shaped (E, N, *key.shape)."""
+
+    @abstractmethod
+    def step(self, world: World, left: np.ndarray, task_action: np.ndarray | None) -> TaskStep:
+        """Judge the step the world just took.
+
+        ``left`` (E, N): balloons that left the cube this step (their flight is over; the world
+        checked this before any goal). ``task_action`` (E, N) or ``None`` when the task has no
+        action of its own. Only balloons alive before the step matter; ``world.alive`` is
+        already false for those that left.
+        """
+
+    @abstractmethod
+    def results(self, world: World) -> np.ndarray:
+        """Each balloon's competition result now, (E, N) float; NaN means "no result"."""
+
+    # ------------------------------------------------------- may override
+    def reset(self, world: World, env_ids: np.ndarray, rngs: Sequence[np.random.Generator]) -> None:
+        """Start new episodes for ``env_ids`` (an index array or a slice).
+
+        Called after the world has launched those envs' balloons. ``rngs[env]`` is env's
+        seeded generator: draw every random number from it, never from global state.
+        """
+
+    @classmethod
+    def scenario_problems(
+        cls, config: TaskConfig, max_steps: int
+    ) -> list[tuple[tuple[str, ...], str]]:
+        """Problems of this task's parameters within a scenario, as (path in task, message).
+
+        The scenario reports them like any other field error; e.g. a task time limit longer
+        than the episode.
+        """
+        return []
+
+    def describe(self) -> str:
+        """A one-line summary of this task's parameters, for listings and figures."""
+        return f"{self.name or type(self).__name__}: {self.config.model_dump()}"
+
+    def goal_points(self) -> np.ndarray:
+        """Points to draw as goals, (K, 3); empty when the task has none."""
+        return np.zeros((0, 3))
+
+
+def distance(coords: np.ndarray, point: np.ndarray, horizontal: bool = False) -> np.ndarray:
+    """Euclidean distance between coordinates (3, ...) and a point broadcastable to them.
+
+    Pass a single point shaped (3, 1, 1) for (3, E, N) coordinates (see :func:`as_point`).
+    Summed as (dx² + dy²) + dz², the order of REFERENCE.md's brute-force search.
+    """
+    delta = coords[:2] - point[:2] if horizontal else coords - point
+    delta *= delta
+    squared = delta[0] + delta[1]
+    if not horizontal:
+        squared += delta[2]
+    return np.sqrt(squared)
+
+
+def as_point(point: Sequence[float] | np.ndarray) -> np.ndarray:
+    """A point (x, y, z) shaped (3, 1, 1), to broadcast against (3, E, N) coordinates."""
+    return np.asarray(point, dtype=np.float64).reshape(3, 1, 1)

@@ -1,0 +1,18 @@
+"""The physics of ballooncomp. Imports numpy only: no gymnasium, pettingzoo, torch or typer."""
+
+from ballooncomp.world.schedule import WindRandomization, WindSchedule
+from ballooncomp.world.wind import GridWind, LayerWind, StationWind, WindField, wind_vectors
+from ballooncomp.world.world import CLIMB, World, WorldStep
+
+__all__ = [
+    "CLIMB",
+    "GridWind",
+    "LayerWind",
+    "StationWind",
+    "WindField",
+    "WindRandomization",
+    "WindSchedule",
+    "World",
+    "WorldStep",
+    "wind_vectors",
+]

@@ -1,0 +1,254 @@
+"""The batched physics: E environments × N balloons in the unit cube, pushed by the wind.
+
+The world knows positions, vertical speeds, step counts and who is still flying. It knows
+nothing of goals, rewards or observations: those belong to the task and the front ends.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import NamedTuple
+
+import numpy as np
+
+from ballooncomp.world.schedule import WindRandomization, WindSchedule
+from ballooncomp.world.wind import WindField
+
+#: climb per action, in units of the balloon's vertical speed
+CLIMB = {
+    2: np.array([-1.0, 1.0]),  # 0 descend (no burner), 1 ascend (burner)
+    3: np.array([-1.0, 0.0, 1.0]),  # 0 descend, 1 hold altitude, 2 ascend
+}
+
+
+# Read-only (1, 1) flags for the scalar path: callers only read them.
+_FLAGS = {flag: np.full((1, 1), flag) for flag in (False, True)}
+for _flag in _FLAGS.values():
+    _flag.flags.writeable = False
+
+
+class WorldStep(NamedTuple):
+    """What one step changed: balloons that left the cube (E, N) and envs out of time (E,)."""
+
+    left: np.ndarray
+    truncated: np.ndarray
+
+
+class World:
+    """The state of E environments with N balloons each, and one vectorised ``step``.
+
+    One step, in order (REFERENCE.md §1): read the wind of each balloon's position *before* the
+    move; move by (u, v, ±vertical_speed) in float64; a balloon with any coordinate outside
+    [0, 1] by more than ``bounds_tolerance`` has left the cube. An environment whose step count
+    reaches ``max_steps`` is out of time (a truncation, not a termination).
+
+    Balloons that are no longer alive (left, landed, finished) stay where they are.
+    """
+
+    def __init__(
+        self,
+        wind: WindField | WindSchedule,
+        num_envs: int = 1,
+        num_balloons: int = 1,
+        *,
+        max_steps: int = 200,
+        actions: int = 2,
+        randomization: WindRandomization | None = None,
+        bounds_tolerance: float = 1e-9,
+    ) -> None:
+        if actions not in CLIMB:
+            raise ValueError(f"actions must be 2 or 3, got {actions}")
+        if num_envs < 1 or num_balloons < 1:
+            raise ValueError(f"need at least one env and balloon, got {num_envs}×{num_balloons}")
+        self.num_envs, self.num_balloons = int(num_envs), int(num_balloons)
+        self.max_steps = int(max_steps)
+        self.num_actions = actions
+        self.bounds_tolerance = float(bounds_tolerance)
+        shape = (self.num_envs, self.num_balloons)
+        # Coordinates are stored axis-first, (3, E, N): per-axis arithmetic then runs over
+        # contiguous memory, which is several times faster in numpy than (E, N, 3).
+        self.coords = np.zeros((3, *shape))
+        self.start_coords = np.zeros((3, *shape))
+        self.vertical_speed = np.zeros(shape)
+        self.alive = np.zeros(shape, dtype=bool)
+        self.left_cube = np.zeros(shape, dtype=bool)  # left the cube this episode
+        self.steps = np.zeros(self.num_envs, dtype=np.int64)
+        self._flat = self.coords.reshape(3, -1)  # (3, E·N) view for the hot path
+        self._climb = CLIMB[actions]
+        self._climb_list = self._climb.tolist()
+        self._low, self._high = -self.bounds_tolerance, 1.0 + self.bounds_tolerance
+        self.randomization = randomization
+        self._set_wind_source(wind)
+
+    @property
+    def positions(self) -> np.ndarray:
+        """Balloon positions, shape (E, N, 3), float64 (a view of :attr:`coords`)."""
+        return self.coords.transpose(1, 2, 0)
+
+    @property
+    def start_positions(self) -> np.ndarray:
+        """Launch positions of this episode, shape (E, N, 3) (a view of :attr:`start_coords`)."""
+        return self.start_coords.transpose(1, 2, 0)
+
+    def inside(self) -> np.ndarray:
+        """(E, N): balloons inside the cube (within the bounds tolerance)."""
+        inside = (self.coords >= self._low) & (self.coords <= self._high)
+        return inside[0] & inside[1] & inside[2]
+
+    # ----------------------------------------------------------------- wind
+    def _set_wind_source(self, wind: WindField | WindSchedule) -> None:
+        self.schedule = wind if isinstance(wind, WindSchedule) else None
+        geometry = wind.geometry if isinstance(wind, WindSchedule) else wind
+        if hasattr(self, "wind") and not self.wind.same_geometry(geometry):
+            raise ValueError(
+                "the new wind must keep the same stations and lookup (the observation "
+                "space depends on them); build a new environment for a different layout"
+            )
+        self.wind = geometry
+        # A batch of one with a single-station lookup takes the scalar path in step().
+        self._single = (
+            self.num_envs * self.num_balloons == 1
+            and geometry.nearest_one(0.5, 0.5, 0.5) is not None
+        )
+        stations = geometry.num_stations
+        self._base = geometry.table
+        if self.randomization is not None and not hasattr(self, "_factor"):
+            self._factor = np.ones(self.num_envs, dtype=np.complex128)
+            self._noise = np.zeros((self.num_envs, stations), dtype=np.complex128)
+        # Envs read their own table when the wind varies per env or over time; otherwise all
+        # share one table (no per-env memory).
+        self._per_env = self.schedule is not None or self.randomization is not None
+        self._offsets = (
+            np.repeat(np.arange(self.num_envs) * stations, self.num_balloons)
+            if self._per_env
+            else None
+        )
+        self._refresh_tables()
+
+    def _refresh_tables(self) -> None:
+        if not self._per_env:
+            self.tables = np.broadcast_to(self._base, (self.num_envs, len(self._base)))
+            self._flat_table = self._base
+            self._table_list = self._base.tolist()
+            return
+        base = self.schedule.table_at(self.steps) if self.schedule is not None else self._base
+        if self.randomization is not None:
+            base = self._factor[:, None] * base + self._noise
+        self.tables = np.ascontiguousarray(np.broadcast_to(base, (self.num_envs, len(self._base))))
+        self._flat_table = self.tables.reshape(-1)
+        self._table_list = self._flat_table.tolist() if self._single else None
+
+    def set_wind(self, wind: WindField | WindSchedule) -> None:
+        """Replace the wind for every environment, effective from the next step.
+
+        The stations and lookup must stay the same (observations depend on them); the winds,
+        a schedule, anything else may change mid-episode.
+        """
+        self._set_wind_source(wind)
+
+    def station_winds(self) -> np.ndarray:
+        """Each environment's station winds as (u, v), shape (E, S, 2)."""
+        return np.stack([self.tables.real, self.tables.imag], axis=-1)
+
+    # ---------------------------------------------------------------- reset
+    def reset(
+        self,
+        env_ids: np.ndarray,
+        start: np.ndarray,
+        vertical_speed: np.ndarray | float,
+        rngs: Sequence[np.random.Generator] | None = None,
+    ) -> None:
+        """Launch every balloon of the given environments from ``start``.
+
+        ``env_ids``: an index array or a slice; ``start``: one point (3,) or (k, N, 3).
+        ``rngs[env]`` is env's generator (a sequence over all E envs); it draws the episode's
+        wind when the wind is randomised, and is not touched otherwise.
+        """
+        start = np.asarray(start, dtype=np.float64)
+        # (3,) → (3, 1, 1); (k, N, 3) → (3, k, N): broadcast into the axis-first storage.
+        start = start.reshape(3, 1, 1) if start.ndim == 1 else np.moveaxis(start, -1, 0)
+        self.coords[:, env_ids] = start
+        self.start_coords[:, env_ids] = start
+        self.vertical_speed[env_ids] = vertical_speed
+        self.alive[env_ids] = True
+        self.left_cube[env_ids] = False
+        self.steps[env_ids] = 0
+        if self.randomization is not None:
+            if rngs is None:
+                raise ValueError("randomised wind needs the environments' generators")
+            for env in np.arange(self.num_envs)[env_ids]:
+                self._factor[env], self._noise[env] = self.randomization.draw(
+                    rngs[env], self.wind.num_stations
+                )
+        if self._per_env:
+            self._refresh_tables()
+
+    # ----------------------------------------------------------------- step
+    def step(self, actions: np.ndarray) -> WorldStep:
+        """Move every balloon by one step; ``actions`` (E, N) are indices into the climb table."""
+        if self.schedule is not None:
+            self._refresh_tables()
+        if self._single:
+            return self._step_one(actions)
+        flat = self._flat
+        index, weight = self.wind.lookup(flat)
+        if self._per_env:
+            index = index + self._offsets
+        wind = self._flat_table[index]
+        if weight is not None:
+            wind = (wind * weight).sum(axis=0)
+        alive = self.alive.reshape(-1)
+        wind *= alive
+        climb = self._climb[actions] * self.vertical_speed
+        climb *= self.alive
+        flat[0] += wind.real
+        flat[1] += wind.imag
+        flat[2] += climb.reshape(-1)
+        self.steps += 1
+        outside = (flat < self._low) | (flat > self._high)
+        left = (outside[0] | outside[1] | outside[2]).reshape(self.alive.shape)
+        left &= self.alive
+        self.alive &= ~left
+        self.left_cube |= left
+        return WorldStep(left, self.steps >= self.max_steps)
+
+    def _step_one(self, actions: np.ndarray) -> WorldStep:
+        """The same step for a batch of one, in Python floats.
+
+        For one balloon numpy's per-call overhead is most of the cost; IEEE double arithmetic
+        in the same order gives bit-identical results (the tests compare both paths).
+        """
+        flat = self._flat
+        left = False
+        if self.alive[0, 0]:
+            x, y, z = flat[:, 0].tolist()
+            wind = self._table_list[self.wind.nearest_one(x, y, z)]
+            x += wind.real
+            y += wind.imag
+            z += self._climb_list[actions.item()] * self.vertical_speed.item()
+            flat[0, 0], flat[1, 0], flat[2, 0] = x, y, z
+            low, high = self._low, self._high
+            if not (low <= x <= high and low <= y <= high and low <= z <= high):
+                left = True
+                self.alive[0, 0] = False
+                self.left_cube[0, 0] = True
+        steps = self.steps.item() + 1
+        self.steps[0] = steps
+        return WorldStep(_FLAGS[left], _FLAGS[steps >= self.max_steps][0])
+
+    # --------------------------------------------------------------- memory
+    def state_nbytes(self) -> int:
+        """Bytes held by the world's state arrays (shared, broadcast tables count once)."""
+        arrays = [
+            self.coords,
+            self.start_coords,
+            self.vertical_speed,
+            self.alive,
+            self.left_cube,
+            self.steps,
+        ]
+        if self._per_env:
+            arrays += [self.tables, self._offsets]
+        if self.randomization is not None:
+            arrays += [self._factor, self._noise]
+        return int(sum(a.nbytes for a in arrays)) + int(self._base.nbytes)

@@ -1,0 +1,57 @@
+"""Hesitation Waltz (HWZ): several goals are set; the pilot picks one in flight."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydantic import Field
+
+from ballooncomp.task import Batch, ObservationKey, Task, TaskConfig, TaskStep, distance
+from ballooncomp.world import World
+
+
+class HesitationWaltzConfig(TaskConfig):
+    goals: list[tuple[float, float, float]] = Field(
+        min_length=1, description="the goals (x, y, z); reaching any of them counts"
+    )
+    radius: float = Field(0.03, gt=0.0, description="a goal is reached within this distance")
+
+
+class HesitationWaltz(Task):
+    """Reach any one of the goals: +1 when closer than ``radius`` to one of them.
+
+    The observation holds every goal, so the pilot can choose. The result is the distance to the
+    nearest goal (smaller is better); a balloon that left the cube has no result.
+    """
+
+    Config = HesitationWaltzConfig
+    better = "smaller"
+    name = "Hesitation Waltz"
+
+    def __init__(self, config: HesitationWaltzConfig, batch: Batch) -> None:
+        super().__init__(config, batch)
+        self.goals = np.array(config.goals, dtype=np.float64)  # (K, 3)
+        self._goals_t = self.goals.T.reshape(3, -1, 1, 1)  # (3, K, 1, 1) against (3, 1, E, N)
+        self._goals_obs = np.broadcast_to(
+            self.goals.astype(np.float32), (*self.shape, *self.goals.shape)
+        )
+
+    def observation_keys(self) -> dict[str, ObservationKey]:
+        return {"goals": ObservationKey(self.goals.shape, 0.0, 1.0, "every goal's position")}
+
+    def observe(self, world: World) -> dict[str, np.ndarray]:
+        return {"goals": self._goals_obs}
+
+    def nearest_distance(self, world: World) -> np.ndarray:
+        """(E, N) distance from each balloon to its nearest goal."""
+        return distance(world.coords[:, None], self._goals_t).min(axis=0)
+
+    def step(self, world: World, left: np.ndarray, task_action: np.ndarray | None) -> TaskStep:
+        reached = self.nearest_distance(world) < self.config.radius
+        reached &= world.alive
+        return TaskStep(reward=reached.astype(np.float64), finished=reached)
+
+    def results(self, world: World) -> np.ndarray:
+        return np.where(world.left_cube, np.nan, self.nearest_distance(world))
+
+    def goal_points(self) -> np.ndarray:
+        return self.goals

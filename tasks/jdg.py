@@ -1,0 +1,53 @@
+"""Judge Declared Goal (JDG): fly to the goal the director set; the reference task."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydantic import Field
+
+from ballooncomp.task import Batch, ObservationKey, Task, TaskConfig, TaskStep, as_point, distance
+from ballooncomp.world import World
+
+
+class JudgeDeclaredGoalConfig(TaskConfig):
+    goal: tuple[float, float, float] = Field(
+        (0.4, 0.5, 0.0), description="the goal (x, y, z); on the ground when z = 0"
+    )
+    radius: float = Field(
+        0.03, gt=0.0, description="the goal is reached within this 3-D distance (strictly less)"
+    )
+
+
+class JudgeDeclaredGoal(Task):
+    """Reach the goal: +1 once the balloon is closer than ``radius`` to it, 0 otherwise.
+
+    Reaching the goal ends the flight (the landing counts as the mark). The result is the
+    distance from the balloon to the goal (smaller is better); a balloon that left the cube has
+    no result.
+    """
+
+    Config = JudgeDeclaredGoalConfig
+    better = "smaller"
+    name = "Judge Declared Goal"
+
+    def __init__(self, config: JudgeDeclaredGoalConfig, batch: Batch) -> None:
+        super().__init__(config, batch)
+        self.goal = as_point(config.goal)
+        self._goal_obs = np.broadcast_to(np.float32(config.goal), (*self.shape, 3))
+
+    def observation_keys(self) -> dict[str, ObservationKey]:
+        return {"goal": ObservationKey((3,), 0.0, 1.0, "the goal's position")}
+
+    def observe(self, world: World) -> dict[str, np.ndarray]:
+        return {"goal": self._goal_obs}
+
+    def step(self, world: World, left: np.ndarray, task_action: np.ndarray | None) -> TaskStep:
+        reached = distance(world.coords, self.goal) < self.config.radius
+        reached &= world.alive
+        return TaskStep(reward=reached.astype(np.float64), finished=reached)
+
+    def results(self, world: World) -> np.ndarray:
+        return np.where(world.left_cube, np.nan, distance(world.coords, self.goal))
+
+    def goal_points(self) -> np.ndarray:
+        return self.goal.reshape(1, 3)

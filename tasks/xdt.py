@@ -1,0 +1,68 @@
+"""Maximum Distance Time (XDT): fly as far from the launch as possible within a time limit."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydantic import Field
+
+from ballooncomp.task import ObservationKey, Task, TaskConfig, TaskStep, distance
+from ballooncomp.world import World
+
+
+class MaximumDistanceTimeConfig(TaskConfig):
+    time_limit: int = Field(
+        100,
+        ge=1,
+        description="steps of flight; the task ends then (a termination, not a truncation)",
+    )
+
+
+class MaximumDistanceTime(Task):
+    """No goal: the flight ends after ``time_limit`` steps, scored by the distance flown.
+
+    The result and the terminal reward are the horizontal distance from the launch point (larger
+    is better), as a marker on the ground would measure it. The time limit belongs to the task,
+    so reaching it *terminates* the episode. Leaving the cube scores nothing: reward 0, no result.
+    """
+
+    Config = MaximumDistanceTimeConfig
+    better = "larger"
+    name = "Maximum Distance Time"
+
+    @classmethod
+    def scenario_problems(
+        cls, config: MaximumDistanceTimeConfig, max_steps: int
+    ) -> list[tuple[tuple[str, ...], str]]:
+        if config.time_limit > max_steps:
+            return [
+                (
+                    ("time_limit",),
+                    f"{config.time_limit} exceeds max_steps {max_steps}: the episode would be "
+                    "truncated before the task ends; lower it or raise max_steps",
+                )
+            ]
+        return []
+
+    def observation_keys(self) -> dict[str, ObservationKey]:
+        return {
+            "start": ObservationKey((3,), 0.0, 1.0, "the launch point"),
+            "time_left": ObservationKey((1,), 0.0, 1.0, "fraction of the time limit left"),
+        }
+
+    def observe(self, world: World) -> dict[str, np.ndarray]:
+        left = 1.0 - np.minimum(world.steps, self.config.time_limit) / self.config.time_limit
+        return {
+            "start": world.start_coords.transpose(1, 2, 0).astype(np.float32),
+            "time_left": np.broadcast_to(left.astype(np.float32)[:, None, None], (*self.shape, 1)),
+        }
+
+    def flown(self, world: World) -> np.ndarray:
+        return distance(world.coords, world.start_coords, horizontal=True)
+
+    def step(self, world: World, left: np.ndarray, task_action: np.ndarray | None) -> TaskStep:
+        finished = (world.steps >= self.config.time_limit)[:, None] & world.alive
+        reward = np.where(finished, self.flown(world), 0.0)
+        return TaskStep(reward=reward, finished=finished)
+
+    def results(self, world: World) -> np.ndarray:
+        return np.where(world.left_cube, np.nan, self.flown(world))
