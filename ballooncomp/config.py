@@ -26,7 +26,7 @@ from pydantic import (
 
 from ballooncomp import registry
 from ballooncomp.errors import ConfigError, FieldProblem, explain, problems
-from ballooncomp.task import TaskConfig
+from ballooncomp.task import Point, TaskConfig, Unit
 from ballooncomp.world import GridWind, LayerWind, StationWind, WindField, WindSchedule
 from ballooncomp.world.schedule import WindRandomization
 
@@ -37,8 +37,6 @@ class StrictModel(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
-Unit = Annotated[float, Field(ge=0.0, le=1.0)]
-Point = tuple[Unit, Unit, Unit]
 Speed = Annotated[float, Field(ge=0.0, le=1.0)]
 Convention = Literal["math", "meteorological"]
 
@@ -287,7 +285,9 @@ class TaskSpec(BaseModel):
 class Scenario(StrictModel):
     """A complete competition: the wind, the balloon, the task and the episode length."""
 
-    name: str = Field("custom", description="a label for listings and figures")
+    name: str = Field(
+        "custom", description="a label for listings and figures (a file's name by default)"
+    )
     max_steps: int = Field(200, ge=1, description="steps before an episode is truncated")
     actions: Literal[2, 3] = Field(
         2, description="2: descend, ascend (the paper's); 3: descend, hold, ascend"
@@ -427,7 +427,7 @@ def scenario_data(source: str | Path | Mapping[str, Any] | Scenario) -> tuple[di
         raise ConfigError(
             [f"{path} must hold a mapping of scenario fields, got {type(data).__name__}"]
         )
-    return dict(data), str(path)
+    return {"name": path.stem, **data}, str(path)
 
 
 def load_scenario(

@@ -150,7 +150,8 @@ def problems(error: ValidationError, model: type[BaseModel]) -> list[tuple[list[
             found.append(
                 (
                     path,
-                    f"unknown {ctx.get('discriminator', 'kind')} {ctx.get('tag')!r}; "
+                    f"unknown {str(ctx.get('discriminator', 'kind')).strip(chr(39))} "
+                    f"{ctx.get('tag')!r}; "
                     f"use one of {ctx.get('expected_tags')}",
                 )
             )

@@ -18,12 +18,18 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import ClassVar, Literal
+from typing import Annotated, ClassVar, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict
+from pydantic import BaseModel, ConfigDict, Field
 
 from ballooncomp.world import World
+
+
+#: a coordinate of the unit cube, validated to lie in [0, 1]
+Unit = Annotated[float, Field(ge=0.0, le=1.0)]
+#: a point (x, y, z) inside the cube, for task and scenario configs
+Point = tuple[Unit, Unit, Unit]
 
 
 class TaskConfig(BaseModel):

@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 from pydantic import Field
 
-from ballooncomp.task import Batch, ObservationKey, Task, TaskConfig, TaskStep, distance
+from ballooncomp.task import Batch, ObservationKey, Point, Task, TaskConfig, TaskStep, distance
 from ballooncomp.world import World
 
 
 class HesitationWaltzConfig(TaskConfig):
-    goals: list[tuple[float, float, float]] = Field(
+    goals: list[Point] = Field(
         min_length=1, description="the goals (x, y, z); reaching any of them counts"
     )
     radius: float = Field(0.03, gt=0.0, description="a goal is reached within this distance")

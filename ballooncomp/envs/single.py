@@ -38,14 +38,19 @@ def describe_actions(sim: Simulator) -> str:
 
 
 def episode_info(sim: Simulator, env: int, balloon: int, terminated: bool, truncated: bool) -> dict:
-    """Info for one balloon: its float64 position; at the end also its result and how it ended."""
+    """Info for one balloon: its float64 position; at the end also its result and how it ended.
+
+    ``result`` is the task's competition result, or None for "no result" (NaN would break
+    equality checks of infos, Gymnasium's determinism check among them).
+    """
     world = sim.world
     info: dict[str, Any] = {
         "position": world.coords[:, env, balloon].copy(),
         "step": int(world.steps[env]),
     }
     if terminated or truncated:
-        info["result"] = float(sim.task.results(world)[env, balloon])
+        result = float(sim.task.results(world)[env, balloon])
+        info["result"] = None if np.isnan(result) else result
         left = bool(world.left_cube[env, balloon])
         info["outcome"] = "time_limit" if truncated else ("left_cube" if left else "finished")
     return info

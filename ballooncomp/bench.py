@@ -1,0 +1,130 @@
+"""Throughput benchmarks, measured against Gymnasium's CartPole-v1 in the same process.
+
+Each figure is the median of several timed runs of ``seconds`` each, ours and the peer
+interleaved so that both see the same machine state. Random actions, drawn up front, episode
+resets included.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from collections.abc import Callable
+from typing import Any
+
+import gymnasium
+import numpy as np
+
+import ballooncomp
+from ballooncomp.config import load_scenario
+from ballooncomp.world import World
+
+PEER = "CartPole-v1"
+VECTOR_SIZES = (1, 64, 1024, 16384)
+
+
+def _single_rate(env: gymnasium.Env, seconds: float, seed: int) -> float:
+    actions = np.random.default_rng(seed).integers(0, 2, 100_000).tolist()
+    env.reset(seed=seed)
+    count, start = 0, time.perf_counter()
+    deadline = start + seconds
+    while True:
+        for action in actions[count % 99_000 : count % 99_000 + 1000]:
+            _, _, terminated, truncated, _ = env.step(action)
+            if terminated or truncated:
+                env.reset()
+        count += 1000
+        now = time.perf_counter()
+        if now >= deadline:
+            return count / (now - start)
+
+
+def _vector_rate(env: gymnasium.vector.VectorEnv, seconds: float, seed: int) -> float:
+    size = env.num_envs
+    actions = np.random.default_rng(seed).integers(0, 2, (64, size))
+    env.reset(seed=seed)
+    steps, start = 0, time.perf_counter()
+    deadline = start + seconds
+    while True:
+        for row in actions[:8]:
+            env.step(row)
+        actions = np.roll(actions, -8, axis=0)
+        steps += 8
+        now = time.perf_counter()
+        if now >= deadline:
+            return steps * size / (now - start)
+
+
+def _paired(
+    ours: Callable[[], float], peer: Callable[[], float], repeats: int
+) -> tuple[float, float]:
+    ours_runs, peer_runs = [], []
+    for _ in range(repeats):
+        ours_runs.append(ours())
+        peer_runs.append(peer())
+    return statistics.median(ours_runs), statistics.median(peer_runs)
+
+
+def bench_env(
+    seconds: float = 1.0,
+    repeats: int = 3,
+    sizes: tuple[int, ...] = VECTOR_SIZES,
+    seed: int = 0,
+    progress: Callable[[str], None] | None = None,
+) -> dict[str, Any]:
+    """Steps per second of the single, unwrapped and vector envs, beside CartPole-v1's."""
+    say = progress or (lambda _: None)
+    rows: list[dict[str, Any]] = []
+
+    say("single env through gymnasium.make")
+    ours_env = gymnasium.make("ballooncomp/JDG-v0")
+    peer_env = gymnasium.make(PEER)
+    ours, peer = _paired(
+        lambda: _single_rate(ours_env, seconds, seed),
+        lambda: _single_rate(peer_env, seconds, seed),
+        repeats,
+    )
+    rows.append({"what": "single env, gymnasium.make", "n": 1, "ours": ours, "peer": peer})
+
+    say("unwrapped single env")
+    ours, peer = _paired(
+        lambda: _single_rate(ours_env.unwrapped, seconds, seed),
+        lambda: _single_rate(peer_env.unwrapped, seconds, seed),
+        repeats,
+    )
+    rows.append({"what": "single env, unwrapped", "n": 1, "ours": ours, "peer": peer})
+
+    for size in sizes:
+        say(f"native vector env, N = {size}")
+        ours_vec = ballooncomp.make_vec("ballooncomp/JDG-v0", num_envs=size)
+        peer_vec = gymnasium.make_vec(PEER, num_envs=size, vectorization_mode="vector_entry_point")
+        ours, peer = _paired(
+            lambda v=ours_vec: _vector_rate(v, seconds, seed),
+            lambda v=peer_vec: _vector_rate(v, seconds, seed),
+            repeats,
+        )
+        rows.append({"what": "native vector env", "n": size, "ours": ours, "peer": peer})
+    for row in rows:
+        row["ratio"] = row["ours"] / row["peer"]
+
+    say("world state at N = 1,000,000")
+    memory = {}
+    wind = load_scenario("paper").build_wind()
+    for label, envs, balloons in (("1,000,000 envs × 1", 1_000_000, 1), ("1 env × 1,000,000", 1, 1_000_000)):
+        world = World(wind, envs, balloons)
+        memory[label] = world.state_nbytes() / 1_000_000
+    return {
+        "peer": PEER,
+        "seconds": seconds,
+        "repeats": repeats,
+        "rows": rows,
+        "bytes_per_balloon": memory,
+        "targets": {
+            "single env ≥ 0.5× CartPole (gymnasium.make)": rows[0]["ratio"] >= 0.5,
+            "vector env at N=1024 ≥ 1.0× CartPole's": next(
+                (r["ratio"] >= 1.0 for r in rows if r["what"] == "native vector env" and r["n"] == 1024),
+                None,
+            ),
+            "≤ 200 bytes per balloon": max(memory.values()) <= 200,
+        },
+    }

@@ -1,0 +1,156 @@
+"""The `ballooncomp` command line. It parses, calls the library, and prints: no logic here."""
+
+from __future__ import annotations
+
+import functools
+import json
+from collections.abc import Callable
+from pathlib import Path
+from typing import Annotated, Any, NoReturn
+
+import typer
+import yaml
+from rich.console import Console
+from rich.table import Table
+
+from ballooncomp import registry
+from ballooncomp.errors import ConfigError
+
+app = typer.Typer(
+    help="Hot-air-balloon competition tasks as reinforcement-learning problems.",
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    add_completion=False,
+)
+bench_app = typer.Typer(help="Throughput benchmarks (measured, never asserted).", no_args_is_help=True)
+app.add_typer(bench_app, name="bench")
+
+out = Console()
+err = Console(stderr=True)
+
+USER_ERRORS = (ConfigError, registry.UnknownTaskError, registry.TaskLoadError, ValueError, FileNotFoundError)
+
+
+def fail(message: str) -> NoReturn:
+    """One clear message on stderr and exit code 2: bad input, no traceback."""
+    err.print(f"[bold red]error:[/] {message}", highlight=False, soft_wrap=True)
+    raise typer.Exit(2)
+
+
+def user_errors(command: Callable[..., Any]) -> Callable[..., Any]:
+    """Turn the library's errors about bad input into :func:`fail`."""
+
+    @functools.wraps(command)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return command(*args, **kwargs)
+        except USER_ERRORS as error:
+            fail(str(error))
+
+    return wrapper
+
+
+def parse_settings(settings: list[str]) -> dict[str, Any]:
+    """``KEY=VALUE`` pairs (values in YAML: numbers, lists, strings) into overrides."""
+    overrides: dict[str, Any] = {}
+    for setting in settings:
+        key, sep, value = setting.partition("=")
+        if not sep or not key:
+            fail(f"--set {setting!r}: write KEY=VALUE, e.g. --set task.radius=0.05")
+        try:
+            overrides[key.strip()] = yaml.safe_load(value)
+        except yaml.YAMLError:
+            fail(f"--set {setting!r}: the value is not valid YAML")
+    return overrides
+
+
+Settings = Annotated[
+    list[str],
+    typer.Option(
+        "--set",
+        help="Override a scenario field, KEY=VALUE (dotted path or alias), e.g. "
+        "--set vertical_speed=0.25 --set task.radius=0.05. Repeatable.",
+    ),
+]
+
+
+@app.command("tasks")
+@user_errors
+def tasks_command() -> None:
+    """List the registered competition tasks (built-in and plug-ins) and where they come from."""
+    table = Table(title="ballooncomp tasks", show_lines=False)
+    for column in ("id", "task", "better", "task action", "parameters", "source"):
+        table.add_column(column)
+    for task_id, (target, source) in registry.task_sources().items():
+        try:
+            task = registry.get_task(task_id)
+        except registry.TaskLoadError as error:
+            table.add_row(task_id, "[red]failed to load[/]", "", "", str(error.__cause__ or error), source)
+            continue
+        params = ", ".join(task.Config.model_fields)
+        actions = "-" if task.task_actions == 1 else str(task.task_actions)
+        table.add_row(task_id, task.name, task.better, actions, params, f"{source} ({target})")
+    out.print(table)
+
+
+@app.command("fly")
+@user_errors
+def fly_command(
+    scenario: Annotated[str, typer.Argument(help="A built-in scenario (paper, hwz, xdt) or a YAML/TOML/JSON file.")] = "paper",
+    policy: Annotated[str, typer.Option(help="planner: the shortest successful flight, found by search; random: seeded random actions.")] = "planner",
+    seed: Annotated[int, typer.Option(help="Seed for the environment and the random policy.")] = 0,
+    output: Annotated[Path, typer.Option("--out", help="Where to write the figure of the flight (PNG).")] = Path("flight.png"),
+    settings: Settings = [],  # noqa: B006 - typer needs a literal default
+) -> None:
+    """Fly a scenario with a scripted policy and draw the flight (3-D, x–y and x–z panels)."""
+    from ballooncomp.config import load_scenario
+    from ballooncomp.flights import draw_flights, fly, planned_policy, random_policy
+
+    loaded = load_scenario(scenario, **parse_settings(settings))
+    if policy == "planner":
+        chosen, plan = planned_policy(loaded)
+        out.print(f"planner: the shortest successful flight takes {len(plan)} steps")
+    elif policy == "random":
+        chosen = random_policy(loaded, seed)
+    else:
+        fail(f"--policy {policy!r} is unknown; use 'planner' or 'random'")
+    flight = fly(loaded, chosen, seed)
+    path = draw_flights([flight], output)
+    result = "no result" if flight.result is None else f"result {flight.result:.4f}"
+    out.print(
+        f"{loaded.name}: {flight.steps} steps, {flight.outcome}, reward {flight.total_reward:g}, "
+        f"{result}; figure written to {path}"
+    )
+
+
+@bench_app.command("env")
+@user_errors
+def bench_env_command(
+    seconds: Annotated[float, typer.Option(help="Length of each timed run.")] = 1.0,
+    repeats: Annotated[int, typer.Option(help="Timed runs per figure (the median is kept).")] = 3,
+    json_path: Annotated[Path | None, typer.Option("--json", help="Also write the figures as JSON.")] = None,
+) -> None:
+    """Steps per second of the single and vector envs, against CartPole-v1 in the same run."""
+    from rich.progress import Progress
+
+    from ballooncomp.bench import bench_env
+
+    with Progress(transient=True, console=err) as progress:
+        job = progress.add_task("benchmark", total=None)
+        figures = bench_env(seconds, repeats, progress=lambda what: progress.update(job, description=what))
+    table = Table(title=f"steps per second (median of {repeats} × {seconds:g} s), peer {figures['peer']}")
+    for column in ("what", "N", "ballooncomp", figures["peer"], "ratio"):
+        table.add_column(column, justify="right")
+    for row in figures["rows"]:
+        table.add_row(row["what"], str(row["n"]), f"{row['ours']:,.0f}", f"{row['peer']:,.0f}", f"{row['ratio']:.2f}×")
+    out.print(table)
+    for label, size in figures["bytes_per_balloon"].items():
+        out.print(f"world state, {label}: {size:.1f} bytes per balloon")
+    for target, met in figures["targets"].items():
+        out.print(f"{'met' if met else 'NOT met'}: {target}")
+    if json_path is not None:
+        json_path.write_text(json.dumps(figures, indent=2))
+
+
+def main() -> None:
+    app()

@@ -1,0 +1,58 @@
+"""Planning with the world model: the shortest successful flight, by breadth-first search.
+
+Every state of a search depth is stepped with every action in one batched world step, and
+identical states are merged, so an exhaustive search over action sequences stays small: in the
+reference scenario a few hundred states per depth instead of 2^depth sequences. Merging is
+exact (bit for bit): states that differ by round-off can feel different winds.
+
+This works for tasks whose state is the world's (JDG, HWZ: stateless goals). Success means the
+task finished the flight with a positive reward.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ballooncomp.config import Scenario
+from ballooncomp.simulator import Simulator
+
+def shortest_flight(scenario: Scenario, max_depth: int | None = None) -> list[int] | None:
+    """The shortest action sequence that reaches the task's goal, or None within ``max_depth``.
+
+    Among flights of the shortest length, the one whose action sequence comes first (as a
+    number in base "number of actions") is returned, so the answer is deterministic.
+    """
+    if scenario.wind_randomization is not None:
+        raise ValueError("planning needs a deterministic wind: remove wind_randomization")
+    actions = scenario.actions
+    max_depth = scenario.max_steps if max_depth is None else min(max_depth, scenario.max_steps)
+    frontier = np.array(scenario.balloon.start, dtype=np.float64).reshape(3, 1)
+    history: list[tuple[np.ndarray, np.ndarray]] = []  # per depth: (parent index, action)
+    for depth in range(1, max_depth + 1):
+        count = frontier.shape[1]
+        sim = Simulator(scenario, count * actions, 1)
+        sim.reset(slice(None), [])
+        sim.world.coords[:, :, 0] = np.repeat(frontier, actions, axis=1)
+        sim.world.steps[:] = depth - 1
+        choice = np.tile(np.arange(actions), count)
+        outcome = sim.step(choice[:, None])
+        parent = np.repeat(np.arange(count), actions)
+        reached = (outcome.terminated & (outcome.reward > 0) & ~sim.world.left_cube)[:, 0]
+        if reached.any():
+            winner = int(np.flatnonzero(reached)[0])
+            plan = [int(choice[winner])]
+            node = int(parent[winner])
+            for parents, taken in reversed(history):
+                plan.append(int(taken[node]))
+                node = int(parents[node])
+            return plan[::-1]
+        flying = np.flatnonzero(~(outcome.terminated | outcome.truncated)[:, 0])
+        if len(flying) == 0:
+            return None
+        coords = sim.world.coords[:, flying, 0]
+        _, first = np.unique(coords, axis=1, return_index=True)
+        first.sort()  # keep the earliest action sequence of each merged state
+        kept = flying[first]
+        history.append((parent[kept], choice[kept]))
+        frontier = sim.world.coords[:, kept, 0].copy()
+    return None

@@ -1,0 +1,220 @@
+"""Conformance checks for task plug-ins, to call from a plug-in's own tests.
+
+>>> from ballooncomp.testing import check_task
+>>> check_task("jdg")  # raises AssertionError naming the broken rule, or returns None
+
+The checks fly random flights in batches and hold the task to the contract in
+:mod:`ballooncomp.task`: declared attributes, observation shapes and bounds, per-step
+rewards and terminations, results, determinism under a seed, independence of the environments
+of a batch, and Gymnasium's own ``check_env`` on the single-balloon environment.
+"""
+
+from __future__ import annotations
+
+import warnings
+from typing import Any
+
+import numpy as np
+
+from ballooncomp import registry, scenarios
+from ballooncomp.config import Scenario, load_scenario
+from ballooncomp.simulator import Simulator
+from ballooncomp.task import Task, TaskConfig, TaskStep
+
+
+def _require(condition: bool, message: str) -> None:
+    if not condition:
+        raise AssertionError(message)
+
+
+def _scenario_for(task_id: str, params: dict[str, Any] | None, scenario: Any) -> Scenario:
+    if scenario is not None:
+        return load_scenario(scenario)
+    data = scenarios.builtin("paper")
+    data["name"] = f"check-{task_id}"
+    data["task"] = {"id": task_id, **(params or {})}
+    return load_scenario(data)
+
+
+def check_task_class(task: type[Task]) -> None:
+    """The declared attributes of a Task class."""
+    name = task.__name__
+    _require(isinstance(task, type) and issubclass(task, Task), f"{name} must subclass Task")
+    _require(
+        isinstance(task.Config, type) and issubclass(task.Config, TaskConfig),
+        f"{name}.Config must subclass ballooncomp.task.TaskConfig",
+    )
+    _require(task.better in ("smaller", "larger"), f"{name}.better must be 'smaller' or 'larger'")
+    _require(
+        isinstance(task.task_actions, int) and task.task_actions >= 1,
+        f"{name}.task_actions must be an int ≥ 1 (1 = no task action)",
+    )
+    _require(bool(task.name), f"{name}.name must give the competition name")
+
+
+def _fly(
+    scenario: Scenario, num_envs: int, num_balloons: int, steps: int, seed: int
+) -> list[dict[str, np.ndarray]]:
+    """Random flights with autoreset; returns every step's arrays for comparison."""
+    sim = Simulator(scenario, num_envs, num_balloons)
+    rngs = [np.random.default_rng([seed, env]) for env in range(num_envs)]
+    actions = np.random.default_rng(seed)
+    sim.reset(np.arange(num_envs), rngs)
+    keys = sim.task.observation_keys()
+    record = []
+    for _ in range(steps):
+        observed = sim.task.observe(sim.world)
+        _check_observation(observed, keys, sim.task.shape)
+        was_alive = sim.world.alive.copy()
+        vertical = actions.integers(0, sim.world.num_actions, size=sim.task.shape)
+        task_action = (
+            actions.integers(0, sim.task_actions, size=sim.task.shape)
+            if sim.task_actions > 1
+            else None
+        )
+        moved = sim.world.step(vertical)
+        verdict = sim.task.step(sim.world, moved.left, task_action)
+        _check_verdict(verdict, sim.task.shape, was_alive, moved.left)
+        sim.world.alive &= ~verdict.finished
+        results = sim.task.results(sim.world)
+        _require(
+            results.shape == sim.task.shape and results.dtype.kind == "f",
+            f"results() must return float (E, N) = {sim.task.shape}, got {results.dtype} {results.shape}",
+        )
+        _require(
+            bool(np.all(np.isnan(results[sim.world.left_cube]))),
+            "results() must be NaN (no result) for balloons that left the cube",
+        )
+        record.append(
+            {
+                "reward": verdict.reward.copy(),
+                "finished": verdict.finished.copy(),
+                "results": results.copy(),
+                **{f"obs/{k}": np.array(v, dtype=np.float64) for k, v in observed.items()},
+            }
+        )
+        over = ~sim.world.alive.any(axis=1) | moved.truncated
+        if over.any():
+            sim.reset(np.flatnonzero(over), rngs)
+    return record
+
+
+def _check_observation(observed: dict, keys: dict, shape: tuple[int, int]) -> None:
+    _require(
+        set(observed) == set(keys),
+        f"observe() keys {sorted(observed)} differ from observation_keys() {sorted(keys)}",
+    )
+    for name, key in keys.items():
+        value = np.asarray(observed[name])
+        expected = (*shape, *key.shape)
+        _require(value.shape == expected, f"observe()[{name!r}] has shape {value.shape}, expected {expected}")
+        _require(bool(np.all(np.isfinite(value))), f"observe()[{name!r}] holds NaN or infinity")
+        _require(
+            bool(np.all((value >= key.low) & (value <= key.high))),
+            f"observe()[{name!r}] leaves its declared bounds [{key.low}, {key.high}]",
+        )
+
+
+def _check_verdict(verdict: TaskStep, shape: tuple, was_alive: np.ndarray, left: np.ndarray) -> None:
+    _require(isinstance(verdict, TaskStep), "step() must return a TaskStep")
+    _require(verdict.reward.shape == shape, f"reward must have shape {shape}, got {verdict.reward.shape}")
+    _require(verdict.finished.shape == shape and verdict.finished.dtype == bool, "finished must be bool (E, N)")
+    _require(bool(np.all(np.isfinite(verdict.reward))), "reward holds NaN or infinity")
+    _require(not bool(np.any(verdict.finished & ~was_alive)), "step() finished a balloon that was not flying")
+    _require(not bool(np.any(verdict.finished & left)), "step() finished a balloon that left the cube")
+    _require(
+        not bool(np.any((verdict.reward != 0) & ~was_alive)),
+        "step() rewarded a balloon whose flight had already ended",
+    )
+
+
+def _assert_same(first: list[dict], second: list[dict], what: str, select=lambda a: a) -> None:
+    for step, (a, b) in enumerate(zip(first, second, strict=True)):
+        for key in a:
+            if not np.array_equal(select(a[key]), select(b[key]), equal_nan=True):
+                raise AssertionError(f"{what}: {key!r} differs at step {step}")
+
+
+def check_task(
+    task: str | type[Task],
+    params: dict[str, Any] | None = None,
+    *,
+    scenario: Any = None,
+    num_envs: int = 3,
+    num_balloons: int = 2,
+    steps: int = 60,
+    seed: int = 0,
+    gymnasium_checks: bool = True,
+) -> None:
+    """Check a task against the plug-in contract; raises AssertionError on the first breach.
+
+    ``task``: a registered id, or a Task class (registered for the check under its name).
+    ``params``: the task's parameters (defaults of its Config otherwise); ``scenario``: a whole
+    scenario to fly instead of the paper's wind and start.
+    """
+    if isinstance(task, str):
+        task_id, task_class = task, registry.get_task(task)
+    else:
+        task_id, task_class = f"check-{task.__name__.lower()}", task
+        registry.register_task(task_id, task, source="ballooncomp.testing.check_task")
+    check_task_class(task_class)
+    scenario = _scenario_for(task_id, params, scenario)
+    batch = _fly(scenario, num_envs, num_balloons, steps, seed)
+    _assert_same(batch, _fly(scenario, num_envs, num_balloons, steps, seed), "same seed, other run")
+    # Env e of a batch must behave as a batch of one with env e's generator: no leaks.
+    for env in range(num_envs):
+        alone = _fly_one(scenario, num_balloons, steps, seed, env, num_envs)
+        _assert_same(
+            [{k: v[env] for k, v in row.items()} for row in batch],
+            alone,
+            f"environment {env} of a batch differs from the same environment alone",
+        )
+    if gymnasium_checks:
+        _gymnasium_checks(scenario)
+
+
+def _fly_one(scenario: Scenario, num_balloons: int, steps: int, seed: int, env: int, num_envs: int):
+    """Env ``env`` of :func:`_fly`'s batch, simulated alone with the same generators and actions."""
+    sim = Simulator(scenario, 1, num_balloons)
+    rngs = [np.random.default_rng([seed, env])]
+    actions = np.random.default_rng(seed)
+    shape = (num_envs, num_balloons)
+    sim.reset(np.arange(1), rngs)
+    record = []
+    for _ in range(steps):
+        observed = sim.task.observe(sim.world)
+        vertical = actions.integers(0, sim.world.num_actions, size=shape)[env : env + 1]
+        task_action = (
+            actions.integers(0, sim.task_actions, size=shape)[env : env + 1]
+            if sim.task_actions > 1
+            else None
+        )
+        moved = sim.world.step(vertical)
+        verdict = sim.task.step(sim.world, moved.left, task_action)
+        sim.world.alive &= ~verdict.finished
+        record.append(
+            {
+                "reward": verdict.reward[0].copy(),
+                "finished": verdict.finished[0].copy(),
+                "results": sim.task.results(sim.world)[0].copy(),
+                **{f"obs/{k}": np.array(v, dtype=np.float64)[0] for k, v in observed.items()},
+            }
+        )
+        if not sim.world.alive.any() or moved.truncated[0]:
+            sim.reset(np.arange(1), rngs)
+    return record
+
+
+def _gymnasium_checks(scenario: Scenario) -> None:
+    import gymnasium
+    from gymnasium.utils.env_checker import check_env
+
+    import ballooncomp
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        env = gymnasium.make(ballooncomp.GENERIC_ID, scenario=scenario)
+        check_env(env.unwrapped)
+        env.close()
+    problems = [str(w.message) for w in caught if issubclass(w.category, UserWarning)]
+    _require(not problems, f"gymnasium's check_env warned: {problems}")

@@ -1,0 +1,132 @@
+"""The native vector environment: equal to N single environments, without their loop."""
+
+from __future__ import annotations
+
+import gymnasium
+import numpy as np
+import pytest
+from gymnasium.error import ResetNeeded
+from gymnasium.vector import AutoresetMode
+
+import ballooncomp
+from ballooncomp.envs.single import InvalidActionError
+from ballooncomp.envs.vector import BalloonVectorEnv
+from ballooncomp.scenarios import builtin
+
+
+def randomised() -> dict:
+    data = builtin("hwz")
+    data["wind_randomization"] = {"rotation_deg": 40, "speed_scale": [0.6, 1.4], "noise": 0.004}
+    return data
+
+
+SCENARIOS = {**{env_id: {} for env_id in ballooncomp.ENV_IDS}, "randomised": {"scenario": randomised()}}
+
+
+def make_pair(name: str, num_envs: int):
+    env_id = ballooncomp.GENERIC_ID if name == "randomised" else name
+    kwargs = SCENARIOS[name]
+    native = gymnasium.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point", **kwargs)
+    singles = gymnasium.make_vec(env_id, num_envs=num_envs, vectorization_mode="sync", **kwargs)
+    return native, singles
+
+
+def test_make_vec_builds_the_native_env_with_its_autoreset_mode():
+    envs = gymnasium.make_vec("ballooncomp/JDG-v0", num_envs=4, vectorization_mode="vector_entry_point", vertical_speed=0.25)
+    assert isinstance(envs.unwrapped, BalloonVectorEnv)
+    assert envs.metadata["autoreset_mode"] is AutoresetMode.NEXT_STEP
+    assert envs.unwrapped.scenario.balloon.vertical_speed == 0.25
+    assert envs.single_observation_space == ballooncomp.make("ballooncomp/JDG-v0").observation_space
+
+
+@pytest.mark.parametrize("name", list(SCENARIOS))
+def test_vector_env_equals_single_envs_with_the_same_seeds(name):
+    native, singles = make_pair(name, 5)
+    obs_native, info_native = native.reset(seed=11)
+    obs_singles, info_singles = singles.reset(seed=11)
+    rng = np.random.default_rng(0)
+    ended = 0
+    for _ in range(300):
+        actions = rng.integers(0, 2, 5)
+        for key in obs_native:
+            np.testing.assert_array_equal(obs_native[key], obs_singles[key], err_msg=key)
+        np.testing.assert_array_equal(info_native["position"], info_singles["position"])
+        obs_native, reward_n, term_n, trunc_n, info_native = native.step(actions)
+        obs_singles, reward_s, term_s, trunc_s, info_singles = singles.step(actions)
+        np.testing.assert_array_equal(reward_n, reward_s)
+        np.testing.assert_array_equal(term_n, term_s)
+        np.testing.assert_array_equal(trunc_n, trunc_s)
+        ended += int((term_n | trunc_n).sum())
+    assert ended > 20  # the comparison went through many autoresets
+
+
+def test_disabled_autoreset_resets_only_the_masked_environments():
+    envs = BalloonVectorEnv(3, autoreset_mode="disabled")
+    assert envs.metadata["autoreset_mode"] is AutoresetMode.DISABLED
+    envs.reset(seed=0)
+    _, _, terminated, _, _ = envs.step(np.array([0, 1, 1]))  # env 0 descends out of the cube
+    assert terminated.tolist() == [True, False, False]
+    with pytest.raises(ResetNeeded, match=r"environments \[0\] have ended.*reset_mask"):
+        envs.step(np.array([1, 1, 1]))
+    obs, _ = envs.reset(options={"reset_mask": np.array([True, False, False])})
+    assert obs["position"][:, 2].tolist() == pytest.approx([0.0, 0.025, 0.025])
+    envs.step(np.array([1, 1, 1]))
+
+
+def test_next_step_autoreset_returns_the_first_observation_after_an_end():
+    envs = BalloonVectorEnv(2)
+    envs.reset(seed=0)
+    _, _, terminated, _, _ = envs.step(np.array([0, 1]))
+    assert terminated.tolist() == [True, False]
+    obs, reward, terminated, truncated, _ = envs.step(np.array([1, 1]))
+    assert obs["position"][0].tolist() == [0.5, 0.5, 0.0]  # reset, the action ignored
+    assert reward[0] == 0 and not terminated[0] and not truncated[0]
+
+
+@pytest.mark.parametrize(
+    ("actions", "message"),
+    [
+        (np.array([0, 2, 1]), r"actions\[1\] = 2 is outside the action space"),
+        (np.array([0, 1]), r"integer array of shape \(3,\)"),
+        (np.array([0.0, 1.0, 1.0]), r"integer array of shape \(3,\)"),
+    ],
+)
+def test_bad_actions_are_refused_with_the_reason(actions, message):
+    envs = BalloonVectorEnv(3)
+    envs.reset(seed=0)
+    with pytest.raises(InvalidActionError, match=message):
+        envs.step(actions)
+
+
+def test_step_before_reset_says_what_to_do():
+    with pytest.raises(ResetNeeded, match="call envs.reset"):
+        BalloonVectorEnv(2).step(np.array([0, 1]))
+
+
+def test_constant_observation_entries_are_read_only_views():
+    envs = BalloonVectorEnv(4)
+    obs, _ = envs.reset(seed=0)
+    assert not obs["station_positions"].flags.writeable
+    assert obs["position"].flags.writeable
+    second, *_ = envs.step(np.ones(4, dtype=int))
+    assert obs["position"][0, 2] == 0.0  # the first observation was not overwritten
+    assert second["position"][0, 2] == pytest.approx(0.025)
+
+
+def test_results_and_float64_positions():
+    envs = BalloonVectorEnv(2, vertical_speed=0.25)
+    envs.reset(seed=0)
+    for action in [1, 1, 1, 0, 0]:
+        envs.step(np.array([action, 1]))
+    _, reward, terminated, _, info = envs.step(np.array([0, 1]))
+    assert reward[0] == 1.0 and terminated[0]
+    assert info["position"].dtype == np.float64 and info["position"].shape == (2, 3)
+    assert envs.results()[0] == pytest.approx(0.02)
+
+
+def test_render_gives_a_frame_per_environment():
+    envs = BalloonVectorEnv(2, render_mode="rgb_array")
+    envs.reset(seed=0)
+    envs.step(np.array([1, 1]))
+    frames = envs.render()
+    assert len(frames) == 2 and frames[0].ndim == 3

@@ -1,0 +1,58 @@
+"""The command line, through typer's CliRunner: results, and bad input as exit code 2."""
+
+from __future__ import annotations
+
+import pytest
+from typer.testing import CliRunner
+
+from ballooncomp.cli import app
+
+runner = CliRunner()
+
+
+def run(*args: str):
+    return runner.invoke(app, list(args), env={"COLUMNS": "200"})
+
+
+def test_tasks_lists_the_built_ins_with_their_sources():
+    result = run("tasks")
+    assert result.exit_code == 0
+    for text in ("jdg", "Judge Declared Goal", "hwz", "xdt", "larger", "ballooncomp"):
+        assert text in result.output
+
+
+def test_fly_plans_the_shortest_flight_and_writes_the_figure(tmp_path):
+    figure = tmp_path / "flight.png"
+    result = run("fly", "paper", "--set", "vertical_speed=0.25", "--out", str(figure))
+    assert result.exit_code == 0, result.output
+    assert "6 steps" in result.output and "finished, reward 1" in result.output
+    assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_fly_random_policy(tmp_path):
+    result = run("fly", "examples/scenarios/hwz.yaml", "--policy", "random", "--seed", "3", "--out", str(tmp_path / "f.png"))
+    assert result.exit_code == 0, result.output
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (("fly", "missing.yaml"), "no scenario file 'missing.yaml'"),
+        (("fly", "--set", "vertical_speed=-1"), "balloon.vertical_speed: must be greater than 0.0, got -1"),
+        (("fly", "--set", "radius"), "--set 'radius': write KEY=VALUE"),
+        (("fly", "--policy", "greedy"), "--policy 'greedy' is unknown"),
+        (("fly", "--set", "task.id=nope"), "unknown task id 'nope'"),
+    ],
+)
+def test_bad_input_is_one_clear_message_and_exit_code_2(args, message):
+    result = run(*args)
+    assert result.exit_code == 2
+    assert message in result.output
+    assert "Traceback" not in result.output
+
+
+def test_help_describes_every_command():
+    result = run("--help")
+    assert result.exit_code == 0
+    for command in ("tasks", "fly", "bench"):
+        assert command in result.output

@@ -1,0 +1,109 @@
+"""The built-in tasks, and the conformance check every registered task must pass."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import ballooncomp
+from ballooncomp.scenarios import builtin
+from ballooncomp.simulator import Simulator
+from ballooncomp.task import Task
+from ballooncomp.testing import check_task
+
+
+@pytest.mark.parametrize("task_id", ballooncomp.task_ids())
+def test_every_registered_task_conforms(task_id):
+    params = {"goals": [[0.4, 0.5, 0.0]]} if task_id == "hwz" else None
+    check_task(task_id, params, gymnasium_checks=task_id in {"jdg", "hwz", "xdt"})
+
+
+def test_the_conformance_check_catches_a_broken_task():
+    from ballooncomp.tasks.jdg import JudgeDeclaredGoal
+
+    class Greedy(JudgeDeclaredGoal):
+        """Pays every step, even after the flight ended: breaks the contract."""
+
+        name = "Greedy"
+
+        def step(self, world, left, task_action):
+            verdict = super().step(world, left, task_action)
+            return type(verdict)(np.ones(self.shape), verdict.finished)
+
+    with pytest.raises(AssertionError, match="rewarded a balloon whose flight had already ended"):
+        check_task(Greedy, gymnasium_checks=False)
+
+
+def sim_for(name: str, **overrides) -> Simulator:
+    scenario = ballooncomp.load_scenario(name, **overrides)
+    sim = Simulator(scenario, num_envs=1, num_balloons=1)
+    sim.reset(slice(None), [])
+    return sim
+
+
+def fly(sim: Simulator, actions) -> list:
+    return [sim.step(np.array([[a]])) for a in actions]
+
+
+def test_jdg_rewards_only_the_goal_and_ends_there():
+    sim = sim_for("paper", vertical_speed=0.25)
+    outcomes = fly(sim, [1, 1, 1, 0, 0, 0])
+    assert [float(o.reward[0, 0]) for o in outcomes] == [0, 0, 0, 0, 0, 1]
+    assert outcomes[-1].terminated[0, 0] and not sim.world.alive[0, 0]
+    assert sim.task.results(sim.world)[0, 0] == pytest.approx(0.02)
+    assert type(sim.task).better == "smaller"
+
+
+def test_jdg_checks_the_cube_before_the_goal():
+    # A goal on the ground right below: descending from z = 0.02 ends at z = -0.005,
+    # 0.005 from the goal (within the radius) but outside the cube: no reward.
+    data = builtin("paper")
+    data["balloon"]["start"] = [0.5, 0.5, 0.02]
+    data["task"]["goal"] = [0.51, 0.5, 0.0]
+    sim = sim_for(data)
+    outcome = sim.step(np.array([[0]]))
+    assert outcome.terminated[0, 0] and outcome.reward[0, 0] == 0
+    assert np.isnan(sim.task.results(sim.world)[0, 0])
+
+
+def test_hwz_counts_any_goal_and_observes_all():
+    sim = sim_for("hwz", vertical_speed=0.25)
+    assert sim.task.observe(sim.world)["goals"].shape == (1, 1, 2, 3)
+    outcomes = fly(sim, [1, 1, 1, 0, 0, 0])  # the upwind goal at x = 0.4
+    assert outcomes[-1].reward[0, 0] == 1 and outcomes[-1].terminated[0, 0]
+    sim = sim_for("hwz", vertical_speed=0.025, goals=[[0.4, 0.5, 0.0], [0.55, 0.5, 0.0]])
+    # Hopping along the ground: the bottom wind (+0.01 per step) reaches x = 0.55 in 5 steps.
+    outcomes = fly(sim, [1, 0, 1, 0, 1, 0, 1, 0])
+    rewards = [float(o.reward[0, 0]) for o in outcomes]
+    assert 1.0 in rewards
+    assert sim.task.results(sim.world)[0, 0] < 0.03
+
+
+def test_xdt_ends_by_its_own_time_limit_as_a_termination():
+    sim = sim_for("xdt", max_steps=20, time_limit=10)
+    outcomes = fly(sim, [1] * 10)
+    assert not any(o.terminated[0, 0] for o in outcomes[:-1])
+    last = outcomes[-1]
+    assert last.terminated[0, 0] and not last.truncated[0, 0]
+    flown = abs(sim.world.coords[0, 0, 0] - 0.5)
+    assert last.reward[0, 0] == pytest.approx(flown) and flown > 0.1
+    assert sim.task.results(sim.world)[0, 0] == pytest.approx(flown)
+    assert type(sim.task).better == "larger"
+
+
+def test_xdt_leaving_the_cube_scores_nothing():
+    sim = sim_for("xdt")
+    outcome = sim.step(np.array([[0]]))
+    assert outcome.terminated[0, 0] and outcome.reward[0, 0] == 0
+    assert np.isnan(sim.task.results(sim.world)[0, 0])
+
+
+def test_xdt_observes_the_time_left():
+    sim = sim_for("xdt", time_limit=4, max_steps=4)
+    fly(sim, [1])
+    assert sim.task.observe(sim.world)["time_left"][0, 0, 0] == pytest.approx(0.75)
+
+
+def test_tasks_are_plain_subclasses():
+    for task_id in ("jdg", "hwz", "xdt"):
+        assert issubclass(ballooncomp.get_task(task_id), Task)

@@ -1,0 +1,136 @@
+"""The batched world: one step exactly as REFERENCE.md §1 orders it."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import ballooncomp
+from ballooncomp.world import GridWind, World
+
+
+PAPER_WIND: GridWind = ballooncomp.load_scenario("paper").build_wind()
+
+
+@pytest.fixture
+def wind() -> GridWind:
+    return PAPER_WIND
+
+
+def launch(wind, position, vertical_speed=0.025, envs=1, balloons=1, **kwargs) -> World:
+    world = World(wind, envs, balloons, **kwargs)
+    world.reset(slice(None), np.array(position, dtype=float), vertical_speed)
+    return world
+
+
+def test_the_wind_is_read_before_the_move(wind):
+    # Just below z = 0.25 the bottom station's wind (+0.01) applies, though the climb ends above.
+    world = launch(wind, [0.5, 0.5, 0.24], vertical_speed=0.02)
+    world.step(np.array([[1]]))
+    assert world.coords[:, 0, 0].tolist() == pytest.approx([0.51, 0.5, 0.26])
+    world.step(np.array([[1]]))
+    assert world.coords[0, 0, 0] == pytest.approx(0.46)  # now the upper layer's -0.05
+
+
+def test_positions_accumulate_in_float64_step_by_step(wind):
+    world = launch(wind, [0.5, 0.5, 0.0])
+    x, z = 0.5, 0.0
+    for action in [1] * 12 + [0] * 5:
+        u = 0.01 if z <= 0.25 else -0.05  # ties at 0.25 go to the lower station
+        world.step(np.array([[action]]))
+        x, z = x + u, z + (0.025 if action else -0.025)
+        assert world.coords[0, 0, 0] == x and world.coords[2, 0, 0] == z
+
+
+def test_bounds_tolerance_ignores_round_off_but_not_real_exits(wind):
+    world = launch(wind, [0.5, 0.5, 0.025], envs=3, vertical_speed=0.025)
+    world.coords[2, 1, 0] = 0.025 - 1e-17  # round-off: ends a hair below the ground
+    world.coords[2, 2, 0] = 0.025 - 2e-9  # a real (if small) exit
+    moved = world.step(np.zeros((3, 1), dtype=int))
+    assert world.coords[2, 1, 0] < 0
+    assert moved.left[:, 0].tolist() == [False, False, True]
+    world = launch(wind, [1.0 - 0.01 + 5e-10, 0.5, 0.1])  # bottom wind pushes x to 1 + 5e-10
+    assert not world.step(np.array([[1]])).left[0, 0]
+
+
+def test_descending_on_the_ground_leaves_the_cube(wind):
+    world = launch(wind, [0.5, 0.5, 0.0])
+    moved = world.step(np.array([[0]]))
+    assert moved.left[0, 0] and not world.alive[0, 0] and world.left_cube[0, 0]
+
+
+def test_time_limit_is_reported_per_environment(wind):
+    world = launch(wind, [0.5, 0.5, 0.5], envs=2, max_steps=3)
+    world.steps[1] = 1
+    flags = [world.step(np.ones((2, 1), dtype=int)).truncated.tolist() for _ in range(2)]
+    assert flags == [[False, False], [False, True]]
+
+
+def test_hold_action_keeps_altitude(wind):
+    world = launch(wind, [0.5, 0.5, 0.4], actions=3)
+    world.step(np.array([[1]]))
+    assert world.coords[2, 0, 0] == 0.4
+    world.step(np.array([[2]]))
+    assert world.coords[2, 0, 0] == pytest.approx(0.425)
+
+
+def test_balloons_that_stopped_flying_stay_put(wind):
+    world = launch(wind, [0.5, 0.5, 0.5], balloons=3)
+    world.alive[0, 1] = False
+    world.step(np.ones((1, 3), dtype=int))
+    assert world.coords[:, 0, 1].tolist() == [0.5, 0.5, 0.5]
+    assert world.coords[2, 0, 0] == pytest.approx(0.525)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    start=st.tuples(st.floats(0, 1), st.floats(0, 1), st.floats(0, 1)),
+    vertical_speed=st.sampled_from([0.025, 0.05, 0.1, 0.25, 1 / 3]),
+    actions=st.lists(st.integers(0, 1), min_size=1, max_size=40),
+)
+def test_scalar_path_equals_batched_path_bit_for_bit(start, vertical_speed, actions):
+    wind = PAPER_WIND
+    one = launch(wind, start, vertical_speed)  # a batch of one takes the scalar path
+    many = launch(wind, start, vertical_speed, envs=2)  # the numpy path
+    assert one._single and not many._single
+    for action in actions:
+        left_one = one.step(np.array([[action]])).left[0, 0]
+        left_many = many.step(np.full((2, 1), action)).left[0, 0]
+        assert left_one == left_many
+        assert one.coords[:, 0, 0].tolist() == many.coords[:, 0, 0].tolist()
+        if left_one:
+            break
+
+
+def test_world_state_is_small(wind):
+    world = World(wind, num_envs=1000, num_balloons=1)
+    assert world.state_nbytes() / 1000 < 200
+
+
+def test_positions_view_matches_coords(wind):
+    world = launch(wind, [0.1, 0.2, 0.3], envs=2, balloons=2)
+    assert world.positions.shape == (2, 2, 3)
+    assert world.positions[1, 1].tolist() == [0.1, 0.2, 0.3]
+    assert np.shares_memory(world.positions, world.coords)
+
+
+def test_world_imports_numpy_only():
+    import ast
+    import sys
+    from pathlib import Path
+
+    package = Path(ballooncomp.__file__).parent / "world"
+    for source in package.glob("*.py"):
+        for node in ast.walk(ast.parse(source.read_text())):
+            if isinstance(node, ast.Import):
+                names = [alias.name for alias in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                names = [node.module or ""]
+            else:
+                continue
+            for name in names:
+                top = name.split(".")[0]
+                allowed = top in {"numpy", "__future__"} or top in sys.stdlib_module_names
+                assert allowed or name.startswith("ballooncomp.world"), f"{source.name} imports {name}"
