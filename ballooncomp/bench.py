@@ -110,7 +110,10 @@ def bench_env(
     say("world state at N = 1,000,000")
     memory = {}
     wind = load_scenario("paper").build_wind()
-    for label, envs, balloons in (("1,000,000 envs × 1", 1_000_000, 1), ("1 env × 1,000,000", 1, 1_000_000)):
+    for label, envs, balloons in (
+        ("1,000,000 envs × 1", 1_000_000, 1),
+        ("1 env × 1,000,000", 1, 1_000_000),
+    ):
         world = World(wind, envs, balloons)
         memory[label] = world.state_nbytes() / 1_000_000
     return {
@@ -122,7 +125,11 @@ def bench_env(
         "targets": {
             "single env ≥ 0.5× CartPole (gymnasium.make)": rows[0]["ratio"] >= 0.5,
             "vector env at N=1024 ≥ 1.0× CartPole's": next(
-                (r["ratio"] >= 1.0 for r in rows if r["what"] == "native vector env" and r["n"] == 1024),
+                (
+                    r["ratio"] >= 1.0
+                    for r in rows
+                    if r["what"] == "native vector env" and r["n"] == 1024
+                ),
                 None,
             ),
             "≤ 200 bytes per balloon": max(memory.values()) <= 200,

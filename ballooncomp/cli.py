@@ -22,13 +22,21 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
     add_completion=False,
 )
-bench_app = typer.Typer(help="Throughput benchmarks (measured, never asserted).", no_args_is_help=True)
+bench_app = typer.Typer(
+    help="Throughput benchmarks (measured, never asserted).", no_args_is_help=True
+)
 app.add_typer(bench_app, name="bench")
 
 out = Console()
 err = Console(stderr=True)
 
-USER_ERRORS = (ConfigError, registry.UnknownTaskError, registry.TaskLoadError, ValueError, FileNotFoundError)
+USER_ERRORS = (
+    ConfigError,
+    registry.UnknownTaskError,
+    registry.TaskLoadError,
+    ValueError,
+    FileNotFoundError,
+)
 
 
 def fail(message: str) -> NoReturn:
@@ -85,7 +93,9 @@ def tasks_command() -> None:
         try:
             task = registry.get_task(task_id)
         except registry.TaskLoadError as error:
-            table.add_row(task_id, "[red]failed to load[/]", "", "", str(error.__cause__ or error), source)
+            table.add_row(
+                task_id, "[red]failed to load[/]", "", "", str(error.__cause__ or error), source
+            )
             continue
         params = ", ".join(task.Config.model_fields)
         actions = "-" if task.task_actions == 1 else str(task.task_actions)
@@ -96,10 +106,19 @@ def tasks_command() -> None:
 @app.command("fly")
 @user_errors
 def fly_command(
-    scenario: Annotated[str, typer.Argument(help="A built-in scenario (paper, hwz, xdt) or a YAML/TOML/JSON file.")] = "paper",
-    policy: Annotated[str, typer.Option(help="planner: the shortest successful flight, found by search; random: seeded random actions.")] = "planner",
+    scenario: Annotated[
+        str, typer.Argument(help="A built-in scenario (paper, hwz, xdt) or a YAML/TOML/JSON file.")
+    ] = "paper",
+    policy: Annotated[
+        str,
+        typer.Option(
+            help="planner: the shortest successful flight, found by search; random: seeded random actions."
+        ),
+    ] = "planner",
     seed: Annotated[int, typer.Option(help="Seed for the environment and the random policy.")] = 0,
-    output: Annotated[Path, typer.Option("--out", help="Where to write the figure of the flight (PNG).")] = Path("flight.png"),
+    output: Annotated[
+        Path, typer.Option("--out", help="Where to write the figure of the flight (PNG).")
+    ] = Path("flight.png"),
     settings: Settings = [],  # noqa: B006 - typer needs a literal default
 ) -> None:
     """Fly a scenario with a scripted policy and draw the flight (3-D, x–y and x–z panels)."""
@@ -128,7 +147,9 @@ def fly_command(
 def bench_env_command(
     seconds: Annotated[float, typer.Option(help="Length of each timed run.")] = 1.0,
     repeats: Annotated[int, typer.Option(help="Timed runs per figure (the median is kept).")] = 3,
-    json_path: Annotated[Path | None, typer.Option("--json", help="Also write the figures as JSON.")] = None,
+    json_path: Annotated[
+        Path | None, typer.Option("--json", help="Also write the figures as JSON.")
+    ] = None,
 ) -> None:
     """Steps per second of the single and vector envs, against CartPole-v1 in the same run."""
     from rich.progress import Progress
@@ -137,12 +158,22 @@ def bench_env_command(
 
     with Progress(transient=True, console=err) as progress:
         job = progress.add_task("benchmark", total=None)
-        figures = bench_env(seconds, repeats, progress=lambda what: progress.update(job, description=what))
-    table = Table(title=f"steps per second (median of {repeats} × {seconds:g} s), peer {figures['peer']}")
+        figures = bench_env(
+            seconds, repeats, progress=lambda what: progress.update(job, description=what)
+        )
+    table = Table(
+        title=f"steps per second (median of {repeats} × {seconds:g} s), peer {figures['peer']}"
+    )
     for column in ("what", "N", "ballooncomp", figures["peer"], "ratio"):
         table.add_column(column, justify="right")
     for row in figures["rows"]:
-        table.add_row(row["what"], str(row["n"]), f"{row['ours']:,.0f}", f"{row['peer']:,.0f}", f"{row['ratio']:.2f}×")
+        table.add_row(
+            row["what"],
+            str(row["n"]),
+            f"{row['ours']:,.0f}",
+            f"{row['peer']:,.0f}",
+            f"{row['ratio']:.2f}×",
+        )
     out.print(table)
     for label, size in figures["bytes_per_balloon"].items():
         out.print(f"world state, {label}: {size:.1f} bytes per balloon")

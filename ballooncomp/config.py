@@ -7,6 +7,7 @@ line per problem naming the field, the bad value and what to do; nothing starts.
 
 from __future__ import annotations
 
+import itertools
 import json
 from collections.abc import Mapping
 from pathlib import Path
@@ -182,7 +183,7 @@ class ScheduleWindConfig(StrictModel):
     @model_validator(mode="after")
     def _keyframes(self) -> ScheduleWindConfig:
         steps = [frame.step for frame in self.keyframes]
-        if steps[0] != 0 or any(b <= a for a, b in zip(steps, steps[1:], strict=False)):
+        if steps[0] != 0 or any(b <= a for a, b in itertools.pairwise(steps)):
             raise FieldProblem.at(
                 ("keyframes",), f"steps must start at 0 and increase, got {steps}"
             )
@@ -302,7 +303,7 @@ class Scenario(StrictModel):
     @model_validator(mode="after")
     def _task_fits(self) -> Scenario:
         task_class = registry.get_task(self.task.id)
-        found = task_class.scenario_problems(self.task.params, self.max_steps)
+        found = task_class.scenario_problems(self.task.params, self)
         if found:
             raise FieldProblem([(("task", *path), message) for path, message in found])
         return self

@@ -64,7 +64,9 @@ def random_policy(scenario: Scenario, seed: int) -> Policy:
     return lambda _observation, _step: int(rng.integers(scenario.actions))
 
 
-def draw_flights(flights: Sequence[Flight], path: str | Path, labels: Sequence[str] | None = None) -> Path:
+def draw_flights(
+    flights: Sequence[Flight], path: str | Path, labels: Sequence[str] | None = None
+) -> Path:
     """The paper's three-panel figure of one or more flights of the same scenario, as PNG."""
     from ballooncomp.envs.render import FlightFigure
     from ballooncomp.simulator import Simulator

@@ -16,6 +16,7 @@ import numpy as np
 from ballooncomp.config import Scenario
 from ballooncomp.simulator import Simulator
 
+
 def shortest_flight(scenario: Scenario, max_depth: int | None = None) -> list[int] | None:
     """The shortest action sequence that reaches the task's goal, or None within ``max_depth``.
 

@@ -20,13 +20,15 @@ from ballooncomp.world import World
 class Outcome(NamedTuple):
     """One step's result per balloon, each (E, N).
 
-    ``terminated``: the flight ended by the rules (left the cube, or the task finished it).
-    ``truncated``: still flying when the scenario's ``max_steps`` ran out.
+    ``terminated``: the flight ended by the rules: it ``left`` the cube, or the task
+    ``finished`` it. ``truncated``: still flying when the scenario's ``max_steps`` ran out.
     """
 
     reward: np.ndarray
     terminated: np.ndarray
     truncated: np.ndarray
+    left: np.ndarray  # left the cube this step (part of terminated)
+    finished: np.ndarray  # finished by the task this step (part of terminated)
 
 
 class Simulator:
@@ -49,6 +51,9 @@ class Simulator:
         )
         self.start = np.array(scenario.balloon.start, dtype=np.float64)
         self.vertical_speed = float(scenario.balloon.vertical_speed)
+        self._no_task_action = (
+            np.zeros((num_envs, num_balloons), dtype=np.intp) if self.task_actions > 1 else None
+        )
 
     @property
     def num_envs(self) -> int:
@@ -72,11 +77,17 @@ class Simulator:
         self.task.reset(self.world, env_ids, rngs)
 
     def step(self, vertical: np.ndarray, task_action: np.ndarray | None = None) -> Outcome:
-        """Advance every environment one step; ``vertical`` (E, N) are climb-action indices."""
+        """Advance every environment one step; ``vertical`` (E, N) are climb-action indices.
+
+        ``task_action`` (E, N) is the task's own action, when it has one; ``None`` sends 0
+        ("nothing") to such a task.
+        """
+        if task_action is None and self._no_task_action is not None:
+            task_action = self._no_task_action
         moved = self.world.step(vertical)
         verdict = self.task.step(self.world, moved.left, task_action)
         finished = verdict.finished
         alive = self.world.alive
         alive &= ~finished
         truncated = moved.truncated[:, None] & alive
-        return Outcome(verdict.reward, moved.left | finished, truncated)
+        return Outcome(verdict.reward, moved.left | finished, truncated, moved.left, finished)

@@ -18,13 +18,15 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Annotated, ClassVar, Literal
+from typing import TYPE_CHECKING, Annotated, ClassVar, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from ballooncomp.world import World
 
+if TYPE_CHECKING:
+    from ballooncomp.config import Scenario
 
 #: a coordinate of the unit cube, validated to lie in [0, 1]
 Unit = Annotated[float, Field(ge=0.0, le=1.0)]
@@ -108,9 +110,10 @@ class Task(ABC):
         """Judge the step the world just took.
 
         ``left`` (E, N): balloons that left the cube this step (their flight is over; the world
-        checked this before any goal). ``task_action`` (E, N) or ``None`` when the task has no
-        action of its own. Only balloons alive before the step matter; ``world.alive`` is
-        already false for those that left.
+        checked this before any goal). ``task_action`` (E, N): the task's own action (0 means
+        "nothing"), or ``None`` when the task has no action. ``world.alive`` is already false
+        for those that left; ``world.previous_coords`` holds where the step started (where the
+        pilot decided, e.g. where a marker is dropped).
         """
 
     @abstractmethod
@@ -118,7 +121,9 @@ class Task(ABC):
         """Each balloon's competition result now, (E, N) float; NaN means "no result"."""
 
     # ------------------------------------------------------- may override
-    def reset(self, world: World, env_ids: np.ndarray, rngs: Sequence[np.random.Generator]) -> None:
+    def reset(  # noqa: B027 - an optional hook: most tasks keep no state of their own
+        self, world: World, env_ids: np.ndarray, rngs: Sequence[np.random.Generator]
+    ) -> None:
         """Start new episodes for ``env_ids`` (an index array or a slice).
 
         Called after the world has launched those envs' balloons. ``rngs[env]`` is env's
@@ -127,12 +132,13 @@ class Task(ABC):
 
     @classmethod
     def scenario_problems(
-        cls, config: TaskConfig, max_steps: int
+        cls, config: TaskConfig, scenario: Scenario
     ) -> list[tuple[tuple[str, ...], str]]:
         """Problems of this task's parameters within a scenario, as (path in task, message).
 
-        The scenario reports them like any other field error; e.g. a task time limit longer
-        than the episode.
+        The scenario reports them like any other field error: a task time limit longer than
+        the episode, a goal ring that excludes the launch point. ``scenario`` is validated
+        except for this check.
         """
         return []
 

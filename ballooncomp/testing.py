@@ -19,7 +19,7 @@ import numpy as np
 from ballooncomp import registry, scenarios
 from ballooncomp.config import Scenario, load_scenario
 from ballooncomp.simulator import Simulator
-from ballooncomp.task import Task, TaskConfig, TaskStep
+from ballooncomp.task import Task, TaskConfig
 
 
 def _require(condition: bool, message: str) -> None:
@@ -55,7 +55,7 @@ def check_task_class(task: type[Task]) -> None:
 def _fly(
     scenario: Scenario, num_envs: int, num_balloons: int, steps: int, seed: int
 ) -> list[dict[str, np.ndarray]]:
-    """Random flights with autoreset; returns every step's arrays for comparison."""
+    """Random flights with resets, through :meth:`Simulator.step`; every step's arrays."""
     sim = Simulator(scenario, num_envs, num_balloons)
     rngs = [np.random.default_rng([seed, env]) for env in range(num_envs)]
     actions = np.random.default_rng(seed)
@@ -72,28 +72,22 @@ def _fly(
             if sim.task_actions > 1
             else None
         )
-        moved = sim.world.step(vertical)
-        verdict = sim.task.step(sim.world, moved.left, task_action)
-        _check_verdict(verdict, sim.task.shape, was_alive, moved.left)
-        sim.world.alive &= ~verdict.finished
+        outcome = sim.step(vertical, task_action)
+        _check_outcome(outcome, sim.task.shape, was_alive)
         results = sim.task.results(sim.world)
         _require(
             results.shape == sim.task.shape and results.dtype.kind == "f",
             f"results() must return float (E, N) = {sim.task.shape}, got {results.dtype} {results.shape}",
         )
-        _require(
-            bool(np.all(np.isnan(results[sim.world.left_cube]))),
-            "results() must be NaN (no result) for balloons that left the cube",
-        )
         record.append(
             {
-                "reward": verdict.reward.copy(),
-                "finished": verdict.finished.copy(),
+                "reward": outcome.reward.copy(),
+                "finished": outcome.finished.copy(),
                 "results": results.copy(),
                 **{f"obs/{k}": np.array(v, dtype=np.float64) for k, v in observed.items()},
             }
         )
-        over = ~sim.world.alive.any(axis=1) | moved.truncated
+        over = ~sim.world.alive.any(axis=1) | outcome.truncated.any(axis=1)
         if over.any():
             sim.reset(np.flatnonzero(over), rngs)
     return record
@@ -107,7 +101,10 @@ def _check_observation(observed: dict, keys: dict, shape: tuple[int, int]) -> No
     for name, key in keys.items():
         value = np.asarray(observed[name])
         expected = (*shape, *key.shape)
-        _require(value.shape == expected, f"observe()[{name!r}] has shape {value.shape}, expected {expected}")
+        _require(
+            value.shape == expected,
+            f"observe()[{name!r}] has shape {value.shape}, expected {expected}",
+        )
         _require(bool(np.all(np.isfinite(value))), f"observe()[{name!r}] holds NaN or infinity")
         _require(
             bool(np.all((value >= key.low) & (value <= key.high))),
@@ -115,15 +112,21 @@ def _check_observation(observed: dict, keys: dict, shape: tuple[int, int]) -> No
         )
 
 
-def _check_verdict(verdict: TaskStep, shape: tuple, was_alive: np.ndarray, left: np.ndarray) -> None:
-    _require(isinstance(verdict, TaskStep), "step() must return a TaskStep")
-    _require(verdict.reward.shape == shape, f"reward must have shape {shape}, got {verdict.reward.shape}")
-    _require(verdict.finished.shape == shape and verdict.finished.dtype == bool, "finished must be bool (E, N)")
-    _require(bool(np.all(np.isfinite(verdict.reward))), "reward holds NaN or infinity")
-    _require(not bool(np.any(verdict.finished & ~was_alive)), "step() finished a balloon that was not flying")
-    _require(not bool(np.any(verdict.finished & left)), "step() finished a balloon that left the cube")
+def _check_outcome(outcome: Any, shape: tuple, was_alive: np.ndarray) -> None:
     _require(
-        not bool(np.any((verdict.reward != 0) & ~was_alive)),
+        outcome.reward.shape == shape, f"reward must have shape {shape}, got {outcome.reward.shape}"
+    )
+    _require(
+        outcome.finished.shape == shape and outcome.finished.dtype == bool,
+        "TaskStep.finished must be bool (E, N)",
+    )
+    _require(bool(np.all(np.isfinite(outcome.reward))), "reward holds NaN or infinity")
+    _require(
+        not bool(np.any(outcome.finished & ~was_alive)),
+        "step() finished a balloon that was not flying",
+    )
+    _require(
+        not bool(np.any((outcome.reward != 0) & ~was_alive)),
         "step() rewarded a balloon whose flight had already ended",
     )
 
@@ -142,7 +145,7 @@ def check_task(
     scenario: Any = None,
     num_envs: int = 3,
     num_balloons: int = 2,
-    steps: int = 60,
+    steps: int | None = None,
     seed: int = 0,
     gymnasium_checks: bool = True,
 ) -> None:
@@ -150,7 +153,8 @@ def check_task(
 
     ``task``: a registered id, or a Task class (registered for the check under its name).
     ``params``: the task's parameters (defaults of its Config otherwise); ``scenario``: a whole
-    scenario to fly instead of the paper's wind and start.
+    scenario to fly instead of the paper's wind and start. ``steps`` defaults to a little over
+    two episodes' length, so that time limits (the task's and the scenario's) are reached.
     """
     if isinstance(task, str):
         task_id, task_class = task, registry.get_task(task)
@@ -159,6 +163,7 @@ def check_task(
         registry.register_task(task_id, task, source="ballooncomp.testing.check_task")
     check_task_class(task_class)
     scenario = _scenario_for(task_id, params, scenario)
+    steps = 2 * scenario.max_steps + 10 if steps is None else steps
     batch = _fly(scenario, num_envs, num_balloons, steps, seed)
     _assert_same(batch, _fly(scenario, num_envs, num_balloons, steps, seed), "same seed, other run")
     # Env e of a batch must behave as a batch of one with env e's generator: no leaks.
@@ -189,18 +194,16 @@ def _fly_one(scenario: Scenario, num_balloons: int, steps: int, seed: int, env: 
             if sim.task_actions > 1
             else None
         )
-        moved = sim.world.step(vertical)
-        verdict = sim.task.step(sim.world, moved.left, task_action)
-        sim.world.alive &= ~verdict.finished
+        outcome = sim.step(vertical, task_action)
         record.append(
             {
-                "reward": verdict.reward[0].copy(),
-                "finished": verdict.finished[0].copy(),
+                "reward": outcome.reward[0].copy(),
+                "finished": outcome.finished[0].copy(),
                 "results": sim.task.results(sim.world)[0].copy(),
                 **{f"obs/{k}": np.array(v, dtype=np.float64)[0] for k, v in observed.items()},
             }
         )
-        if not sim.world.alive.any() or moved.truncated[0]:
+        if not sim.world.alive.any() or outcome.truncated.any():
             sim.reset(np.arange(1), rngs)
     return record
 

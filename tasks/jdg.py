@@ -5,14 +5,21 @@ from __future__ import annotations
 import numpy as np
 from pydantic import Field
 
-from ballooncomp.task import Batch, ObservationKey, Point, Task, TaskConfig, TaskStep, as_point, distance
+from ballooncomp.task import (
+    Batch,
+    ObservationKey,
+    Point,
+    Task,
+    TaskConfig,
+    TaskStep,
+    as_point,
+    distance,
+)
 from ballooncomp.world import World
 
 
 class JudgeDeclaredGoalConfig(TaskConfig):
-    goal: Point = Field(
-        (0.4, 0.5, 0.0), description="the goal (x, y, z); on the ground when z = 0"
-    )
+    goal: Point = Field((0.4, 0.5, 0.0), description="the goal (x, y, z); on the ground when z = 0")
     radius: float = Field(
         0.03, gt=0.0, description="the goal is reached within this 3-D distance (strictly less)"
     )

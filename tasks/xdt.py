@@ -2,11 +2,16 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from pydantic import Field
 
 from ballooncomp.task import ObservationKey, Task, TaskConfig, TaskStep, distance
 from ballooncomp.world import World
+
+if TYPE_CHECKING:
+    from ballooncomp.config import Scenario
 
 
 class MaximumDistanceTimeConfig(TaskConfig):
@@ -31,8 +36,9 @@ class MaximumDistanceTime(Task):
 
     @classmethod
     def scenario_problems(
-        cls, config: MaximumDistanceTimeConfig, max_steps: int
+        cls, config: MaximumDistanceTimeConfig, scenario: Scenario
     ) -> list[tuple[tuple[str, ...], str]]:
+        max_steps = scenario.max_steps
         if config.time_limit > max_steps:
             return [
                 (

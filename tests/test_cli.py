@@ -30,7 +30,16 @@ def test_fly_plans_the_shortest_flight_and_writes_the_figure(tmp_path):
 
 
 def test_fly_random_policy(tmp_path):
-    result = run("fly", "examples/scenarios/hwz.yaml", "--policy", "random", "--seed", "3", "--out", str(tmp_path / "f.png"))
+    result = run(
+        "fly",
+        "examples/scenarios/hwz.yaml",
+        "--policy",
+        "random",
+        "--seed",
+        "3",
+        "--out",
+        str(tmp_path / "f.png"),
+    )
     assert result.exit_code == 0, result.output
 
 
@@ -38,7 +47,10 @@ def test_fly_random_policy(tmp_path):
     ("args", "message"),
     [
         (("fly", "missing.yaml"), "no scenario file 'missing.yaml'"),
-        (("fly", "--set", "vertical_speed=-1"), "balloon.vertical_speed: must be greater than 0.0, got -1"),
+        (
+            ("fly", "--set", "vertical_speed=-1"),
+            "balloon.vertical_speed: must be greater than 0.0, got -1",
+        ),
         (("fly", "--set", "radius"), "--set 'radius': write KEY=VALUE"),
         (("fly", "--policy", "greedy"), "--policy 'greedy' is unknown"),
         (("fly", "--set", "task.id=nope"), "unknown task id 'nope'"),

@@ -70,7 +70,7 @@ def test_every_file_format_loads_the_same_scenario(tmp_path, suffix):
         path.write_text(
             'name = "paper"\nmax_steps = 200\n[wind]\nkind = "grid"\nshape = [2, 2, 3]\n'
             f"direction_deg = {data['wind']['direction_deg']}\nspeed = {data['wind']['speed']}\n"
-            '[balloon]\nstart = [0.5, 0.5, 0.0]\nvertical_speed = 0.025\n'
+            "[balloon]\nstart = [0.5, 0.5, 0.0]\nvertical_speed = 0.025\n"
             '[task]\nid = "jdg"\ngoal = [0.4, 0.5, 0.0]\nradius = 0.03\n'
         )
     assert load_scenario(path) == load_scenario("paper")
@@ -99,14 +99,29 @@ def test_round_trip_through_plain_data(paper):
     ("change", "expected"),
     [
         # arrays whose shape does not match `shape`
-        ({"wind.shape": [2, 2, 2]}, "wind.direction_deg: has shape (2, 2, 3) but wind.shape is (2, 2, 2)"),
-        ({"wind.speed": [[[0.01, 0.05], [0.01, 0.05]], [[0.01, 0.05], [0.01, 0.05]]]}, "wind.speed: has shape (2, 2, 2)"),
+        (
+            {"wind.shape": [2, 2, 2]},
+            "wind.direction_deg: has shape (2, 2, 3) but wind.shape is (2, 2, 2)",
+        ),
+        (
+            {"wind.speed": [[[0.01, 0.05], [0.01, 0.05]], [[0.01, 0.05], [0.01, 0.05]]]},
+            "wind.speed: has shape (2, 2, 2)",
+        ),
         # NaN or infinite numbers
-        ({"balloon.vertical_speed": float("nan")}, "balloon.vertical_speed: must be a finite number"),
+        (
+            {"balloon.vertical_speed": float("nan")},
+            "balloon.vertical_speed: must be a finite number",
+        ),
         ({"task.radius": float("inf")}, "task.radius: must be a finite number"),
-        ({"wind.direction_deg": [[[0, 180, float("nan")]] * 2] * 2}, "wind.direction_deg[0][0][2]: must be a finite number"),
+        (
+            {"wind.direction_deg": [[[0, 180, float("nan")]] * 2] * 2},
+            "wind.direction_deg[0][0][2]: must be a finite number",
+        ),
         # negative speeds
-        ({"wind.speed": [[[0.01, -0.05, 0.05]] * 2] * 2}, "wind.speed[0][0][1]: must be at least 0.0, got -0.05"),
+        (
+            {"wind.speed": [[[0.01, -0.05, 0.05]] * 2] * 2},
+            "wind.speed[0][0][1]: must be at least 0.0, got -0.05",
+        ),
         # positions outside the cube
         ({"balloon.start": [0.5, 1.5, 0.0]}, "balloon.start[1]: must be at most 1.0, got 1.5"),
         ({"balloon.start": [-0.1, 0.5, 0.0]}, "balloon.start[0]: must be at least 0.0, got -0.1"),
@@ -119,11 +134,17 @@ def test_round_trip_through_plain_data(paper):
         ({"max_step": 10}, "max_step: unknown key; valid keys here: "),
         ({"balloon.vertical_sped": 0.1}, "did you mean 'vertical_speed'?"),
         ({"wind.lookups": "nearest"}, "wind.lookups: unknown key"),
-        ({"task.raduis": 0.1}, "task.raduis: unknown key; valid keys here: goal, radius; did you mean 'radius'?"),
+        (
+            {"task.raduis": 0.1},
+            "task.raduis: unknown key; valid keys here: goal, radius; did you mean 'radius'?",
+        ),
         # an unknown task id lists the known ones
         ({"task": {"id": "jgd"}}, "task.id: unknown task id 'jgd'; known task ids: hwz, jdg,"),
         # other clear cases
-        ({"wind.kind": "cloud"}, "wind: unknown kind 'cloud'; use one of 'grid', 'stations', 'layers', 'schedule'"),
+        (
+            {"wind.kind": "cloud"},
+            "wind: unknown kind 'cloud'; use one of 'grid', 'stations', 'layers', 'schedule'",
+        ),
         ({"wind.lookup": "cubic"}, "wind.lookup: must be 'nearest' or 'linear', got 'cubic'"),
         ({"actions": 4}, "actions: must be 2 or 3, got 4"),
     ],
@@ -158,7 +179,13 @@ def test_randomised_wind_must_stay_within_a_cube_per_step():
 def test_schedule_keyframes_must_share_stations():
     layers = {"kind": "layers", "altitudes": [0, 1], "direction_deg": [0, 0], "speed": [0.1, 0.1]}
     other = {**layers, "altitudes": [0, 0.5]}
-    data = {**builtin("paper"), "wind": {"kind": "schedule", "keyframes": [{"step": 0, "wind": layers}, {"step": 5, "wind": other}]}}
+    data = {
+        **builtin("paper"),
+        "wind": {
+            "kind": "schedule",
+            "keyframes": [{"step": 0, "wind": layers}, {"step": 5, "wind": other}],
+        },
+    }
     assert "wind.keyframes[1].wind: must have the same stations" in problems(data)
     data["wind"]["keyframes"][0]["step"] = 3
     assert "wind.keyframes: steps must start at 0" in problems(data)
@@ -192,11 +219,18 @@ def test_every_documented_field_is_in_docs():
 
     text = (Path(__file__).parent.parent / "docs" / "scenarios.md").read_text()
     models = [
-        config.Scenario, config.BalloonConfig, config.GridWindConfig, config.StationsWindConfig,
-        config.LayersWindConfig, config.ScheduleWindConfig, config.WindKeyframe,
+        config.Scenario,
+        config.BalloonConfig,
+        config.GridWindConfig,
+        config.StationsWindConfig,
+        config.LayersWindConfig,
+        config.ScheduleWindConfig,
+        config.WindKeyframe,
         config.WindRandomizationConfig,
     ]
     for task_id in ("jdg", "hwz", "xdt"):  # the built-ins; plug-ins document their own
         models.append(ballooncomp.get_task(task_id).Config)
-    missing = [f"{m.__name__}.{name}" for m in models for name in m.model_fields if f"`{name}`" not in text]
+    missing = [
+        f"{m.__name__}.{name}" for m in models for name in m.model_fields if f"`{name}`" not in text
+    ]
     assert not missing, f"undocumented fields: {missing}"

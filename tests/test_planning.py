@@ -16,7 +16,12 @@ def shortest_by_enumeration(vertical_speed: float, longest: int) -> int | None:
     """Try every action sequence of each length in one vector env (one env per sequence)."""
     for length in range(1, longest + 1):
         sequences = np.array(list(itertools.product([0, 1], repeat=length)))
-        envs = ballooncomp.make_vec("paper", num_envs=len(sequences), vertical_speed=vertical_speed, autoreset_mode="disabled")
+        envs = ballooncomp.make_vec(
+            "paper",
+            num_envs=len(sequences),
+            vertical_speed=vertical_speed,
+            autoreset_mode="disabled",
+        )
         envs.reset(seed=0)
         flying = np.ones(len(sequences), dtype=bool)
         for step in range(length):
@@ -44,7 +49,12 @@ def test_shortest_flights_of_the_reference_scenario(vertical_speed, steps):
     plan = shortest_flight(ballooncomp.load_scenario("paper", vertical_speed=vertical_speed))
     assert len(plan) == steps
     # No shorter flight exists: the search is exhaustive up to its depth.
-    assert shortest_flight(ballooncomp.load_scenario("paper", vertical_speed=vertical_speed), steps - 1) is None
+    assert (
+        shortest_flight(
+            ballooncomp.load_scenario("paper", vertical_speed=vertical_speed), steps - 1
+        )
+        is None
+    )
     # Replayed through gymnasium.make, the plan reaches the goal on its last step.
     env = gymnasium.make("ballooncomp/JDG-v0", vertical_speed=vertical_speed)
     env.reset(seed=0)

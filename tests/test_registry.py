@@ -22,20 +22,28 @@ def clean_registry(monkeypatch):
 
 def test_built_ins_come_from_the_entry_point_group():
     sources = registry.task_sources()
-    for task_id, target in [("jdg", "ballooncomp.tasks.jdg:JudgeDeclaredGoal"), ("hwz", "ballooncomp.tasks.hwz:HesitationWaltz"), ("xdt", "ballooncomp.tasks.xdt:MaximumDistanceTime")]:
+    for task_id, target in [
+        ("jdg", "ballooncomp.tasks.jdg:JudgeDeclaredGoal"),
+        ("hwz", "ballooncomp.tasks.hwz:HesitationWaltz"),
+        ("xdt", "ballooncomp.tasks.xdt:MaximumDistanceTime"),
+    ]:
         assert sources[task_id][0] == target
         assert sources[task_id][1].startswith("ballooncomp ")
 
 
 def test_importing_ballooncomp_imports_no_task():
     code = "import sys, ballooncomp; ballooncomp.task_ids(); print([m for m in sys.modules if m.startswith('ballooncomp.tasks.')])"
-    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    )
     assert result.stdout.strip() == "[]"
 
 
 def test_a_task_is_imported_on_first_use():
     code = "import sys, ballooncomp; ballooncomp.get_task('hwz'); print(sorted(m for m in sys.modules if m.startswith('ballooncomp.tasks.')))"
-    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    )
     assert result.stdout.strip() == "['ballooncomp.tasks.hwz']"
 
 
@@ -45,18 +53,29 @@ def test_unknown_ids_list_the_known_ones():
 
 
 def test_a_duplicate_id_warns_and_names_both_sources(clean_registry):
-    registry.register_task("twin", "ballooncomp.tasks.jdg:JudgeDeclaredGoal", source="first-package 1.0")
-    with pytest.warns(UserWarning, match=r"'twin' is registered twice: .*first-package 1.0.*second-package 2.0"):
-        registry.register_task("twin", "ballooncomp.tasks.hwz:HesitationWaltz", source="second-package 2.0")
+    registry.register_task(
+        "twin", "ballooncomp.tasks.jdg:JudgeDeclaredGoal", source="first-package 1.0"
+    )
+    with pytest.warns(
+        UserWarning, match=r"'twin' is registered twice: .*first-package 1.0.*second-package 2.0"
+    ):
+        registry.register_task(
+            "twin", "ballooncomp.tasks.hwz:HesitationWaltz", source="second-package 2.0"
+        )
     assert registry.get_task("twin").__name__ == "HesitationWaltz"
 
 
 def test_a_broken_plugin_is_named_and_does_not_break_the_others(clean_registry):
     registry.register_task("broken", "no_such_module.sub:Task", source="broken-plugin 0.1")
     registry.register_task("not-a-task", "ballooncomp.world:World", source="odd-plugin 0.1")
-    with pytest.raises(TaskLoadError, match=r"task plug-in 'broken' \(no_such_module.sub:Task, from broken-plugin 0.1\) failed to load: ModuleNotFoundError"):
+    with pytest.raises(
+        TaskLoadError,
+        match=r"task plug-in 'broken' \(no_such_module.sub:Task, from broken-plugin 0.1\) failed to load: ModuleNotFoundError",
+    ):
         registry.get_task("broken")
-    with pytest.raises(TaskLoadError, match=r"'not-a-task' .* is not a subclass of ballooncomp.task.Task"):
+    with pytest.raises(
+        TaskLoadError, match=r"'not-a-task' .* is not a subclass of ballooncomp.task.Task"
+    ):
         registry.get_task("not-a-task")
     assert registry.get_task("jdg").__name__ == "JudgeDeclaredGoal"
     assert "broken" in registry.task_ids()

@@ -87,9 +87,9 @@ class Observer:
         world = self.sim.world
         values = {"position": world.coords.transpose(1, 2, 0).astype(np.float32)}
         for name, value in self.sim.task.observe(world).items():
-            values[name] = np.broadcast_to(
-                value.astype(np.float32, copy=False), (*self._shape, *self.keys[name].shape)
-            )
+            shape = (*self._shape, *self.keys[name].shape)
+            value = value.astype(np.float32, copy=False)
+            values[name] = value if value.shape == shape else np.broadcast_to(value, shape)
         self._station_winds()
         values["station_positions"] = self._stations_batch
         values["station_winds"] = self._winds_batch

@@ -152,7 +152,7 @@ class BalloonEnv(gym.Env):
                 "before stepping again"
             )
         self._set_action(action)
-        reward, terminated, truncated = self.sim.step(self._vertical, self._task_action)
+        reward, terminated, truncated, _, _ = self.sim.step(self._vertical, self._task_action)
         terminated, truncated = bool(terminated[0, 0]), bool(truncated[0, 0])
         self._ended = terminated or truncated
         if self.render_mode:

@@ -90,6 +90,11 @@ class BalloonVectorEnv(VectorEnv):
         self._rngs: list[np.random.Generator] = []
         self._done = np.zeros(self.num_envs, dtype=bool)
         self._has_task_action = self.sim.task_actions > 1
+        self._limits = (
+            np.array([self.sim.world.num_actions, self.sim.task_actions])
+            if self._has_task_action
+            else self.sim.world.num_actions
+        )
         self._trajectories: list[list[np.ndarray]] = []
         self._figure = None
 
@@ -100,10 +105,7 @@ class BalloonVectorEnv(VectorEnv):
         mask = None if options is None else options.get("reset_mask")
         if mask is None or not self._rngs:
             ids = np.arange(self.num_envs)
-            if seed is None and self._rngs:
-                seeds = None
-            else:
-                seeds = _seeds(seed, self.num_envs)
+            seeds = None if seed is None and self._rngs else _seeds(seed, self.num_envs)
         else:
             mask = np.asarray(mask, dtype=bool)
             if mask.shape != (self.num_envs,):
@@ -141,7 +143,7 @@ class BalloonVectorEnv(VectorEnv):
                 f"environments {np.flatnonzero(self._done).tolist()} have ended: reset them with "
                 "reset(options={'reset_mask': mask}) before stepping (autoreset is disabled)"
             )
-        reward, terminated, truncated = self.sim.step(vertical, task_action)
+        reward, terminated, truncated, _, _ = self.sim.step(vertical, task_action)
         reward, terminated, truncated = reward[:, 0], terminated[:, 0], truncated[:, 0]
         restarted = self._done if autoreset else None
         if restarted is not None and restarted.any():
@@ -156,29 +158,25 @@ class BalloonVectorEnv(VectorEnv):
     def _split(self, actions: Any) -> tuple[np.ndarray, np.ndarray | None]:
         values = np.asarray(actions)
         shape = (self.num_envs, 2) if self._has_task_action else (self.num_envs,)
-        if values.shape != shape or not np.issubdtype(values.dtype, np.integer):
+        if values.shape != shape or values.dtype.kind not in "iu":
             raise InvalidActionError(
                 f"actions must be an integer array of shape {shape}, got "
                 f"{values.dtype} {values.shape}; each action is {describe_actions(self.sim)}"
             )
-        if self._has_task_action:
-            vertical, task = values[:, 0:1], values[:, 1:2]
-            bad = (
-                (vertical < 0)
-                | (vertical >= self.sim.world.num_actions)
-                | (task < 0)
-                | (task >= self.sim.task_actions)
+        # Seen as unsigned, a negative action is huge: one comparison checks both ends.
+        unsigned = values.view(values.dtype.str.replace("i", "u"))
+        limits = self._limits
+        if np.count_nonzero(unsigned >= limits):
+            env = int(
+                np.flatnonzero((unsigned >= limits).reshape(self.num_envs, -1).any(axis=1))[0]
             )
-        else:
-            vertical, task = values[:, None], None
-            bad = (vertical < 0) | (vertical >= self.sim.world.num_actions)
-        if bad.any():
-            env = int(np.flatnonzero(bad.any(axis=-1))[0])
             raise InvalidActionError(
                 f"actions[{env}] = {values[env].tolist()} is outside the action space; each "
                 f"action is {describe_actions(self.sim)}"
             )
-        return vertical, task
+        if self._has_task_action:
+            return values[:, 0:1], values[:, 1:2]
+        return values[:, None], None
 
     def _observe(self) -> dict[str, np.ndarray]:
         return {name: value[:, 0] for name, value in self.observer.batch().items()}

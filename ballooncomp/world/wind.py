@@ -12,7 +12,10 @@ Every method works on a whole batch of positions at once: no Python loop over ba
 
 from __future__ import annotations
 
+import bisect
+import math
 from abc import ABC, abstractmethod
+from fractions import Fraction
 from typing import Literal
 
 import numpy as np
@@ -20,22 +23,22 @@ import numpy as np
 Convention = Literal["math", "meteorological"]
 
 
-def midpoints(coordinates: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Exact midpoints of consecutive sorted coordinates, as ``2·m = sum + error``.
+def thresholds(coordinates: np.ndarray) -> np.ndarray:
+    """Where "nearest" switches between consecutive sorted coordinates, exactly.
 
-    ``sum`` is the float sum of the two neighbours and ``error`` its exact rounding error
-    (Knuth's TwoSum), so "is p nearer the upper neighbour?" is decided exactly, in real
-    arithmetic, by ``(2p - sum) > error``: near the midpoint 2p - sum is exact (Sterbenz), far
-    from it the sign cannot be wrong. A single coordinate has no midpoint: (inf, 0) means
-    "never go up".
+    ``thresholds[i]`` is the largest float that is at least as near coordinates[i] as
+    coordinates[i + 1], in real arithmetic. A position p is nearer the upper neighbour exactly
+    when ``p > thresholds[i]``; a position exactly on the midpoint is a tie and stays with the
+    lower one. Computed with fractions, so float round-off never decides.
     """
-    if len(coordinates) < 2:
-        return np.array([np.inf]), np.zeros(1)
-    low, high = coordinates[:-1], coordinates[1:]
-    total = low + high
-    virtual = total - low
-    error = (low - (total - virtual)) + (high - virtual)
-    return total, error
+    result = []
+    for low, high in zip(coordinates[:-1].tolist(), coordinates[1:].tolist(), strict=True):
+        middle = (Fraction(low) + Fraction(high)) / 2
+        threshold = float(middle)  # the nearest float; step down if it lies above the midpoint
+        if Fraction(threshold) > middle:
+            threshold = math.nextafter(threshold, -math.inf)
+        result.append(threshold)
+    return np.array(result, dtype=np.float64)
 
 
 def wind_vectors(
@@ -55,6 +58,12 @@ def wind_vectors(
     else:
         raise ValueError(f"convention must be 'math' or 'meteorological', got {convention!r}")
     return u + 1j * v
+
+
+#: up to this many thresholds in all (a grid of up to 17 stations per axis, say), a grid's
+#: nearest station is found by comparing every coordinate with every threshold of its axis;
+#: beyond, by locating the cell first (fewer operations per balloon, more per call).
+_COMPARE_ALL_UP_TO = 24
 
 
 class WindField(ABC):
@@ -161,24 +170,21 @@ class GridWind(WindField):
         # Per-axis constants shaped (3, 1) so that they broadcast along the batch.
         self._cells = np.maximum(counts - 1, 1).astype(np.float64)[:, None]  # cells per axis
         self._last = (counts - 1).astype(np.float64)[:, None]  # highest index per axis
-        self._last_cell = np.maximum(counts - 2, 0)[:, None]  # highest lower-neighbour index
         self._strides = np.array([self.shape[1] * self.shape[2], self.shape[2], 1])
-        # The midpoints of all three axes in one flat array; _cell_offset selects an axis.
-        sums, errors = zip(*(midpoints(axis) for axis in axes), strict=True)
-        self._mid_sum, self._mid_error = np.concatenate(sums), np.concatenate(errors)
-        self._cell_offset = np.cumsum([0] + [len(x) for x in sums[:-1]])[:, None]
         self._axes = axes
-        self._scalar = [
-            (float(cells), int(last_cell), int(stride), total.tolist(), error.tolist())
-            for cells, last_cell, stride, total, error in zip(
-                self._cells[:, 0],
-                self._last_cell[:, 0],
-                self._strides,
-                sums,
-                errors,
-                strict=True,
-            )
-        ]
+        self._scalar_strides = self._strides.tolist()
+        per_axis = [thresholds(axis) for axis in axes]
+        self._thresholds = [t.tolist() for t in per_axis]  # for nearest_one
+        # All axes' thresholds in one column, with the axis each belongs to and its stride:
+        # the flat index is the sum of the strides of the thresholds a position lies above.
+        flat = np.concatenate(per_axis) if any(len(t) for t in per_axis) else np.zeros(0)
+        self._threshold_column = flat[:, None]
+        self._threshold_axis = np.repeat(np.arange(3), [len(t) for t in per_axis])
+        self._threshold_stride = self._strides[self._threshold_axis]
+        # For large grids: the cell (lower neighbour) by index arithmetic, then one threshold.
+        self._last_cell = np.maximum(counts - 2, 0)[:, None]
+        self._cell_offset = np.cumsum([0] + [max(len(t), 1) for t in per_axis[:-1]])[:, None]
+        self._cell_threshold = np.concatenate([t if len(t) else [np.inf] for t in per_axis])
 
     def lookup(self, coords: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         if self.lookup_mode == "nearest":
@@ -189,29 +195,28 @@ class GridWind(WindField):
         """Flat index of the nearest station for coordinates (3, M); ties to lower coordinates.
 
         On a regular grid the nearest station (Euclidean, exact arithmetic) is the nearest along
-        each axis: find the cell by index arithmetic, then compare with the cell's midpoint
-        exactly (see :func:`midpoints`). A position exactly on a midpoint is a tie and takes the
-        lower station, which is the lexicographic rule.
+        each axis, and along an axis the nearest is decided by the exact switch-over points of
+        :func:`thresholds`. A position exactly between stations takes the lower one: the
+        lexicographic rule for ties.
         """
-        cell = (coords * self._cells).astype(np.intp)  # truncation; clipped just below
-        np.maximum(cell, 0, out=cell)
-        np.minimum(cell, self._last_cell, out=cell)
-        key = cell + self._cell_offset
-        cell += (coords + coords - self._mid_sum.take(key)) > self._mid_error.take(key)
+        if len(self._threshold_column) <= _COMPARE_ALL_UP_TO:
+            above = coords[self._threshold_axis] > self._threshold_column
+            return self._threshold_stride @ above
+        cell = (coords * self._cells).astype(np.intp)  # truncation, then clipped
+        np.clip(cell, 0, self._last_cell, out=cell)
+        cell += coords > self._cell_threshold.take(cell + self._cell_offset)
         return self._strides @ cell
 
     def nearest_one(self, x: float, y: float, z: float) -> int | None:
         if self.lookup_mode != "nearest":
             return None
-        flat = 0
-        for value, (cells, last_cell, stride, total, error) in zip(
-            (x, y, z), self._scalar, strict=True
-        ):
-            cell = min(max(int(value * cells), 0), last_cell)
-            if value + value - total[cell] > error[cell]:
-                cell += 1
-            flat += cell * stride
-        return flat
+        first, second, third = self._thresholds
+        stride_x, stride_y, _ = self._scalar_strides
+        return (
+            bisect.bisect_left(first, x) * stride_x
+            + bisect.bisect_left(second, y) * stride_y
+            + bisect.bisect_left(third, z)
+        )
 
     def _trilinear(self, coords: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         scaled = np.clip(coords, 0.0, 1.0) * self._cells
@@ -299,26 +304,20 @@ class LayerWind(WindField):
         if len(self.table) != len(self.altitudes):
             raise ValueError(f"{len(self.altitudes)} altitudes but {len(self.table)} winds")
         count = len(self.altitudes)
-        self._mid_sum, self._mid_error = midpoints(self.altitudes)
-        self._scalar = (self._mid_sum.tolist(), self._mid_error.tolist())
+        self._thresholds = thresholds(self.altitudes)
+        self._threshold_list = self._thresholds.tolist()
         self.stations = np.column_stack([np.full(count, 0.5), np.full(count, 0.5), self.altitudes])
 
     def nearest_one(self, x: float, y: float, z: float) -> int | None:
         if self.lookup_mode != "nearest":
             return None
-        total, error = self._scalar
-        # The layers above z's lower neighbour are those whose lower midpoint z passes.
-        layer = 0
-        while layer < len(total) and z + z - total[layer] > error[layer]:
-            layer += 1
-        return layer
+        return bisect.bisect_left(self._threshold_list, z)
 
     def lookup(self, coords: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         z = coords[2]
         if self.lookup_mode == "nearest":
-            # Count the midpoints z lies strictly above (exactly: see midpoints()).
-            above = (z[None, :] + z[None, :] - self._mid_sum[:, None]) > self._mid_error[:, None]
-            return above.sum(axis=0), None
+            # The number of switch-over points z lies strictly above (see thresholds()).
+            return np.searchsorted(self._thresholds, z, side="left"), None
         if len(self.altitudes) == 1:
             return np.zeros((1, len(z)), dtype=np.intp), np.ones((1, len(z)))
         upper = np.clip(

@@ -68,6 +68,7 @@ class World:
         # Coordinates are stored axis-first, (3, E, N): per-axis arithmetic then runs over
         # contiguous memory, which is several times faster in numpy than (E, N, 3).
         self.coords = np.zeros((3, *shape))
+        self.previous_coords = np.zeros((3, *shape))  # before the last step's move
         self.start_coords = np.zeros((3, *shape))
         self.vertical_speed = np.zeros(shape)
         self.alive = np.zeros(shape, dtype=bool)
@@ -168,6 +169,7 @@ class World:
         # (3,) → (3, 1, 1); (k, N, 3) → (3, k, N): broadcast into the axis-first storage.
         start = start.reshape(3, 1, 1) if start.ndim == 1 else np.moveaxis(start, -1, 0)
         self.coords[:, env_ids] = start
+        self.previous_coords[:, env_ids] = start
         self.start_coords[:, env_ids] = start
         self.vertical_speed[env_ids] = vertical_speed
         self.alive[env_ids] = True
@@ -191,6 +193,7 @@ class World:
         if self._single:
             return self._step_one(actions)
         flat = self._flat
+        np.copyto(self.previous_coords, self.coords)
         index, weight = self.wind.lookup(flat)
         if self._per_env:
             index = index + self._offsets
@@ -222,6 +225,8 @@ class World:
         left = False
         if self.alive[0, 0]:
             x, y, z = flat[:, 0].tolist()
+            previous = self.previous_coords
+            previous[0, 0, 0], previous[1, 0, 0], previous[2, 0, 0] = x, y, z
             wind = self._table_list[self.wind.nearest_one(x, y, z)]
             x += wind.real
             y += wind.imag
@@ -241,6 +246,7 @@ class World:
         """Bytes held by the world's state arrays (shared, broadcast tables count once)."""
         arrays = [
             self.coords,
+            self.previous_coords,
             self.start_coords,
             self.vertical_speed,
             self.alive,

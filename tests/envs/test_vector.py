@@ -20,19 +20,29 @@ def randomised() -> dict:
     return data
 
 
-SCENARIOS = {**{env_id: {} for env_id in ballooncomp.ENV_IDS}, "randomised": {"scenario": randomised()}}
+SCENARIOS = {
+    **{env_id: {} for env_id in ballooncomp.ENV_IDS},
+    "randomised": {"scenario": randomised()},
+}
 
 
 def make_pair(name: str, num_envs: int):
     env_id = ballooncomp.GENERIC_ID if name == "randomised" else name
     kwargs = SCENARIOS[name]
-    native = gymnasium.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point", **kwargs)
+    native = gymnasium.make_vec(
+        env_id, num_envs=num_envs, vectorization_mode="vector_entry_point", **kwargs
+    )
     singles = gymnasium.make_vec(env_id, num_envs=num_envs, vectorization_mode="sync", **kwargs)
     return native, singles
 
 
 def test_make_vec_builds_the_native_env_with_its_autoreset_mode():
-    envs = gymnasium.make_vec("ballooncomp/JDG-v0", num_envs=4, vectorization_mode="vector_entry_point", vertical_speed=0.25)
+    envs = gymnasium.make_vec(
+        "ballooncomp/JDG-v0",
+        num_envs=4,
+        vectorization_mode="vector_entry_point",
+        vertical_speed=0.25,
+    )
     assert isinstance(envs.unwrapped, BalloonVectorEnv)
     assert envs.metadata["autoreset_mode"] is AutoresetMode.NEXT_STEP
     assert envs.unwrapped.scenario.balloon.vertical_speed == 0.25

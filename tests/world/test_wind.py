@@ -10,13 +10,16 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from ballooncomp.world import GridWind, LayerWind, StationWind, wind_vectors
-from ballooncomp.world.wind import midpoints
+from ballooncomp.world.wind import thresholds
 
 
 def brute_force_nearest(stations: np.ndarray, position) -> int:
     """The first station (in station order) at the smallest exact Euclidean distance."""
     point = [Fraction(float(c)) for c in position]
-    squared = [sum((p - Fraction(float(s))) ** 2 for p, s in zip(point, station, strict=True)) for station in stations]
+    squared = [
+        sum((p - Fraction(float(s))) ** 2 for p, s in zip(point, station, strict=True))
+        for station in stations
+    ]
     return squared.index(min(squared))
 
 
@@ -25,8 +28,10 @@ def grid(shape) -> GridWind:
 
 
 @st.composite
-def grid_and_positions(draw):
-    shape = tuple(draw(st.integers(1, 6)) for _ in range(3))
+def grid_and_positions(draw, max_stations=6):
+    shape = [draw(st.integers(1, 6)) for _ in range(3)]
+    shape[draw(st.integers(0, 2))] = draw(st.integers(1, max_stations))  # one axis may be long
+    shape = tuple(shape)
     positions = []
     for _ in range(draw(st.integers(1, 8))):
         position = []
@@ -73,7 +78,9 @@ def test_exact_midpoint_goes_to_the_lower_station():
 
 @st.composite
 def layers_and_altitudes(draw):
-    altitudes = sorted(set(draw(st.lists(st.floats(0, 1, allow_nan=False), min_size=1, max_size=6))))
+    altitudes = sorted(
+        set(draw(st.lists(st.floats(0, 1, allow_nan=False), min_size=1, max_size=6)))
+    )
     probes = draw(st.lists(st.floats(-0.2, 1.2, allow_nan=False), min_size=1, max_size=8))
     if len(altitudes) > 1:
         middle = (altitudes[0] + altitudes[1]) / 2
@@ -96,15 +103,29 @@ def test_layer_nearest_equals_brute_force(case):
         assert wind.nearest_one(0.5, 0.5, float(z)) == expected
 
 
-def test_midpoints_are_exact():
+def test_thresholds_are_exact_switch_over_points():
     coordinates = np.array([0.1, 0.7, 0.70000000000000007, 1.0])
-    total, error = midpoints(coordinates)
-    for low, high, s, e in zip(coordinates[:-1], coordinates[1:], total, error, strict=True):
-        assert Fraction(s) + Fraction(e) == Fraction(low) + Fraction(high)
+    for low, high, threshold in zip(
+        coordinates[:-1], coordinates[1:], thresholds(coordinates), strict=True
+    ):
+        middle = (Fraction(low) + Fraction(high)) / 2
+        assert Fraction(threshold) <= middle < Fraction(np.nextafter(threshold, 2.0))
+
+
+@settings(max_examples=40, deadline=None)
+@given(grid_and_positions(max_stations=40))
+def test_large_grids_take_the_cell_path_and_agree_with_brute_force(case):
+    shape, positions = case
+    wind = grid(shape)
+    batched = wind.nearest(np.ascontiguousarray(positions.T))
+    for position, index in zip(positions, batched, strict=True):
+        assert index == brute_force_nearest(wind.stations, position)
 
 
 def test_station_list_nearest_takes_the_first_of_equidistant_stations():
-    stations = StationWind([[0.2, 0.5, 0.5], [0.8, 0.5, 0.5], [0.5, 0.5, 0.9]], [0, 90, 180], [0.1, 0.2, 0.3])
+    stations = StationWind(
+        [[0.2, 0.5, 0.5], [0.8, 0.5, 0.5], [0.5, 0.5, 0.9]], [0, 90, 180], [0.1, 0.2, 0.3]
+    )
     index, weight = stations.lookup(np.array([[0.5, 0.79], [0.5, 0.5], [0.5, 0.5]]))
     assert weight is None
     assert index.tolist() == [0, 1]
@@ -126,7 +147,7 @@ def test_trilinear_matches_stations_and_is_linear_between():
     wind = GridWind(shape, np.zeros(shape), speed, lookup="linear")
     at = wind.velocity(np.array([[0.0, 0.3, 0.2], [1.0, 0.3, 0.2], [0.25, 0.7, 0.9]]))
     assert at[:, 0] == pytest.approx([0.0, 0.1, 0.025])
-    index, weight = wind.lookup(np.random.default_rng(0).random((3, 50)))
+    _index, weight = wind.lookup(np.random.default_rng(0).random((3, 50)))
     assert np.allclose(weight.sum(axis=0), 1.0)
 
 

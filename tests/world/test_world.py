@@ -10,7 +10,6 @@ from hypothesis import strategies as st
 import ballooncomp
 from ballooncomp.world import GridWind, World
 
-
 PAPER_WIND: GridWind = ballooncomp.load_scenario("paper").build_wind()
 
 
@@ -133,4 +132,6 @@ def test_world_imports_numpy_only():
             for name in names:
                 top = name.split(".")[0]
                 allowed = top in {"numpy", "__future__"} or top in sys.stdlib_module_names
-                assert allowed or name.startswith("ballooncomp.world"), f"{source.name} imports {name}"
+                assert allowed or name.startswith("ballooncomp.world"), (
+                    f"{source.name} imports {name}"
+                )
