@@ -88,6 +88,6 @@ class Simulator:
         verdict = self.task.step(self.world, moved.left, task_action)
         finished = verdict.finished
         alive = self.world.alive
-        alive &= ~finished
+        np.logical_and(alive, ~finished, out=alive)
         truncated = moved.truncated[:, None] & alive
         return Outcome(verdict.reward, moved.left | finished, truncated, moved.left, finished)

@@ -18,7 +18,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Annotated, ClassVar, Literal
+from typing import TYPE_CHECKING, Annotated, ClassVar, Literal, NamedTuple
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -50,8 +50,7 @@ class ObservationKey:
     description: str = ""
 
 
-@dataclass(frozen=True)
-class TaskStep:
+class TaskStep(NamedTuple):
     """A task's verdict on one step, each (E, N).
 
     ``reward``: this step's reward. ``finished``: the task ends the balloon's flight (goal
@@ -157,11 +156,13 @@ def distance(coords: np.ndarray, point: np.ndarray, horizontal: bool = False) ->
     Pass a single point shaped (3, 1, 1) for (3, E, N) coordinates (see :func:`as_point`).
     Summed as (dx² + dy²) + dz², the order of REFERENCE.md's brute-force search.
     """
+    # New arrays rather than in-place updates: for the small batches of a single environment,
+    # numpy's in-place operations cost about twice as much.
     delta = coords[:2] - point[:2] if horizontal else coords - point
-    delta *= delta
+    delta = delta * delta
     squared = delta[0] + delta[1]
     if not horizontal:
-        squared += delta[2]
+        squared = squared + delta[2]
     return np.sqrt(squared)
 
 

@@ -28,12 +28,39 @@ def _require(condition: bool, message: str) -> None:
 
 
 def _scenario_for(task_id: str, params: dict[str, Any] | None, scenario: Any) -> Scenario:
+    """The scenario to check a task in: given, or the paper's start in a gentle layered wind.
+
+    The gentle wind lets the hovering balloon (see :func:`_actions`) fly until the time limits.
+    """
     if scenario is not None:
         return load_scenario(scenario)
     data = scenarios.builtin("paper")
     data["name"] = f"check-{task_id}"
+    data["wind"] = {
+        "kind": "layers",
+        "altitudes": [0.0, 0.5, 1.0],
+        "direction_deg": [0, 180, 90],
+        "speed": [0.001, 0.002, 0.0015],
+    }
     data["task"] = {"id": task_id, **(params or {})}
     return load_scenario(data)
+
+
+def _actions(rng: np.random.Generator, step: int, shape: tuple[int, int], num_actions: int) -> np.ndarray:
+    """Random actions, except balloon 0 of env 0, which hovers near the ground (up, down, ...)
+    so that at least one flight reaches the scenario's and the task's time limits."""
+    vertical = rng.integers(0, num_actions, size=shape)
+    vertical[0, 0] = num_actions - 1 if step % 2 == 0 else 0
+    return vertical
+
+
+def _task_actions(rng: np.random.Generator, shape: tuple[int, int], task_actions: int) -> np.ndarray | None:
+    """Random task actions, except "nothing" (0) for the hovering balloon, or None."""
+    if task_actions == 1:
+        return None
+    chosen = rng.integers(0, task_actions, size=shape)
+    chosen[0, 0] = 0
+    return chosen
 
 
 def check_task_class(task: type[Task]) -> None:
@@ -62,16 +89,12 @@ def _fly(
     sim.reset(np.arange(num_envs), rngs)
     keys = sim.task.observation_keys()
     record = []
-    for _ in range(steps):
+    for step in range(steps):
         observed = sim.task.observe(sim.world)
         _check_observation(observed, keys, sim.task.shape)
         was_alive = sim.world.alive.copy()
-        vertical = actions.integers(0, sim.world.num_actions, size=sim.task.shape)
-        task_action = (
-            actions.integers(0, sim.task_actions, size=sim.task.shape)
-            if sim.task_actions > 1
-            else None
-        )
+        vertical = _actions(actions, step, sim.task.shape, sim.world.num_actions)
+        task_action = _task_actions(actions, sim.task.shape, sim.task_actions)
         outcome = sim.step(vertical, task_action)
         _check_outcome(outcome, sim.task.shape, was_alive)
         results = sim.task.results(sim.world)
@@ -87,10 +110,15 @@ def _fly(
                 **{f"obs/{k}": np.array(v, dtype=np.float64) for k, v in observed.items()},
             }
         )
-        over = ~sim.world.alive.any(axis=1) | outcome.truncated.any(axis=1)
+        over = ~sim.world.alive.any(axis=1) | moved_out_of_time(sim)
         if over.any():
             sim.reset(np.flatnonzero(over), rngs)
     return record
+
+
+def moved_out_of_time(sim: Simulator) -> np.ndarray:
+    """(E,) envs whose episode ran out of steps."""
+    return sim.world.steps >= sim.world.max_steps
 
 
 def _check_observation(observed: dict, keys: dict, shape: tuple[int, int]) -> None:
@@ -186,14 +214,11 @@ def _fly_one(scenario: Scenario, num_balloons: int, steps: int, seed: int, env: 
     shape = (num_envs, num_balloons)
     sim.reset(np.arange(1), rngs)
     record = []
-    for _ in range(steps):
+    for step in range(steps):
         observed = sim.task.observe(sim.world)
-        vertical = actions.integers(0, sim.world.num_actions, size=shape)[env : env + 1]
-        task_action = (
-            actions.integers(0, sim.task_actions, size=shape)[env : env + 1]
-            if sim.task_actions > 1
-            else None
-        )
+        vertical = _actions(actions, step, shape, sim.world.num_actions)[env : env + 1]
+        chosen = _task_actions(actions, shape, sim.task_actions)
+        task_action = None if chosen is None else chosen[env : env + 1]
         outcome = sim.step(vertical, task_action)
         record.append(
             {
@@ -203,7 +228,7 @@ def _fly_one(scenario: Scenario, num_balloons: int, steps: int, seed: int, env: 
                 **{f"obs/{k}": np.array(v, dtype=np.float64)[0] for k, v in observed.items()},
             }
         )
-        if not sim.world.alive.any() or outcome.truncated.any():
+        if not sim.world.alive.any() or moved_out_of_time(sim)[0]:
             sim.reset(np.arange(1), rngs)
     return record
 

@@ -47,8 +47,8 @@ class HesitationWaltz(Task):
 
     def step(self, world: World, left: np.ndarray, task_action: np.ndarray | None) -> TaskStep:
         reached = self.nearest_distance(world) < self.config.radius
-        reached &= world.alive
-        return TaskStep(reward=reached.astype(np.float64), finished=reached)
+        reached = reached & world.alive
+        return TaskStep(reached.astype(np.float64), reached)
 
     def results(self, world: World) -> np.ndarray:
         return np.where(world.left_cube, np.nan, self.nearest_distance(world))

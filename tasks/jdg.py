@@ -40,6 +40,7 @@ class JudgeDeclaredGoal(Task):
     def __init__(self, config: JudgeDeclaredGoalConfig, batch: Batch) -> None:
         super().__init__(config, batch)
         self.goal = as_point(config.goal)
+        self._radius = float(config.radius)
         self._goal_obs = np.broadcast_to(np.float32(config.goal), (*self.shape, 3))
 
     def observation_keys(self) -> dict[str, ObservationKey]:
@@ -49,9 +50,9 @@ class JudgeDeclaredGoal(Task):
         return {"goal": self._goal_obs}
 
     def step(self, world: World, left: np.ndarray, task_action: np.ndarray | None) -> TaskStep:
-        reached = distance(world.coords, self.goal) < self.config.radius
-        reached &= world.alive
-        return TaskStep(reward=reached.astype(np.float64), finished=reached)
+        reached = np.less(distance(world.coords, self.goal), self._radius)
+        reached = reached & world.alive
+        return TaskStep(reached.astype(np.float64), reached)
 
     def results(self, world: World) -> np.ndarray:
         return np.where(world.left_cube, np.nan, distance(world.coords, self.goal))

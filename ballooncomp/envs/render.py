@@ -16,6 +16,14 @@ GOAL = "tab:green"
 STATION = "tab:blue"
 
 
+def matplotlib_colormap(count: int) -> list:
+    """``count`` distinct colours, low altitudes dark."""
+    from matplotlib import colormaps
+
+    cmap = colormaps["viridis"]
+    return [cmap(x) for x in np.linspace(0.1, 0.85, max(count, 1))]
+
+
 class FlightFigure:
     """A reusable figure; :meth:`draw` updates it with new trajectories and returns RGB pixels."""
 
@@ -50,20 +58,29 @@ class FlightFigure:
         ax3.scatter(*stations.T, color=STATION, s=12, label="wind station")
         ax3.set(xlim=(0, 1), ylim=(0, 1), zlim=(0, 1), xlabel="x", ylabel="y", zlabel="z")
         ax3.set_title("3-D")
-        # Map views: arrows show each station's wind (u, v), scaled to be visible.
+        # Map views: arrows show each station's wind (u, v), scaled to be visible. In the x–y
+        # view stations of different altitudes share a place, so each altitude has a colour.
         speed = np.hypot(winds[:, 0], winds[:, 1])
         scale = 0.12 / max(float(speed.max()), 1e-12)
-        axy.quiver(
-            stations[:, 0],
-            stations[:, 1],
-            winds[:, 0] * scale,
-            winds[:, 1] * scale,
-            color=STATION,
-            angles="xy",
-            scale_units="xy",
-            scale=1,
-            width=0.006,
-        )
+        altitudes = np.unique(stations[:, 2])
+        palette = matplotlib_colormap(len(altitudes))
+        for number, altitude in enumerate(altitudes):
+            here = stations[:, 2] == altitude
+            axy.quiver(
+                stations[here, 0],
+                stations[here, 1],
+                winds[here, 0] * scale,
+                winds[here, 1] * scale,
+                color=palette[number],
+                angles="xy",
+                scale_units="xy",
+                scale=1,
+                width=0.006,
+                label=f"wind at z = {altitude:g}",
+                alpha=0.8,
+            )
+        if len(altitudes) <= 6:
+            axy.legend(loc="lower left", fontsize=7)
         axz.quiver(
             stations[:, 0],
             stations[:, 2],
@@ -116,7 +133,9 @@ class FlightFigure:
             now = self.axes_xz.plot(path[-1, 0], path[-1, 2], "^", color=colour, ms=7)[0]
             self._markers += [start, now]
         if labels:
-            self._markers.append(self.axes_xy.legend(loc="upper right", fontsize=7))
+            self._markers.append(
+                self.axes_xz.legend(self._lines[2::3], labels, loc="upper right", fontsize=7)
+            )
         return self.pixels()
 
     def pixels(self) -> np.ndarray:

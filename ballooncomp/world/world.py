@@ -223,10 +223,10 @@ class World:
         """
         flat = self._flat
         left = False
+        x, y, z = flat[:, 0].tolist()
+        previous = self.previous_coords
+        previous[0, 0, 0], previous[1, 0, 0], previous[2, 0, 0] = x, y, z
         if self.alive[0, 0]:
-            x, y, z = flat[:, 0].tolist()
-            previous = self.previous_coords
-            previous[0, 0, 0], previous[1, 0, 0], previous[2, 0, 0] = x, y, z
             wind = self._table_list[self.wind.nearest_one(x, y, z)]
             x += wind.real
             y += wind.imag

@@ -1,0 +1,1 @@
+"""Training: PPO with fixed and adaptive reverse curricula, tests, and run directories."""

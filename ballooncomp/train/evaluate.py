@@ -1,0 +1,120 @@
+"""Testing agents: the paper's test, vectorised, and the agent-version × task matrix.
+
+The paper tests for 5000 steps in one fresh environment with the stochastic policy and reports
+the mean reward of the episodes completed in those steps (a success rate for JDG). Here the same
+5000 steps are spread over ``envs`` fresh environments side by side (25 × 200 by default, so that
+every environment can finish even a full-length episode); the statistic is the same.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from ballooncomp.config import Scenario
+from ballooncomp.envs.vector import BalloonVectorEnv
+from ballooncomp.train.ppo import NumpyPolicy, flatten_observation
+
+#: a policy for testing: flat observations (E, D) and a generator → actions (E,)
+Actor = Callable[[np.ndarray, np.random.Generator], np.ndarray]
+
+
+@dataclass(frozen=True)
+class TestResult:
+    """The mean episode reward over completed episodes, with episode statistics."""
+
+    reward: float
+    episodes: int
+    mean_length: float
+    min_length: int
+    max_length: int
+    successes: int  # episodes with a positive reward
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def actor_of(policy: NumpyPolicy | None, greedy: bool, num_actions: int) -> Actor:
+    """A test actor: the policy (sampled or greedy), or uniform random for ``None`` (version 0)."""
+    if policy is None:
+        return lambda flat, rng: rng.integers(num_actions, size=len(flat))
+    return lambda flat, rng: policy.act(flat, rng, greedy)
+
+
+def run_test(
+    actor: Actor,
+    scenario: Scenario,
+    *,
+    steps: int = 5000,
+    envs: int = 25,
+    seed: int = 0,
+    episodes: int | None = None,
+) -> TestResult:
+    """Test ``actor`` on ``scenario``: ``steps`` steps in all, or until ``episodes`` episodes end.
+
+    With ``episodes`` the first that many completed episodes count, however many steps that takes.
+    """
+    envs = min(envs, steps) if episodes is None else min(envs, episodes)
+    vector = BalloonVectorEnv(envs, scenario, autoreset_mode="disabled")
+    observation, _ = vector.reset(seed=seed)
+    flat = flatten_observation(observation)
+    rng = np.random.default_rng([seed, 1])
+    reward_sum, length = np.zeros(envs), np.zeros(envs, dtype=np.int64)
+    finished_rewards: list[float] = []
+    finished_lengths: list[int] = []
+    rows = steps // envs if episodes is None else None
+    row = 0
+    while (rows is None and len(finished_rewards) < episodes) or (rows is not None and row < rows):
+        observation, reward, terminated, truncated, _ = vector.step(actor(flat, rng))
+        reward_sum += reward
+        length += 1
+        ended = terminated | truncated
+        flat = flatten_observation(observation)
+        if ended.any():
+            done = np.flatnonzero(ended)
+            finished_rewards += reward_sum[done].tolist()
+            finished_lengths += length[done].tolist()
+            reward_sum[done], length[done] = 0.0, 0
+            observation, _ = vector.reset(options={"reset_mask": ended})
+            flat = flatten_observation(observation)
+        row += 1
+    if episodes is not None:
+        finished_rewards, finished_lengths = finished_rewards[:episodes], finished_lengths[:episodes]
+    if not finished_rewards:
+        return TestResult(0.0, 0, 0.0, 0, 0, 0)
+    lengths = np.array(finished_lengths)
+    return TestResult(
+        reward=float(np.mean(finished_rewards)),
+        episodes=len(finished_rewards),
+        mean_length=float(lengths.mean()),
+        min_length=int(lengths.min()),
+        max_length=int(lengths.max()),
+        successes=int(np.sum(np.array(finished_rewards) > 0)),
+    )
+
+
+def version_task_matrix(
+    policies: dict[int, NumpyPolicy | None],
+    tasks: dict[int, Scenario],
+    *,
+    num_actions: int,
+    steps: int = 5000,
+    envs: int = 25,
+    seed: int = 0,
+    greedy: bool = False,
+) -> np.ndarray:
+    """Test reward of each agent version (rows, 0 = random) on each task (columns).
+
+    The paper's Figure 5: ``policies`` maps version → policy (``None``: the random agent),
+    ``tasks`` maps task number → scenario. Rows and columns follow the keys' sorted order.
+    """
+    versions: Sequence[int] = sorted(policies)
+    numbers: Sequence[int] = sorted(tasks)
+    matrix = np.zeros((len(versions), len(numbers)))
+    for row, version in enumerate(versions):
+        actor = actor_of(policies[version], greedy, num_actions)
+        for column, number in enumerate(numbers):
+            matrix[row, column] = run_test(actor, tasks[number], steps=steps, envs=envs, seed=seed + number).reward
+    return matrix

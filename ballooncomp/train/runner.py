@@ -1,0 +1,347 @@
+"""One trial: a curriculum of tasks trained with PPO, written to a run directory, resumable.
+
+The trial is a small state machine. Each unit of work (one training iteration with its test,
+one goal test, one round of candidate tests) ends by saving the whole state, so a trial killed at
+any moment resumes from the last unit and, on the CPU, ends exactly as an uninterrupted one.
+
+Phases: ``train`` (iterate on the current task until it is mastered or out of iterations), then
+``goal`` and ``sample`` for the adaptive curriculum (Algorithm 3), then ``final`` (test the
+final agent) and ``done``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from ballooncomp.config import Scenario, load_scenario
+from ballooncomp.envs.single import action_space
+from ballooncomp.envs.vector import BalloonVectorEnv
+from ballooncomp.train import curriculum as schedules
+from ballooncomp.train import rundir
+from ballooncomp.train.config import TrainConfig
+from ballooncomp.train.evaluate import TestResult, actor_of, run_test
+from ballooncomp.train.ppo import PPO, Agent, Collector, flatten_observation
+
+Progress = Callable[[dict[str, Any]], None]
+
+
+def derive_seed(seed: int, *keys: int | str) -> int:
+    """A seed for one purpose of a trial (e.g. the test of task 3, iteration 7), reproducibly."""
+    words = [seed, *(k if isinstance(k, int) else int.from_bytes(k.encode(), "little") % 2**32 for k in keys)]
+    return int(np.random.SeedSequence(words).generate_state(1)[0])
+
+
+@dataclass
+class TaskRecord:
+    """One task of the curriculum as trained: its parameter value and how it went."""
+
+    number: int
+    value: Any
+    iterations: int = 0
+    steps: int = 0
+    best_reward: float = -math.inf
+    best_iteration: int = 0
+    last_reward: float = 0.0
+    mastered: bool = False
+
+
+@dataclass
+class TrialState:
+    """Everything that changes during a trial (pickled after every unit of work)."""
+
+    phase: str = "train"
+    tasks: list[TaskRecord] = field(default_factory=list)
+    total_steps: int = 0
+    episodes: int = 0
+    sampling_iteration: int = 1
+    goal_rewards: list[dict[str, Any]] = field(default_factory=list)
+    final: dict[str, Any] = field(default_factory=dict)
+    wall_seconds: float = 0.0
+    offsets: dict[str, int] = field(default_factory=dict)
+    rng: np.random.Generator | None = None
+    torch_rng: Any = None
+    agent: dict[str, Any] | None = None
+    optimizer: dict[str, Any] | None = None
+    collector: Collector | None = None
+    collector_task: int = 0
+
+
+class RunExistsError(ValueError):
+    """The output directory already holds a run."""
+
+
+class Trial:
+    """Train one trial of ``config`` into the run directory ``out``."""
+
+    def __init__(self, config: TrainConfig, out: Path, progress: Progress | None = None, tensorboard: Path | None = None) -> None:
+        self.config = config
+        self.out = Path(out)
+        self.progress = progress or (lambda _: None)
+        self.tensorboard_dir = tensorboard
+        self.final_scenario: Scenario = load_scenario(config.scenario)
+        self.ppo_config = config.resolved_ppo()
+        self.curriculum = config.curriculum
+        self.adaptive = self.curriculum.schedule == "adaptive"
+        self.values = [] if self.adaptive else schedules.schedule_values(self.curriculum)
+        self.goal_value = self.curriculum.adaptive.goal if self.adaptive else self.values[-1]
+
+    # ------------------------------------------------------------ set-up
+    def scenario_for(self, value: Any) -> Scenario:
+        return schedules.task_scenario(self.final_scenario, self.curriculum.parameter, value)
+
+    def resolved(self) -> dict[str, Any]:
+        """The configuration as run: the scenario in full and the PPO fields after the preset."""
+        data = self.config.model_dump(mode="json")
+        data["scenario"] = self.final_scenario.to_dict()
+        data["ppo"] = self.ppo_config.model_dump(mode="json")
+        return data
+
+    def _fresh_state(self) -> TrialState:
+        first = self.curriculum.adaptive.start if self.adaptive else self.values[0]
+        return TrialState(tasks=[TaskRecord(1, first)], rng=np.random.default_rng([self.config.seed, 7]))
+
+    # --------------------------------------------------------------- run
+    def run(self, resume: bool = False) -> dict[str, Any]:
+        """Run (or resume) the trial; returns the summary also written to summary.json."""
+        self.out.mkdir(parents=True, exist_ok=True)
+        summary_path, state_path = self.out / rundir.SUMMARY, self.out / rundir.STATE
+        if resume and summary_path.exists():
+            return rundir.read_json(summary_path)
+        if not resume and ((self.out / rundir.CONFIG).exists() or summary_path.exists()):
+            raise RunExistsError(f"{self.out} already holds a run; pass --resume to continue it or choose another --out")
+        threads = torch.get_num_threads()
+        torch.set_num_threads(1)  # one core per trial: deterministic, and trials run side by side
+        try:
+            return self._run(resume and state_path.exists())
+        finally:
+            torch.set_num_threads(threads)
+
+    def _run(self, resuming: bool) -> dict[str, Any]:
+        self.train_log = rundir.JsonLines(self.out / rundir.TRAIN)
+        self.test_log = rundir.JsonLines(self.out / rundir.TEST)
+        observation_size, num_actions = self._sizes()
+        torch.manual_seed(self.config.seed)
+        self.agent = Agent(observation_size, num_actions, self.ppo_config.hidden, self.ppo_config.orthogonal_init)
+        self.learner = PPO(self.agent, self.ppo_config, self.config.device)
+        if resuming:
+            state = rundir.load_state(self.out / rundir.STATE)
+            self.train_log.truncate(state.offsets["train"])
+            self.test_log.truncate(state.offsets["test"])
+            self.agent.load_state_dict(state.agent)
+            self.learner.optimizer.load_state_dict(state.optimizer)
+            torch.set_rng_state(state.torch_rng)
+        else:
+            rundir.write_yaml(self.out / rundir.CONFIG, self.resolved())
+            self.train_log.truncate(0)
+            self.test_log.truncate(0)
+            state = self._fresh_state()
+        self.state = state
+        self.writer = self._tensorboard(state.total_steps)
+        self.policy = self.agent.numpy_policy()
+        started = time.perf_counter()
+        try:
+            while state.phase != "done":
+                getattr(self, f"_{state.phase}")()
+                state.wall_seconds += time.perf_counter() - started
+                started = time.perf_counter()
+                self._save()
+        finally:
+            if self.writer is not None:
+                self.writer.close()
+        summary = self._summary()
+        rundir.write_json(self.out / rundir.SUMMARY, summary)
+        (self.out / rundir.STATE).unlink(missing_ok=True)
+        return summary
+
+    def _sizes(self) -> tuple[int, int]:
+        probe = BalloonVectorEnv(1, self.final_scenario)
+        observation, _ = probe.reset(seed=0)
+        space = action_space(probe.sim)
+        return flatten_observation(observation).shape[1], int(space.n)
+
+    def _save(self) -> None:
+        state = self.state
+        state.agent = self.agent.state_dict()
+        state.optimizer = self.learner.optimizer.state_dict()
+        state.torch_rng = torch.get_rng_state()
+        state.offsets = {"train": self.train_log.size(), "test": self.test_log.size()}
+        rundir.save_state(self.out / rundir.STATE, state)
+
+    def _tensorboard(self, step: int):
+        if self.tensorboard_dir is None:
+            return None
+        try:
+            from torch.utils.tensorboard import SummaryWriter
+        except ImportError as error:  # tensorboard is an optional extra
+            raise RuntimeError("--tensorboard needs the [tensorboard] extra: pip install -e '.[tensorboard]'") from error
+        # purge_step drops events logged after the last saved state of an interrupted run.
+        return SummaryWriter(str(self.tensorboard_dir), purge_step=step or None)
+
+    def _scalars(self, values: dict[str, float]) -> None:
+        if self.writer is not None:
+            for key, value in values.items():
+                self.writer.add_scalar(key, value, self.state.total_steps)
+
+    # ------------------------------------------------------------ phases
+    def _test(self, value: Any, kind: str, *keys: int, greedy: bool | None = None) -> TestResult:
+        test = self.config.test
+        greedy = test.greedy if greedy is None else greedy
+        actor = actor_of(self.policy, greedy, self.agent.num_actions)
+        seed = derive_seed(self.config.seed, kind, *keys)
+        result = run_test(actor, self.scenario_for(value), steps=test.steps, envs=test.envs, seed=seed)
+        task = self.state.tasks[-1]
+        self.test_log.append(
+            [
+                {
+                    "trial": self.config.trial,
+                    "kind": kind,
+                    "task": task.number,
+                    "iteration": task.iterations,
+                    "value": value,
+                    "greedy": greedy,
+                    "total_steps": self.state.total_steps,
+                    **result.to_dict(),
+                }
+            ]
+        )
+        return result
+
+    def _train(self) -> None:
+        state, task, ppo = self.state, self.state.tasks[-1], self.ppo_config
+        scenario = self.scenario_for(task.value)
+        if state.collector is None or state.collector_task != task.number:
+            envs = BalloonVectorEnv(ppo.num_envs, scenario, autoreset_mode="disabled")
+            state.collector = Collector(envs, derive_seed(self.config.seed, "train", task.number))
+            state.collector_task = task.number
+        rollout = state.collector.collect(self.policy, ppo.steps_per_iteration, state.rng)
+        losses = self.learner.update(rollout, state.rng)
+        self.policy = self.agent.numpy_policy()
+        task.iterations += 1
+        task.steps += ppo.steps_per_iteration
+        state.total_steps += ppo.steps_per_iteration
+        rows = []
+        for reward, steps in rollout.episodes:
+            state.episodes += 1
+            rows.append(
+                {
+                    "trial": self.config.trial,
+                    "task": task.number,
+                    "iteration": task.iterations,
+                    "episode": state.episodes,
+                    "reward": reward,
+                    "steps": steps,
+                    "total_steps": state.total_steps,
+                }
+            )
+        self.train_log.append(rows)
+        result = self._test(task.value, "task", task.number, task.iterations)
+        task.last_reward = result.reward
+        if result.reward > task.best_reward:
+            task.best_reward, task.best_iteration = result.reward, task.iterations
+            self._checkpoint(task, result)
+        mean_reward = float(np.mean([r for r, _ in rollout.episodes])) if rollout.episodes else 0.0
+        self._scalars(
+            {
+                "train/episode_reward": mean_reward,
+                "train/episodes": len(rollout.episodes),
+                **{f"train/{k}": v for k, v in losses.items()},
+                "test/reward": result.reward,
+                "test/mean_length": result.mean_length,
+                "curriculum/task": task.number,
+                "curriculum/value": float(np.mean(task.value)),
+            }
+        )
+        self.progress({"phase": "train", "task": task.number, "tasks": None if self.adaptive else len(self.values),
+                       "value": task.value, "iteration": task.iterations, "test_reward": result.reward,
+                       "total_steps": state.total_steps})
+        task.mastered = result.reward >= self.curriculum.threshold
+        if not (task.mastered or task.iterations >= self.curriculum.max_iterations):
+            return
+        if self.adaptive:
+            state.phase = "goal"
+        elif task.number < len(self.values):
+            state.tasks.append(TaskRecord(task.number + 1, self.values[task.number]))
+        else:
+            state.phase = "final"
+
+    def _checkpoint(self, task: TaskRecord, result: TestResult) -> None:
+        rundir.save_checkpoint(
+            rundir.checkpoint_path(self.out, task.number),
+            {
+                "actor": self.agent.actor.state_dict(),
+                "critic": self.agent.critic.state_dict(),
+                "agent": self.agent.spec(),
+                "task": task.number,
+                "value": task.value,
+                "iteration": task.iterations,
+                "test_reward": result.reward,
+                "scenario": self.scenario_for(task.value).to_dict(),
+            },
+        )
+
+    def _goal(self) -> None:
+        """Adaptive: test on the goal task after training; stop or sample the next task."""
+        state, task = self.state, self.state.tasks[-1]
+        result = self._test(self.goal_value, "goal", state.sampling_iteration)
+        state.goal_rewards.append({"sampling_iteration": state.sampling_iteration, "value": task.value, "goal_reward": result.reward})
+        self._scalars({"curriculum/goal_reward": result.reward})
+        self.progress({"phase": "goal", "task": task.number, "tasks": None, "value": task.value,
+                       "iteration": task.iterations, "test_reward": result.reward, "total_steps": state.total_steps})
+        at_goal = schedules.near_goal(task.value, self.goal_value, 1.0)
+        if result.reward >= self.curriculum.threshold or at_goal or state.sampling_iteration >= self.curriculum.adaptive.sampling_iterations:
+            state.final = {"test_reward": result.reward}
+            state.phase = "final"
+        else:
+            state.phase = "sample"
+
+    def _sample(self) -> None:
+        """Adaptive: draw candidate tasks, test each, and train next on the chosen one."""
+        state, settings = self.state, self.curriculum.adaptive
+        state.sampling_iteration += 1
+        current = state.tasks[-1].value
+        candidates = schedules.draw_candidates(settings, current, state.rng)
+        rewards = [self._test(c, "sample", state.sampling_iteration, i).reward for i, c in enumerate(candidates)]
+        chosen = candidates[schedules.choose_candidate(candidates, rewards, settings)]
+        state.tasks.append(TaskRecord(len(state.tasks) + 1, chosen))
+        state.phase = "train"
+
+    def _final(self) -> None:
+        """Test the final agent: the best model of the last task (fixed curricula), or the agent
+        after the last training (adaptive), stochastically and greedily."""
+        state, task = self.state, self.state.tasks[-1]
+        if not self.adaptive:
+            checkpoint = rundir.load_checkpoint(rundir.checkpoint_path(self.out, task.number))
+            self.agent.actor.load_state_dict(checkpoint["actor"])
+            self.policy = self.agent.numpy_policy()
+            state.final["test_reward"] = self._test(self.goal_value, "final", 0, greedy=False).reward
+        state.final["greedy_reward"] = self._test(self.goal_value, "final", 1, greedy=True).reward
+        state.phase = "done"
+
+    # ----------------------------------------------------------- summary
+    def _summary(self) -> dict[str, Any]:
+        state = self.state
+        final_reward = state.final["test_reward"]
+        return {
+            "trial": self.config.trial,
+            "seed": self.config.seed,
+            "preset": self.config.preset,
+            "curriculum": self.curriculum.schedule,
+            "parameter": self.curriculum.parameter,
+            "training_steps": state.total_steps,
+            "tasks": len(state.tasks),
+            "final_test_reward": final_reward,
+            "final_greedy_reward": state.final["greedy_reward"],
+            "solved": final_reward >= self.curriculum.threshold,
+            "episodes": state.episodes,
+            "wall_seconds": round(state.wall_seconds, 3),
+            "task_list": [asdict(task) for task in state.tasks],
+            "goal_rewards": state.goal_rewards,
+        }
