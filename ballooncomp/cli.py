@@ -4,17 +4,20 @@ from __future__ import annotations
 
 import functools
 import json
+import math
 from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any, NoReturn
 
 import typer
 import yaml
+from gymnasium.error import Error as GymnasiumError
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from ballooncomp import registry
-from ballooncomp.errors import ConfigError
+from ballooncomp.errors import UserError
 
 app = typer.Typer(
     help="Hot-air-balloon competition tasks as reinforcement-learning problems.",
@@ -31,18 +34,24 @@ out = Console()
 err = Console(stderr=True)
 
 USER_ERRORS = (
-    ConfigError,
+    UserError,
     registry.UnknownTaskError,
     registry.TaskLoadError,
-    ValueError,
-    FileNotFoundError,
+    GymnasiumError,
+    OSError,
 )
 
 
 def fail(message: str) -> NoReturn:
     """One clear message on stderr and exit code 2: bad input, no traceback."""
-    err.print(f"[bold red]error:[/] {message}", highlight=False, soft_wrap=True)
+    err.print(f"[bold red]error:[/] {escape(message)}", highlight=False, soft_wrap=True)
     raise typer.Exit(2)
+
+
+def finite(value: float) -> float:
+    if not math.isfinite(value):
+        raise typer.BadParameter(f"{value} is not a finite number")
+    return value
 
 
 def user_errors(command: Callable[..., Any]) -> Callable[..., Any]:
@@ -52,6 +61,8 @@ def user_errors(command: Callable[..., Any]) -> Callable[..., Any]:
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         try:
             return command(*args, **kwargs)
+        except OSError as error:
+            fail(f"{error.strerror or error}: {error.filename}" if error.filename else str(error))
         except USER_ERRORS as error:
             fail(str(error))
 
@@ -94,12 +105,19 @@ def tasks_command() -> None:
             task = registry.get_task(task_id)
         except registry.TaskLoadError as error:
             table.add_row(
-                task_id, "[red]failed to load[/]", "", "", str(error.__cause__ or error), source
+                task_id,
+                "[red]failed to load[/]",
+                "",
+                "",
+                escape(str(error.__cause__ or error)),
+                escape(source),
             )
             continue
         params = ", ".join(task.Config.model_fields)
         actions = "-" if task.task_actions == 1 else str(task.task_actions)
-        table.add_row(task_id, task.name, task.better, actions, params, f"{source} ({target})")
+        table.add_row(
+            task_id, escape(task.name), task.better, actions, params, escape(f"{source} ({target})")
+        )
     out.print(table)
 
 
@@ -115,7 +133,9 @@ def fly_command(
             help="planner: the shortest successful flight, found by search; random: seeded random actions."
         ),
     ] = "planner",
-    seed: Annotated[int, typer.Option(help="Seed for the environment and the random policy.")] = 0,
+    seed: Annotated[
+        int, typer.Option(min=0, help="Seed for the environment and the random policy.")
+    ] = 0,
     output: Annotated[
         Path, typer.Option("--out", help="Where to write the figure of the flight (PNG).")
     ] = Path("flight.png"),
@@ -123,9 +143,10 @@ def fly_command(
 ) -> None:
     """Fly a scenario with a scripted policy and draw the flight (3-D, x–y and x–z panels)."""
     from ballooncomp.config import load_scenario
-    from ballooncomp.flights import draw_flights, fly, planned_policy, random_policy
+    from ballooncomp.flights import draw_flights, figure_path, fly, planned_policy, random_policy
 
     loaded = load_scenario(scenario, **parse_settings(settings))
+    output = figure_path(output)
     if policy == "planner":
         chosen, plan = planned_policy(loaded)
         out.print(f"planner: the shortest successful flight takes {len(plan)} steps")
@@ -145,8 +166,12 @@ def fly_command(
 @bench_app.command("env")
 @user_errors
 def bench_env_command(
-    seconds: Annotated[float, typer.Option(help="Length of each timed run.")] = 1.0,
-    repeats: Annotated[int, typer.Option(help="Timed runs per figure (the median is kept).")] = 3,
+    seconds: Annotated[
+        float, typer.Option(min=0.01, callback=finite, help="Length of each timed run.")
+    ] = 1.0,
+    repeats: Annotated[
+        int, typer.Option(min=1, help="Timed runs per figure (the median is kept).")
+    ] = 3,
     json_path: Annotated[
         Path | None, typer.Option("--json", help="Also write the figures as JSON.")
     ] = None,
@@ -156,6 +181,8 @@ def bench_env_command(
 
     from ballooncomp.bench import bench_env
 
+    if json_path is not None and json_path.is_dir():
+        fail(f"--json {json_path} is a directory; give a file name")
     with Progress(transient=True, console=err) as progress:
         job = progress.add_task("benchmark", total=None)
         figures = bench_env(

@@ -9,12 +9,12 @@ from __future__ import annotations
 
 import itertools
 import json
+import tomllib
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
-import tomllib
 import yaml
 from pydantic import (
     BaseModel,
@@ -48,15 +48,13 @@ _CONVENTION = (
 
 
 def _array_problems(name: str, values: Any, shape: tuple[int, ...]) -> list:
-    actual = np.shape(values)
+    fix = "give shape[0] × shape[1] × shape[2] values, indexed [ix][iy][iz]"
+    try:
+        actual = np.shape(values)
+    except ValueError:  # ragged nested lists
+        return [((name,), f"rows of unequal length, but shape is {shape}: {fix}")]
     if actual != shape:
-        return [
-            (
-                (name,),
-                f"has shape {actual} but wind.shape is {shape}: give shape[0] × shape[1] × "
-                "shape[2] values, indexed [ix][iy][iz]",
-            )
-        ]
+        return [((name,), f"has shape {actual} but shape is {shape}: {fix}")]
     return []
 
 
@@ -242,6 +240,14 @@ class BalloonConfig(StrictModel):
     )
 
 
+def _task_class(task_id: Any) -> type:
+    """The registered task class, or a FieldProblem at ``id`` that says what exists."""
+    try:
+        return registry.get_task(str(task_id))
+    except (registry.UnknownTaskError, registry.TaskLoadError) as error:
+        raise FieldProblem.at(("id",), str(error)) from None
+
+
 class TaskSpec(BaseModel):
     """The task: ``id`` names a registered task; the other keys are its parameters."""
 
@@ -253,7 +259,7 @@ class TaskSpec(BaseModel):
     @model_validator(mode="before")
     @classmethod
     def _resolve(cls, data: Any) -> Any:
-        if isinstance(data, TaskSpec) or (isinstance(data, Mapping) and "params" in data):
+        if isinstance(data, TaskSpec):
             return data
         if not isinstance(data, Mapping):
             raise FieldProblem.at(
@@ -265,12 +271,10 @@ class TaskSpec(BaseModel):
                 ("id",), f"is required: name the task, one of {', '.join(registry.task_ids())}"
             )
         task_id = data.pop("id")
-        try:
-            task_class = registry.get_task(str(task_id))
-        except registry.UnknownTaskError as error:
-            raise FieldProblem.at(("id",), str(error)) from None
-        except registry.TaskLoadError as error:
-            raise FieldProblem.at(("id",), str(error)) from None
+        task_class = _task_class(task_id)
+        already = data.get("params")
+        if set(data) == {"params"} and isinstance(already, task_class.Config):
+            return {"id": task_id, "params": already}  # a TaskSpec's own fields, re-validated
         try:
             params = task_class.Config.model_validate(data)
         except ValidationError as error:
@@ -302,7 +306,12 @@ class Scenario(StrictModel):
 
     @model_validator(mode="after")
     def _task_fits(self) -> Scenario:
-        task_class = registry.get_task(self.task.id)
+        task_class = _task_class(self.task.id)
+        if not isinstance(self.task.params, task_class.Config):
+            raise FieldProblem.at(
+                ("task",),
+                f"parameters of another task ({type(self.task.params).__name__}) for task {self.task.id!r}",
+            )
         found = task_class.scenario_problems(self.task.params, self)
         if found:
             raise FieldProblem([(("task", *path), message) for path, message in found])
@@ -352,6 +361,10 @@ def read_config_file(path: Path) -> Any:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise ConfigError([f"file not found: {path}"]) from None
+    except UnicodeDecodeError:
+        raise ConfigError(
+            [f"{path} is not a text file (not UTF-8); give a YAML, TOML or JSON scenario"]
+        ) from None
     except OSError as error:
         raise ConfigError([f"cannot read {path}: {error.strerror}"]) from None
     suffix = path.suffix.lower()

@@ -11,7 +11,11 @@ from typing import Any
 from pydantic import BaseModel, ValidationError
 
 
-class ConfigError(ValueError):
+class UserError(ValueError):
+    """Bad input from the user (a file, a setting, a request): reported in one clear message."""
+
+
+class ConfigError(UserError):
     """A scenario or training configuration is invalid. ``problems`` holds one line each."""
 
     def __init__(self, problems: Sequence[str], source: str | None = None) -> None:
@@ -145,6 +149,14 @@ def problems(error: ValidationError, model: type[BaseModel]) -> list[tuple[list[
             close = difflib.get_close_matches(str(key), valid, n=1)
             suggestion = f"; did you mean {close[0]!r}?" if close else ""
             found.append((path, f"unknown key; valid keys here: {', '.join(valid)}{suggestion}"))
+        elif kind == "union_tag_not_found":
+            ctx = item.get("ctx", {})
+            found.append(
+                (
+                    path,
+                    f"needs a {str(ctx.get('discriminator', 'kind')).strip(chr(39))} key, one of grid, stations, layers, schedule",
+                )
+            )
         elif kind == "union_tag_invalid":
             ctx = item.get("ctx", {})
             found.append(

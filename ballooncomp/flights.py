@@ -8,8 +8,10 @@ from pathlib import Path
 
 import numpy as np
 
+from ballooncomp import registry
 from ballooncomp.config import Scenario
 from ballooncomp.envs.single import BalloonEnv
+from ballooncomp.errors import UserError
 from ballooncomp.planning import shortest_flight
 
 Policy = Callable[[dict[str, np.ndarray], int], int]
@@ -21,7 +23,7 @@ class Flight:
 
     scenario: Scenario
     positions: np.ndarray
-    actions: list[int]
+    actions: list
     total_reward: float
     outcome: str
     result: float | None  # the task's competition result; None: no result
@@ -41,7 +43,7 @@ def fly(scenario: Scenario, policy: Policy, seed: int = 0) -> Flight:
         action = policy(observation, len(actions))
         observation, reward, terminated, truncated, info = env.step(action)
         positions.append(info["position"])
-        actions.append(int(action))
+        actions.append(action)
         total += reward
         if terminated or truncated:
             break
@@ -50,9 +52,15 @@ def fly(scenario: Scenario, policy: Policy, seed: int = 0) -> Flight:
 
 def planned_policy(scenario: Scenario) -> tuple[Policy, list[int]]:
     """A policy that flies the shortest successful flight (see :mod:`ballooncomp.planning`)."""
+    task = registry.get_task(scenario.task.id)
+    if task.task_actions > 1:
+        raise UserError(
+            f"the planner flies up/down only, and task {scenario.task.id!r} needs its own action "
+            "too; use --policy random"
+        )
     plan = shortest_flight(scenario)
     if plan is None:
-        raise ValueError(
+        raise UserError(
             f"no flight reaches the goal within {scenario.max_steps} steps in scenario "
             f"{scenario.name!r}; try --policy random or a faster vertical speed"
         )
@@ -60,8 +68,14 @@ def planned_policy(scenario: Scenario) -> tuple[Policy, list[int]]:
 
 
 def random_policy(scenario: Scenario, seed: int) -> Policy:
+    """Uniformly random actions, the task's own action included when it has one."""
     rng = np.random.default_rng(seed)
-    return lambda _observation, _step: int(rng.integers(scenario.actions))
+    task_actions = registry.get_task(scenario.task.id).task_actions
+    if task_actions == 1:
+        return lambda _observation, _step: int(rng.integers(scenario.actions))
+    return lambda _observation, _step: np.array(
+        [rng.integers(scenario.actions), rng.integers(task_actions)]
+    )
 
 
 def draw_flights(
@@ -83,7 +97,23 @@ def draw_flights(
         dpi=110,
     )
     figure.draw([flight.positions for flight in flights], labels)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    path = figure_path(path)
     figure.save(str(path))
+    return path
+
+
+def figure_path(path: str | Path) -> Path:
+    """Where a figure will be written: ``.png`` added when there is no suffix; checked first,
+    so that a bad path fails before any work is done."""
+    path = Path(path)
+    if not path.suffix and not path.is_dir():
+        path = path.with_suffix(".png")
+    if path.is_dir():
+        raise UserError(
+            f"--out {path} is a directory; give a file name such as {path / 'flight.png'}"
+        )
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise UserError(f"cannot write {path}: {error.strerror} ({error.filename})") from None
     return path

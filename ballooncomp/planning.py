@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from ballooncomp.config import Scenario
+from ballooncomp.errors import UserError
 from ballooncomp.simulator import Simulator
 
 
@@ -24,7 +25,7 @@ def shortest_flight(scenario: Scenario, max_depth: int | None = None) -> list[in
     number in base "number of actions") is returned, so the answer is deterministic.
     """
     if scenario.wind_randomization is not None:
-        raise ValueError("planning needs a deterministic wind: remove wind_randomization")
+        raise UserError("planning needs a deterministic wind: remove wind_randomization")
     actions = scenario.actions
     max_depth = scenario.max_steps if max_depth is None else min(max_depth, scenario.max_steps)
     frontier = np.array(scenario.balloon.start, dtype=np.float64).reshape(3, 1)
@@ -34,7 +35,7 @@ def shortest_flight(scenario: Scenario, max_depth: int | None = None) -> list[in
         sim = Simulator(scenario, count * actions, 1)
         sim.reset(slice(None), [])
         sim.world.coords[:, :, 0] = np.repeat(frontier, actions, axis=1)
-        sim.world.steps[:] = depth - 1
+        sim.world.set_steps(depth - 1)
         choice = np.tile(np.arange(actions), count)
         outcome = sim.step(choice[:, None])
         parent = np.repeat(np.arange(count), actions)

@@ -25,7 +25,7 @@ if TYPE_CHECKING:
 GROUP = "ballooncomp.tasks"
 
 
-class UnknownTaskError(KeyError):
+class UnknownTaskError(KeyError):  # a KeyError: a missing key in a mapping of ids
     """No task is registered under this id."""
 
     def __str__(self) -> str:  # KeyError would quote the whole message
@@ -63,8 +63,11 @@ def _scan() -> None:
 def _add(entry: _Entry) -> None:
     existing = _entries.get(entry.task_id)
     if existing is not None:
-        if (existing.target, existing.source) == (entry.target, entry.source):
-            return  # the same distribution seen twice (e.g. an editable install): not a clash
+        same_place = (existing.target, existing.source) == (entry.target, entry.source)
+        if same_place and entry.loaded is None:
+            return  # the same entry point seen twice (e.g. an editable install): not a clash
+        if same_place and entry.loaded is existing.loaded:
+            return  # the same class registered again
         warnings.warn(
             f"task id {entry.task_id!r} is registered twice: {existing.target} (from "
             f"{existing.source}) and {entry.target} (from {entry.source}); using the latter",
@@ -75,12 +78,18 @@ def _add(entry: _Entry) -> None:
 
 def register_task(task_id: str, task: type[Task] | str, *, source: str = "register_task()") -> None:
     """Register a Task class (or a ``"module:Class"`` string) under ``task_id``."""
+    from ballooncomp.task import Task
+
     _scan()
     if isinstance(task, str):
         _add(_Entry(task_id, task, source))
-    else:
-        target = f"{task.__module__}:{task.__qualname__}"
-        _add(_Entry(task_id, target, source, loaded=task))
+        return
+    if not (isinstance(task, type) and issubclass(task, Task)):
+        raise TypeError(
+            f"register_task({task_id!r}, ...) needs a subclass of ballooncomp.task.Task, got {task!r}"
+        )
+    target = f"{task.__module__}:{task.__qualname__}"
+    _add(_Entry(task_id, target, source, loaded=task))
 
 
 def task_ids() -> list[str]:

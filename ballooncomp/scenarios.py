@@ -3,7 +3,7 @@ holds the same scenario as a file; a test keeps the two equal)."""
 
 from __future__ import annotations
 
-import copy
+import json
 from typing import Any
 
 # Every column (ix, iy) alike: bottom layer 0° at 0.01, the two upper layers 180° at 0.05.
@@ -47,5 +47,9 @@ BUILTIN: dict[str, dict[str, Any]] = {
 
 
 def builtin(name: str) -> dict[str, Any]:
-    """A fresh copy of a built-in scenario's data (callers may change it freely)."""
-    return copy.deepcopy(BUILTIN[name])
+    """A fresh copy of a built-in scenario's data (callers may change it freely).
+
+    Through JSON rather than deepcopy: the nested wind lists share rows, which deepcopy would
+    keep shared (one edit would change several stations).
+    """
+    return json.loads(json.dumps(BUILTIN[name]))

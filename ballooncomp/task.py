@@ -102,14 +102,18 @@ class Task(ABC):
 
     @abstractmethod
     def observe(self, world: World) -> dict[str, np.ndarray]:
-        """Values for :meth:`observation_keys`, each shaped (E, N, *key.shape)."""
+        """Values for :meth:`observation_keys`, each shaped (E, N, *key.shape).
+
+        Return read-only arrays (e.g. ``np.broadcast_to`` views) for values that do not change;
+        writable arrays are copied by the front ends, so a task may return its own state.
+        """
 
     @abstractmethod
     def step(self, world: World, left: np.ndarray, task_action: np.ndarray | None) -> TaskStep:
         """Judge the step the world just took.
 
-        ``left`` (E, N): balloons that left the cube this step (their flight is over; the world
-        checked this before any goal). ``task_action`` (E, N): the task's own action (0 means
+        ``left`` (E, N, read-only): balloons that left the cube this step (their flight is over;
+        the world checked this before any goal). ``task_action`` (E, N): the task's own action (0 means
         "nothing"), or ``None`` when the task has no action. ``world.alive`` is already false
         for those that left; ``world.previous_coords`` holds where the step started (where the
         pilot decided, e.g. where a marker is dropped).
@@ -140,10 +144,6 @@ class Task(ABC):
         except for this check.
         """
         return []
-
-    def describe(self) -> str:
-        """A one-line summary of this task's parameters, for listings and figures."""
-        return f"{self.name or type(self).__name__}: {self.config.model_dump()}"
 
     def goal_points(self) -> np.ndarray:
         """Points to draw as goals, (K, 3); empty when the task has none."""

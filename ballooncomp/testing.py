@@ -33,7 +33,9 @@ def _scenario_for(task_id: str, params: dict[str, Any] | None, scenario: Any) ->
     The gentle wind lets the hovering balloon (see :func:`_actions`) fly until the time limits.
     """
     if scenario is not None:
-        return load_scenario(scenario)
+        data = load_scenario(scenario).to_dict()
+        data["task"] = {"id": task_id, **(params or {})}
+        return load_scenario(data)
     data = scenarios.builtin("paper")
     data["name"] = f"check-{task_id}"
     data["wind"] = {
@@ -46,7 +48,9 @@ def _scenario_for(task_id: str, params: dict[str, Any] | None, scenario: Any) ->
     return load_scenario(data)
 
 
-def _actions(rng: np.random.Generator, step: int, shape: tuple[int, int], num_actions: int) -> np.ndarray:
+def _actions(
+    rng: np.random.Generator, step: int, shape: tuple[int, int], num_actions: int
+) -> np.ndarray:
     """Random actions, except balloon 0 of env 0, which hovers near the ground (up, down, ...)
     so that at least one flight reaches the scenario's and the task's time limits."""
     vertical = rng.integers(0, num_actions, size=shape)
@@ -54,7 +58,9 @@ def _actions(rng: np.random.Generator, step: int, shape: tuple[int, int], num_ac
     return vertical
 
 
-def _task_actions(rng: np.random.Generator, shape: tuple[int, int], task_actions: int) -> np.ndarray | None:
+def _task_actions(
+    rng: np.random.Generator, shape: tuple[int, int], task_actions: int
+) -> np.ndarray | None:
     """Random task actions, except "nothing" (0) for the hovering balloon, or None."""
     if task_actions == 1:
         return None
@@ -180,8 +186,9 @@ def check_task(
     """Check a task against the plug-in contract; raises AssertionError on the first breach.
 
     ``task``: a registered id, or a Task class (registered for the check under its name).
-    ``params``: the task's parameters (defaults of its Config otherwise); ``scenario``: a whole
-    scenario to fly instead of the paper's wind and start. ``steps`` defaults to a little over
+    ``params``: the task's parameters (defaults of its Config otherwise); ``scenario``: a
+    scenario whose wind, balloon and limits to fly instead of the default (its task is
+    replaced by ``task`` with ``params``). ``steps`` defaults to a little over
     two episodes' length, so that time limits (the task's and the scenario's) are reached.
     """
     if isinstance(task, str):

@@ -13,3 +13,12 @@ matplotlib.use("Agg")  # tests run without a screen
 @pytest.fixture
 def paper() -> ballooncomp.Scenario:
     return ballooncomp.load_scenario("paper")
+
+
+@pytest.fixture
+def isolated_registry(monkeypatch):
+    """Tasks registered in the test are forgotten afterwards."""
+    from ballooncomp import registry
+
+    registry.task_ids()  # scan the entry points first
+    monkeypatch.setattr(registry, "_entries", dict(registry._entries))

@@ -54,6 +54,15 @@ def test_fly_random_policy(tmp_path):
         (("fly", "--set", "radius"), "--set 'radius': write KEY=VALUE"),
         (("fly", "--policy", "greedy"), "--policy 'greedy' is unknown"),
         (("fly", "--set", "task.id=nope"), "unknown task id 'nope'"),
+        (("fly", "[/x]"), "no scenario file '[/x]'"),  # printed as text, not as markup
+        (("fly", "--out", "."), "is a directory"),
+        (("fly", "--seed", "-1"), "Invalid value for '--seed'"),
+        (("bench", "env", "--repeats", "0"), "Invalid value for '--repeats'"),
+        (("bench", "env", "--seconds", "nan"), "--seconds"),
+        (
+            ("fly", "--set", "wind_randomization.rotation_deg=5"),
+            "planning needs a deterministic wind",
+        ),
     ],
 )
 def test_bad_input_is_one_clear_message_and_exit_code_2(args, message):
@@ -61,6 +70,13 @@ def test_bad_input_is_one_clear_message_and_exit_code_2(args, message):
     assert result.exit_code == 2
     assert message in result.output
     assert "Traceback" not in result.output
+
+
+def test_fly_random_with_a_task_action(tmp_path):
+    result = run("fly", "--policy", "random", "--set", "task.id=jdm", "--out", str(tmp_path / "f"))
+    assert result.exit_code == 0, result.output
+    assert (tmp_path / "f.png").exists()  # the suffix is added, and reported
+    assert "f.png" in result.output
 
 
 def test_help_describes_every_command():

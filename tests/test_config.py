@@ -101,7 +101,7 @@ def test_round_trip_through_plain_data(paper):
         # arrays whose shape does not match `shape`
         (
             {"wind.shape": [2, 2, 2]},
-            "wind.direction_deg: has shape (2, 2, 3) but wind.shape is (2, 2, 2)",
+            "wind.direction_deg: has shape (2, 2, 3) but shape is (2, 2, 2)",
         ),
         (
             {"wind.speed": [[[0.01, 0.05], [0.01, 0.05]], [[0.01, 0.05], [0.01, 0.05]]]},
@@ -154,6 +154,40 @@ def test_bad_input_names_the_field_and_the_value(change, expected):
     data = builtin("paper")
     ballooncomp.config.set_path(data, key, value)
     assert expected in problems(data)
+
+
+@pytest.mark.parametrize(
+    ("task", "expected"),
+    [
+        ({"id": "jdg", "params": {}}, "task.params: unknown key; valid keys here: goal, radius"),
+        ({"id": "nope", "radius": 1}, "task.id: unknown task id 'nope'"),
+    ],
+)
+def test_task_parameters_cannot_bypass_validation(task, expected):
+    assert expected in problems({**builtin("paper"), "task": task})
+
+
+def test_ragged_arrays_and_a_missing_kind_say_what_to_do():
+    data = builtin("paper")
+    data["wind"]["direction_deg"][0][1] = [0, 180]
+    assert "wind.direction_deg: rows of unequal length" in problems(data)
+    data = builtin("paper")
+    del data["wind"]["kind"]
+    assert "wind: needs a kind key, one of grid, stations, layers, schedule" in problems(data)
+
+
+def test_built_in_data_can_be_edited_station_by_station():
+    data = builtin("paper")
+    data["wind"]["speed"][0][0][2] = 0.5
+    speeds = load_scenario(data).build_wind().table.real.reshape(2, 2, 3)
+    assert abs(speeds[0, 0, 2]) == 0.5 and abs(speeds[1, 1, 2]) == 0.05
+
+
+def test_a_binary_file_is_a_config_error(tmp_path):
+    path = tmp_path / "scenario.yaml"
+    path.write_bytes(b"\xff\xfe\x00binary")
+    with pytest.raises(ConfigError, match="not a text file"):
+        load_scenario(path)
 
 
 def test_several_problems_are_reported_together():

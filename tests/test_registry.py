@@ -94,3 +94,20 @@ def test_the_same_entry_seen_twice_is_not_a_clash(clean_registry):
         warnings.simplefilter("error")
         registry.register_task("same", "ballooncomp.tasks.jdg:JudgeDeclaredGoal", source="pkg 1")
         registry.register_task("same", "ballooncomp.tasks.jdg:JudgeDeclaredGoal", source="pkg 1")
+
+
+def test_registering_a_redefined_class_replaces_the_old_one(clean_registry):
+    from ballooncomp.tasks.jdg import JudgeDeclaredGoal
+
+    first = type("Mine", (JudgeDeclaredGoal,), {"name": "v1", "__module__": "notebook"})
+    second = type("Mine", (JudgeDeclaredGoal,), {"name": "v2", "__module__": "notebook"})
+    registry.register_task("mine", first)
+    registry.register_task("mine", first)  # the same class again: silent
+    with pytest.warns(UserWarning, match="registered twice"):
+        registry.register_task("mine", second)
+    assert registry.get_task("mine").name == "v2"
+
+
+def test_only_task_classes_can_be_registered(clean_registry):
+    with pytest.raises(TypeError, match="needs a subclass of ballooncomp.task.Task"):
+        registry.register_task("x", int)

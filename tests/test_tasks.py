@@ -18,7 +18,7 @@ def test_every_registered_task_conforms(task_id):
     check_task(task_id, params, gymnasium_checks=task_id in {"jdg", "hwz", "xdt"})
 
 
-def test_the_conformance_check_catches_a_broken_task():
+def test_the_conformance_check_catches_a_broken_task(isolated_registry):
     from ballooncomp.tasks.jdg import JudgeDeclaredGoal
 
     class Greedy(JudgeDeclaredGoal):

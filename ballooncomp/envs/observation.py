@@ -88,7 +88,9 @@ class Observer:
         values = {"position": world.coords.transpose(1, 2, 0).astype(np.float32)}
         for name, value in self.sim.task.observe(world).items():
             shape = (*self._shape, *self.keys[name].shape)
-            value = value.astype(np.float32, copy=False)
+            # Read-only values are the task's constants: shared. Writable ones may be the
+            # task's own state, which changes: copied.
+            value = value.astype(np.float32, copy=value.flags.writeable)
             values[name] = value if value.shape == shape else np.broadcast_to(value, shape)
         self._station_winds()
         values["station_positions"] = self._stations_batch

@@ -64,9 +64,11 @@ class FlightFigure:
         scale = 0.12 / max(float(speed.max()), 1e-12)
         altitudes = np.unique(stations[:, 2])
         palette = matplotlib_colormap(len(altitudes))
+        self._scale = scale
+        self._arrows = []  # (quiver, station mask, view): updated when the wind changes
         for number, altitude in enumerate(altitudes):
             here = stations[:, 2] == altitude
-            axy.quiver(
+            arrows = axy.quiver(
                 stations[here, 0],
                 stations[here, 1],
                 winds[here, 0] * scale,
@@ -79,9 +81,10 @@ class FlightFigure:
                 label=f"wind at z = {altitude:g}",
                 alpha=0.8,
             )
+            self._arrows.append((arrows, here, "xy"))
         if len(altitudes) <= 6:
             axy.legend(loc="lower left", fontsize=7)
-        axz.quiver(
+        arrows = axz.quiver(
             stations[:, 0],
             stations[:, 2],
             winds[:, 0] * scale,
@@ -92,6 +95,7 @@ class FlightFigure:
             scale=1,
             width=0.006,
         )
+        self._arrows.append((arrows, np.ones(len(stations), dtype=bool), "xz"))
         for axes, (first, second), labels in (
             (axy, (0, 1), ("x", "y")),
             (axz, (0, 2), ("x", "z (altitude)")),
@@ -108,10 +112,22 @@ class FlightFigure:
         for goal in goals:
             ax3.scatter(*goal, color=GOAL, marker="*", s=90)
 
+    def show_winds(self, winds: np.ndarray) -> None:
+        """Redraw the station arrows for new winds (S, 2): a schedule, a new episode's draw."""
+        for arrows, here, view in self._arrows:
+            v = winds[here, 1] if view == "xy" else np.zeros(int(here.sum()))
+            arrows.set_UVC(winds[here, 0] * self._scale, v * self._scale)
+
     def draw(
-        self, trajectories: Sequence[np.ndarray], labels: Sequence[str] | None = None
+        self,
+        trajectories: Sequence[np.ndarray],
+        labels: Sequence[str] | None = None,
+        winds: np.ndarray | None = None,
     ) -> np.ndarray:
-        """Show the given trajectories, each (T, 3); returns the figure as (H, W, 3) uint8."""
+        """Show trajectories, each (T, 3), and optionally the current station winds (S, 2);
+        returns the figure as (H, W, 3) uint8."""
+        if winds is not None:
+            self.show_winds(winds)
         for artist in self._lines + self._markers:
             artist.remove()
         self._lines, self._markers = [], []

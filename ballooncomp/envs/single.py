@@ -216,7 +216,7 @@ class BalloonEnv(gym.Env):
                 title=f"{self.scenario.name}: {task.name}",
             )
         path = np.array(self._trajectory) if self._trajectory else self.sim.world.positions[0]
-        return self._figure.draw([path])
+        return self._figure.draw([path], winds=self.sim.world.station_winds()[0])
 
     def close(self) -> None:
         if self._window is not None:

@@ -26,8 +26,8 @@ _MODES = {
 def _seeds(seed: int | list[int | None] | None, count: int) -> list[int | None]:
     if seed is None:
         return [None] * count
-    if isinstance(seed, (int, np.integer)):
-        return [int(seed) + i for i in range(count)]
+    if isinstance(seed, int):
+        return [seed + i for i in range(count)]
     seeds = list(seed)
     if len(seeds) != count:
         raise ValueError(f"got {len(seeds)} seeds for {count} environments; give one each")
@@ -37,9 +37,10 @@ def _seeds(seed: int | list[int | None] | None, count: int) -> list[int | None]:
 class BalloonVectorEnv(VectorEnv):
     """``num_envs`` copies of :class:`~ballooncomp.envs.single.BalloonEnv`, stepped as one batch.
 
-    Equal, step for step, to ``num_envs`` single environments seeded ``seed, seed + 1, ...``
-    (what ``gymnasium.make_vec(..., vectorization_mode="sync")`` builds), only without a Python
-    loop over environments.
+    Its observations, rewards, terminations and truncations equal, step for step, those of
+    ``num_envs`` single environments seeded ``seed, seed + 1, ...`` (what
+    ``gymnasium.make_vec(..., vectorization_mode="sync")`` builds), without a Python loop over
+    environments. Its infos are leaner: only ``position`` (see below).
 
     Autoreset: ``next_step`` (Gymnasium's default; the step after an episode ends resets that
     environment and returns its first observation with reward 0) or ``disabled`` (reset
@@ -101,30 +102,35 @@ class BalloonVectorEnv(VectorEnv):
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
     ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-        super().reset(seed=seed if not isinstance(seed, list) else None)
+        """Reset every environment, or those of ``options["reset_mask"]`` (a bool array).
+
+        ``seed``: an int seeds env i with seed + i (as a single env would be seeded); a list
+        gives each env its own seed, None keeping an env's current generator.
+        """
+        super().reset(seed=seed if isinstance(seed, int) else None)
         mask = None if options is None else options.get("reset_mask")
-        if mask is None or not self._rngs:
-            ids = np.arange(self.num_envs)
-            seeds = None if seed is None and self._rngs else _seeds(seed, self.num_envs)
-        else:
-            mask = np.asarray(mask, dtype=bool)
-            if mask.shape != (self.num_envs,):
+        if mask is not None:
+            if not self._rngs:
+                raise ResetNeeded("reset_mask needs a first full reset: call envs.reset(seed=...)")
+            if not (
+                isinstance(mask, np.ndarray)
+                and mask.dtype == np.bool_
+                and mask.shape == (self.num_envs,)
+            ):
                 raise ValueError(
-                    f"options['reset_mask'] must have shape ({self.num_envs},), got {mask.shape}"
+                    f"options['reset_mask'] must be a bool numpy array of shape ({self.num_envs},), got {mask!r}"
                 )
             ids = np.flatnonzero(mask)
-            seeds = (
-                None
-                if seed is None
-                else [s for s, m in zip(_seeds(seed, self.num_envs), mask, strict=True) if m]
-            )
-        if seeds is not None:
-            fresh = [seeding.np_random(s)[0] for s in seeds]
-            if len(ids) == self.num_envs:
-                self._rngs = fresh
+        else:
+            ids = np.arange(self.num_envs)
+        if seed is not None or not self._rngs:
+            seeds = _seeds(seed, self.num_envs)
+            if not self._rngs:
+                self._rngs = [seeding.np_random(s)[0] for s in seeds]
             else:
-                for env, rng in zip(ids, fresh, strict=True):
-                    self._rngs[env] = rng
+                for env in ids:
+                    if seeds[env] is not None:
+                        self._rngs[env] = seeding.np_random(seeds[env])[0]
         self.sim.reset(ids, self._rngs)
         self._done[ids] = False
         if self.render_mode:
@@ -219,7 +225,11 @@ class BalloonVectorEnv(VectorEnv):
                 getattr(task.config, "radius", None),
                 title=self.scenario.name,
             )
-        return tuple(self._figure.draw([np.array(path)]) for path in self._trajectories)
+        winds = self.sim.world.station_winds()
+        return tuple(
+            self._figure.draw([np.array(path)], winds=winds[env])
+            for env, path in enumerate(self._trajectories)
+        )
 
     def close_extras(self, **kwargs: Any) -> None:
         self._figure = None

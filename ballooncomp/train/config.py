@@ -17,19 +17,31 @@ class PPOConfig(StrictModel):
     """PPO's hyper-parameters (REFERENCE.md §2 for the `paper` preset)."""
 
     num_envs: int = Field(1, ge=1, description="environments stepped together while collecting")
-    steps_per_iteration: int = Field(1000, ge=1, description="training steps per iteration, all environments together")
+    steps_per_iteration: int = Field(
+        1000, ge=1, description="training steps per iteration, all environments together"
+    )
     epochs: int = Field(10, ge=1, description="passes over each iteration's samples")
     minibatch_size: int = Field(32, ge=1, description="samples per gradient step")
-    learning_rate: float = Field(2.5e-4, gt=0, description="Adam's learning rate, one optimizer per network")
+    learning_rate: float = Field(
+        2.5e-4, gt=0, description="Adam's learning rate, one optimizer per network"
+    )
     gamma: float = Field(0.99, gt=0, le=1, description="discount γ")
     gae_lambda: float = Field(0.9, ge=0, le=1, description="GAE λ")
     clip: float = Field(0.1, gt=0, description="PPO's clip ε")
-    grad_clip_value: float | None = Field(0.5, gt=0, description="clip every gradient element to ± this (None: off)")
-    grad_clip_norm: float | None = Field(None, gt=0, description="clip each network's gradient norm to this (None: off)")
+    grad_clip_value: float | None = Field(
+        0.5, gt=0, description="clip every gradient element to ± this (None: off)"
+    )
+    grad_clip_norm: float | None = Field(
+        None, gt=0, description="clip each network's gradient norm to this (None: off)"
+    )
     entropy_coef: float = Field(0.0, ge=0, description="weight of the entropy bonus")
     normalize_advantages: bool = Field(False, description="normalise advantages per minibatch")
-    orthogonal_init: bool = Field(False, description="orthogonal weights, zero biases, small policy head")
-    hidden: tuple[int, ...] = Field((128, 64, 32), min_length=1, description="hidden layer sizes of actor and critic (ReLU)")
+    orthogonal_init: bool = Field(
+        False, description="orthogonal weights, zero biases, small policy head"
+    )
+    hidden: tuple[int, ...] = Field(
+        (128, 64, 32), min_length=1, description="hidden layer sizes of actor and critic (ReLU)"
+    )
 
     @model_validator(mode="after")
     def _divisible(self) -> PPOConfig:
@@ -69,7 +81,9 @@ class TestConfig(StrictModel):
     """The test after every iteration (REFERENCE.md §2): a success rate."""
 
     steps: int = Field(5000, ge=1, description="test steps in all, shared by the test environments")
-    envs: int = Field(25, ge=1, description="test environments run side by side (25 × 200 steps = 5000)")
+    envs: int = Field(
+        25, ge=1, description="test environments run side by side (25 × 200 steps = 5000)"
+    )
     greedy: bool = Field(False, description="test with the most likely action instead of sampling")
 
 
@@ -79,10 +93,16 @@ class AdaptiveConfig(StrictModel):
     start: Any = Field(0.25, description="the start task's parameter value")
     goal: Any = Field(0.025, description="the goal task's parameter value")
     samples: int = Field(20, ge=1, description="candidate tasks drawn per sampling iteration")
-    reward_min: float = Field(0.2, ge=0, description="R_min: a candidate's test reward must be at least this")
+    reward_min: float = Field(
+        0.2, ge=0, description="R_min: a candidate's test reward must be at least this"
+    )
     reward_max: float = Field(0.5, ge=0, description="R_max: ... and below this")
-    snap: float = Field(1.01, ge=1, description="a candidate within this factor of the goal becomes the goal")
-    sampling_iterations: int = Field(10, ge=1, description="iterations of the algorithm, the start task's training included")
+    snap: float = Field(
+        1.01, ge=1, description="a candidate within this factor of the goal becomes the goal"
+    )
+    sampling_iterations: int = Field(
+        10, ge=1, description="iterations of the algorithm, the start task's training included"
+    )
 
 
 CURRICULA = ("fast", "slow", "linear", "two_steps", "from_scratch", "adaptive")
@@ -91,36 +111,57 @@ CURRICULA = ("fast", "slow", "linear", "two_steps", "from_scratch", "adaptive")
 class CurriculumConfig(StrictModel):
     """Which tasks to train on, in which order, and when to move on."""
 
-    schedule: Literal["fast", "slow", "linear", "two_steps", "from_scratch", "adaptive", "custom"] = Field(
-        "fast", description="a named curriculum, or custom with `values`"
+    schedule: Literal[
+        "fast", "slow", "linear", "two_steps", "from_scratch", "adaptive", "custom"
+    ] = Field("fast", description="a named curriculum, or custom with `values`")
+    values: list[Any] | None = Field(
+        None, description="the parameter's value per task (schedule custom)"
     )
-    values: list[Any] | None = Field(None, description="the parameter's value per task (schedule custom)")
-    parameter: str = Field("balloon.vertical_speed", description="the scenario field the curriculum varies (dotted path)")
+    parameter: str = Field(
+        "balloon.vertical_speed",
+        description="the scenario field the curriculum varies (dotted path)",
+    )
     threshold: float = Field(0.75, description="test reward at which a task counts as mastered")
-    max_iterations: int = Field(100, ge=1, description="iterations per task before moving on anyway")
-    adaptive: AdaptiveConfig = Field(AdaptiveConfig(), description="settings of the adaptive curriculum")
+    max_iterations: int = Field(
+        100, ge=1, description="iterations per task before moving on anyway"
+    )
+    adaptive: AdaptiveConfig = Field(
+        AdaptiveConfig(), description="settings of the adaptive curriculum"
+    )
 
     @model_validator(mode="after")
     def _values(self) -> CurriculumConfig:
         if self.schedule == "custom" and not self.values:
-            raise FieldProblem.at(("values",), "schedule custom needs a list of values, one per task")
+            raise FieldProblem.at(
+                ("values",), "schedule custom needs a list of values, one per task"
+            )
         if self.schedule != "custom" and self.values is not None:
-            raise FieldProblem.at(("values",), f"only schedule custom takes values (schedule is {self.schedule})")
+            raise FieldProblem.at(
+                ("values",), f"only schedule custom takes values (schedule is {self.schedule})"
+            )
         return self
 
 
 class TrainConfig(StrictModel):
     """One trial: a scenario, a curriculum, PPO and a seed."""
 
-    scenario: Any = Field("paper", description="the final task's scenario: a built-in name, a file, or a mapping")
-    preset: Literal["paper", "fast"] = Field("paper", description="PPO preset; `ppo` overrides its fields")
-    ppo: dict[str, Any] = Field(default_factory=dict, description="PPO fields that differ from the preset")
+    scenario: Any = Field(
+        "paper", description="the final task's scenario: a built-in name, a file, or a mapping"
+    )
+    preset: Literal["paper", "fast"] = Field(
+        "paper", description="PPO preset; `ppo` overrides its fields"
+    )
+    ppo: dict[str, Any] = Field(
+        default_factory=dict, description="PPO fields that differ from the preset"
+    )
     curriculum: CurriculumConfig = Field(CurriculumConfig(), description="the curriculum")
     test: TestConfig = Field(TestConfig(), description="the test protocol")
     seed: int = Field(0, ge=0, description="seed of everything random in the trial")
     trial: int = Field(0, ge=0, description="the trial's number, recorded in the metrics")
     device: str = Field("cpu", description="torch device, e.g. cpu or cuda")
-    balloons: int = Field(1, ge=1, description="balloons per environment; >1 trains one shared policy for all")
+    balloons: int = Field(
+        1, ge=1, description="balloons per environment; >1 trains one shared policy for all"
+    )
 
     @model_validator(mode="after")
     def _ppo(self) -> TrainConfig:
@@ -135,4 +176,6 @@ class TrainConfig(StrictModel):
         try:
             return PPOConfig.model_validate({**PRESETS[self.preset], **self.ppo})
         except ValidationError as error:
-            raise FieldProblem([(("ppo", *path), message) for path, message in problems(error, PPOConfig)]) from None
+            raise FieldProblem(
+                [(("ppo", *path), message) for path, message in problems(error, PPOConfig)]
+            ) from None

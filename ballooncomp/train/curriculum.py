@@ -34,7 +34,9 @@ def fixed_schedule(name: str) -> list[float]:
         return [START, GOAL]
     if name == "from_scratch":
         return [GOAL]
-    raise ValueError(f"unknown fixed curriculum {name!r}; use fast, slow, linear, two_steps or from_scratch")
+    raise ValueError(
+        f"unknown fixed curriculum {name!r}; use fast, slow, linear, two_steps or from_scratch"
+    )
 
 
 def schedule_values(config: CurriculumConfig) -> list[Any]:
@@ -53,7 +55,9 @@ def interpolate(goal: Any, current: Any, fraction: float) -> Any:
     """goal + fraction · (current − goal), for numbers and points alike."""
     if isinstance(goal, (int, float)):
         return goal + fraction * (current - goal)
-    return (np.asarray(goal, float) + fraction * (np.asarray(current, float) - np.asarray(goal, float))).tolist()
+    return (
+        np.asarray(goal, float) + fraction * (np.asarray(current, float) - np.asarray(goal, float))
+    ).tolist()
 
 
 def near_goal(value: Any, goal: Any, snap: float) -> bool:
@@ -69,10 +73,15 @@ def draw_candidates(config: AdaptiveConfig, current: Any, rng: np.random.Generat
     return [config.goal if near_goal(c, config.goal, config.snap) else c for c in candidates]
 
 
-def choose_candidate(candidates: Sequence[Any], rewards: Sequence[float], config: AdaptiveConfig) -> int:
+def choose_candidate(
+    candidates: Sequence[Any], rewards: Sequence[float], config: AdaptiveConfig
+) -> int:
     """Index of the chosen candidate: the one nearest the goal whose test reward R satisfies
     R_min ≤ R < R_max; if none does, the one with the highest R (the first among equals)."""
-    distances = [float(np.linalg.norm(np.asarray(c, float) - np.asarray(config.goal, float))) for c in candidates]
+    distances = [
+        float(np.linalg.norm(np.asarray(c, float) - np.asarray(config.goal, float)))
+        for c in candidates
+    ]
     in_band = [i for i, r in enumerate(rewards) if config.reward_min <= r < config.reward_max]
     if in_band:
         return min(in_band, key=lambda i: (distances[i], i))

@@ -81,7 +81,10 @@ def run_test(
             flat = flatten_observation(observation)
         row += 1
     if episodes is not None:
-        finished_rewards, finished_lengths = finished_rewards[:episodes], finished_lengths[:episodes]
+        finished_rewards, finished_lengths = (
+            finished_rewards[:episodes],
+            finished_lengths[:episodes],
+        )
     if not finished_rewards:
         return TestResult(0.0, 0, 0.0, 0, 0, 0)
     lengths = np.array(finished_lengths)
@@ -116,5 +119,7 @@ def version_task_matrix(
     for row, version in enumerate(versions):
         actor = actor_of(policies[version], greedy, num_actions)
         for column, number in enumerate(numbers):
-            matrix[row, column] = run_test(actor, tasks[number], steps=steps, envs=envs, seed=seed + number).reward
+            matrix[row, column] = run_test(
+                actor, tasks[number], steps=steps, envs=envs, seed=seed + number
+            ).reward
     return matrix

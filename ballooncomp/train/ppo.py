@@ -15,6 +15,7 @@
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -31,10 +32,12 @@ def flatten_observation(observation: dict[str, np.ndarray]) -> np.ndarray:
     return np.concatenate(parts, axis=1, dtype=np.float32)
 
 
-def mlp(inputs: int, hidden: tuple[int, ...], outputs: int, orthogonal: bool, head_gain: float) -> nn.Sequential:
+def mlp(
+    inputs: int, hidden: tuple[int, ...], outputs: int, orthogonal: bool, head_gain: float
+) -> nn.Sequential:
     layers: list[nn.Module] = []
     sizes = [inputs, *hidden]
-    for size_in, size_out in zip(sizes[:-1], sizes[1:], strict=True):
+    for size_in, size_out in itertools.pairwise(sizes):
         layers += [nn.Linear(size_in, size_out), nn.ReLU()]
     layers.append(nn.Linear(sizes[-1], outputs))
     if orthogonal:
@@ -49,21 +52,44 @@ def mlp(inputs: int, hidden: tuple[int, ...], outputs: int, orthogonal: bool, he
 class Agent(nn.Module):
     """Actor and critic for a discrete action space."""
 
-    def __init__(self, observation_size: int, num_actions: int, hidden: tuple[int, ...], orthogonal: bool) -> None:
+    def __init__(
+        self, observation_size: int, num_actions: int, hidden: tuple[int, ...], orthogonal: bool
+    ) -> None:
         super().__init__()
-        self.observation_size, self.num_actions, self.hidden = observation_size, num_actions, tuple(hidden)
+        self.observation_size, self.num_actions, self.hidden = (
+            observation_size,
+            num_actions,
+            tuple(hidden),
+        )
         self.actor = mlp(observation_size, self.hidden, num_actions, orthogonal, head_gain=0.01)
         self.critic = mlp(observation_size, self.hidden, 1, orthogonal, head_gain=1.0)
 
+    def weights(self) -> dict[str, dict[str, torch.Tensor]]:
+        """Copies of both networks' state dicts (detached from any shared buffer)."""
+        return {
+            "actor": {k: v.detach().clone() for k, v in self.actor.state_dict().items()},
+            "critic": {k: v.detach().clone() for k, v in self.critic.state_dict().items()},
+        }
+
     def spec(self) -> dict[str, Any]:
         """What it takes to rebuild this agent (plain data: loads with weights_only=True)."""
-        return {"observation_size": self.observation_size, "num_actions": self.num_actions, "hidden": list(self.hidden)}
+        return {
+            "observation_size": self.observation_size,
+            "num_actions": self.num_actions,
+            "hidden": list(self.hidden),
+        }
 
     def numpy_policy(self) -> NumpyPolicy:
         """A numpy copy of the actor, for fast acting; refresh it after every update."""
         linears = [layer for layer in self.actor if isinstance(layer, nn.Linear)]
         return NumpyPolicy(
-            [(layer.weight.detach().cpu().numpy().T.copy(), layer.bias.detach().cpu().numpy().copy()) for layer in linears]
+            [
+                (
+                    layer.weight.detach().cpu().numpy().T.copy(),
+                    layer.bias.detach().cpu().numpy().copy(),
+                )
+                for layer in linears
+            ]
         )
 
 
@@ -82,7 +108,9 @@ class NumpyPolicy:
         weight, bias = self.layers[-1]
         return x @ weight + bias
 
-    def act(self, flat: np.ndarray, rng: np.random.Generator | None, greedy: bool = False) -> np.ndarray:
+    def act(
+        self, flat: np.ndarray, rng: np.random.Generator | None, greedy: bool = False
+    ) -> np.ndarray:
         """Sampled actions (or the most likely ones when ``greedy``), shape (E,)."""
         logits = self.logits(flat)
         if greedy:
@@ -170,7 +198,13 @@ class Collector:
             self.episode_steps += 1
             if ended.any():
                 done = np.flatnonzero(ended)
-                rollout.episodes += list(zip(self.episode_reward[done].tolist(), self.episode_steps[done].tolist(), strict=True))
+                rollout.episodes += list(
+                    zip(
+                        self.episode_reward[done].tolist(),
+                        self.episode_steps[done].tolist(),
+                        strict=True,
+                    )
+                )
                 self.episode_reward[done] = 0.0
                 self.episode_steps[done] = 0
                 fresh, _ = self.envs.reset(options={"reset_mask": ended})
@@ -179,31 +213,79 @@ class Collector:
         return rollout
 
 
+def make_adam(parameters: nn.Parameter, learning_rate: float) -> torch.optim.Adam:
+    """Adam, with the fused kernel where this torch has it (several times faster on the CPU)."""
+    try:
+        return torch.optim.Adam([parameters], lr=learning_rate, fused=True)
+    except (RuntimeError, TypeError):
+        return torch.optim.Adam([parameters], lr=learning_rate)
+
+
 class PPO:
-    """The learner: an agent, its optimizer, and the update."""
+    """The learner: an agent, its optimizer, and the update.
+
+    Both networks' parameters (and gradients) live in one flat buffer, the parameters being
+    views of it, and Adam steps that buffer. Adam works element by element, so this is the
+    same as one Adam per network, as the paper has it, with one step per minibatch instead of
+    one per parameter tensor: the small networks here make that overhead most of the cost.
+    """
 
     def __init__(self, agent: Agent, config: PPOConfig, device: str = "cpu") -> None:
         self.agent = agent.to(device)
         self.config = config
         self.device = device
-        # One Adam over two parameter groups is the same as one Adam per network: Adam's
-        # state is per parameter. (One object, one step call: less overhead per minibatch.)
-        self.optimizer = torch.optim.Adam(
-            [{"params": agent.actor.parameters()}, {"params": agent.critic.parameters()}],
-            lr=config.learning_rate,
-        )
+        actor, critic = list(agent.actor.parameters()), list(agent.critic.parameters())
+        flat = torch.cat([p.detach().reshape(-1) for p in actor + critic])
+        self.gradient = torch.zeros_like(flat)
+        offset = 0
+        for parameter in actor + critic:
+            size = parameter.numel()
+            parameter.data = flat[offset : offset + size].view_as(parameter)
+            parameter.grad = self.gradient[offset : offset + size].view_as(parameter)
+            offset += size
+        self.actor_size = sum(p.numel() for p in actor)
+        self.parameters = nn.Parameter(flat)
+        self.parameters.grad = self.gradient
+        self.optimizer = make_adam(self.parameters, config.learning_rate)
+
+    def _clip_gradients(self) -> None:
+        config = self.config
+        if config.grad_clip_value is not None:
+            self.gradient.clamp_(-config.grad_clip_value, config.grad_clip_value)
+        if config.grad_clip_norm is not None:
+            for part in (self.gradient[: self.actor_size], self.gradient[self.actor_size :]):
+                norm = torch.linalg.vector_norm(part)
+                part.mul_(torch.clamp(config.grad_clip_norm / (norm + 1e-6), max=1.0))
 
     def update(self, rollout: Rollout, rng: np.random.Generator) -> dict[str, float]:
         config, agent = self.config, self.agent
         with torch.no_grad():
-            observations = torch.from_numpy(rollout.observations.reshape(-1, rollout.observations.shape[-1])).to(self.device)
-            nexts = torch.from_numpy(rollout.next_observations.reshape(observations.shape)).to(self.device)
-            values = agent.critic(observations).squeeze(-1).cpu().numpy().reshape(rollout.rewards.shape)
-            next_values = agent.critic(nexts).squeeze(-1).cpu().numpy().reshape(rollout.rewards.shape)
+            observations = torch.from_numpy(
+                rollout.observations.reshape(-1, rollout.observations.shape[-1])
+            ).to(self.device)
+            nexts = torch.from_numpy(rollout.next_observations.reshape(observations.shape)).to(
+                self.device
+            )
+            values = (
+                agent.critic(observations).squeeze(-1).cpu().numpy().reshape(rollout.rewards.shape)
+            )
+            next_values = (
+                agent.critic(nexts).squeeze(-1).cpu().numpy().reshape(rollout.rewards.shape)
+            )
             actions = torch.from_numpy(rollout.actions.reshape(-1)).to(self.device)
-            old_log_probs = torch.log_softmax(agent.actor(observations), dim=-1).gather(1, actions[:, None]).squeeze(1)
+            old_log_probs = (
+                torch.log_softmax(agent.actor(observations), dim=-1)
+                .gather(1, actions[:, None])
+                .squeeze(1)
+            )
         advantages, returns = gae(
-            rollout.rewards, values, next_values, rollout.terminated, rollout.ended, config.gamma, config.gae_lambda
+            rollout.rewards,
+            values,
+            next_values,
+            rollout.terminated,
+            rollout.ended,
+            config.gamma,
+            config.gae_lambda,
         )
         advantages_t = torch.from_numpy(advantages.reshape(-1).astype(np.float32)).to(self.device)
         returns_t = torch.from_numpy(returns.reshape(-1).astype(np.float32)).to(self.device)
@@ -222,26 +304,27 @@ class PPO:
                 ratio = torch.exp(log_probs - old_log_probs[batch])
                 clipped = torch.clamp(ratio, 1 - config.clip, 1 + config.clip)
                 policy_loss = -torch.min(ratio * advantage, clipped * advantage).mean()
-                value_loss = ((agent.critic(observations[batch]).squeeze(-1) - returns_t[batch]) ** 2).mean()
-                loss = policy_loss + value_loss  # disjoint parameters: the same as two backward passes
+                value_loss = (
+                    (agent.critic(observations[batch]).squeeze(-1) - returns_t[batch]) ** 2
+                ).mean()
+                loss = (
+                    policy_loss + value_loss
+                )  # disjoint parameters: the same as two backward passes
                 if config.entropy_coef:
                     entropy = -(log_probs_all.exp() * log_probs_all).sum(-1).mean()
                     loss = loss - config.entropy_coef * entropy
-                    entropies.append(float(entropy))
-                self.optimizer.zero_grad(set_to_none=True)
+                    entropies.append(entropy.detach())
+                self.gradient.zero_()  # in place: the parameters' .grad are views of it
                 loss.backward()
-                for network in (agent.actor, agent.critic):
-                    if config.grad_clip_value is not None:
-                        nn.utils.clip_grad_value_(network.parameters(), config.grad_clip_value)
-                    if config.grad_clip_norm is not None:
-                        nn.utils.clip_grad_norm_(network.parameters(), config.grad_clip_norm)
+                self._clip_gradients()
                 self.optimizer.step()
-                policy_losses.append(float(policy_loss))
-                value_losses.append(float(value_loss))
-                clip_fractions.append(float(((ratio - 1).abs() > config.clip).float().mean()))
+                with torch.no_grad():
+                    policy_losses.append(policy_loss.detach())
+                    value_losses.append(value_loss.detach())
+                    clip_fractions.append(((ratio - 1).abs() > config.clip).float().mean())
         return {
-            "policy_loss": float(np.mean(policy_losses)),
-            "value_loss": float(np.mean(value_losses)),
-            "clip_fraction": float(np.mean(clip_fractions)),
-            "entropy": float(np.mean(entropies)) if entropies else 0.0,
+            "policy_loss": float(torch.stack(policy_losses).mean()),
+            "value_loss": float(torch.stack(value_losses).mean()),
+            "clip_fraction": float(torch.stack(clip_fractions).mean()),
+            "entropy": float(torch.stack(entropies).mean()) if entropies else 0.0,
         }

@@ -26,11 +26,19 @@ from typing import Any
 import torch
 import yaml
 
-CONFIG, TRAIN, TEST, SUMMARY, STATE = "config.yaml", "train.jsonl", "test.jsonl", "summary.json", "state.pkl"
+from ballooncomp.errors import UserError
+
+CONFIG, TRAIN, TEST, SUMMARY, STATE = (
+    "config.yaml",
+    "train.jsonl",
+    "test.jsonl",
+    "summary.json",
+    "state.pkl",
+)
 CHECKPOINTS = "checkpoints"
 
 
-class RunDirectoryError(ValueError):
+class RunDirectoryError(UserError):
     """A path that is not (or not yet) a run directory."""
 
 
@@ -130,7 +138,11 @@ def require_run(run: Path) -> Path:
     """``run`` if it is a run directory, else a RunDirectoryError saying what is missing."""
     run = Path(run)
     if not run.is_dir():
-        raise RunDirectoryError(f"{run} is not a directory; give a run directory made by `ballooncomp train`")
+        raise RunDirectoryError(
+            f"{run} is not a directory; give a run directory made by `ballooncomp train`"
+        )
     if not (run / CONFIG).exists():
-        raise RunDirectoryError(f"{run} is not a run directory (no {CONFIG}); give one made by `ballooncomp train`")
+        raise RunDirectoryError(
+            f"{run} is not a run directory (no {CONFIG}); give one made by `ballooncomp train`"
+        )
     return run

@@ -24,6 +24,7 @@ import torch
 from ballooncomp.config import Scenario, load_scenario
 from ballooncomp.envs.single import action_space
 from ballooncomp.envs.vector import BalloonVectorEnv
+from ballooncomp.errors import UserError
 from ballooncomp.train import curriculum as schedules
 from ballooncomp.train import rundir
 from ballooncomp.train.config import TrainConfig
@@ -35,7 +36,10 @@ Progress = Callable[[dict[str, Any]], None]
 
 def derive_seed(seed: int, *keys: int | str) -> int:
     """A seed for one purpose of a trial (e.g. the test of task 3, iteration 7), reproducibly."""
-    words = [seed, *(k if isinstance(k, int) else int.from_bytes(k.encode(), "little") % 2**32 for k in keys)]
+    words = [
+        seed,
+        *(k if isinstance(k, int) else int.from_bytes(k.encode(), "little") % 2**32 for k in keys),
+    ]
     return int(np.random.SeedSequence(words).generate_state(1)[0])
 
 
@@ -74,14 +78,20 @@ class TrialState:
     collector_task: int = 0
 
 
-class RunExistsError(ValueError):
+class RunExistsError(UserError):
     """The output directory already holds a run."""
 
 
 class Trial:
     """Train one trial of ``config`` into the run directory ``out``."""
 
-    def __init__(self, config: TrainConfig, out: Path, progress: Progress | None = None, tensorboard: Path | None = None) -> None:
+    def __init__(
+        self,
+        config: TrainConfig,
+        out: Path,
+        progress: Progress | None = None,
+        tensorboard: Path | None = None,
+    ) -> None:
         self.config = config
         self.out = Path(out)
         self.progress = progress or (lambda _: None)
@@ -106,7 +116,9 @@ class Trial:
 
     def _fresh_state(self) -> TrialState:
         first = self.curriculum.adaptive.start if self.adaptive else self.values[0]
-        return TrialState(tasks=[TaskRecord(1, first)], rng=np.random.default_rng([self.config.seed, 7]))
+        return TrialState(
+            tasks=[TaskRecord(1, first)], rng=np.random.default_rng([self.config.seed, 7])
+        )
 
     # --------------------------------------------------------------- run
     def run(self, resume: bool = False) -> dict[str, Any]:
@@ -116,7 +128,9 @@ class Trial:
         if resume and summary_path.exists():
             return rundir.read_json(summary_path)
         if not resume and ((self.out / rundir.CONFIG).exists() or summary_path.exists()):
-            raise RunExistsError(f"{self.out} already holds a run; pass --resume to continue it or choose another --out")
+            raise RunExistsError(
+                f"{self.out} already holds a run; pass --resume to continue it or choose another --out"
+            )
         threads = torch.get_num_threads()
         torch.set_num_threads(1)  # one core per trial: deterministic, and trials run side by side
         try:
@@ -129,13 +143,16 @@ class Trial:
         self.test_log = rundir.JsonLines(self.out / rundir.TEST)
         observation_size, num_actions = self._sizes()
         torch.manual_seed(self.config.seed)
-        self.agent = Agent(observation_size, num_actions, self.ppo_config.hidden, self.ppo_config.orthogonal_init)
+        self.agent = Agent(
+            observation_size, num_actions, self.ppo_config.hidden, self.ppo_config.orthogonal_init
+        )
         self.learner = PPO(self.agent, self.ppo_config, self.config.device)
         if resuming:
             state = rundir.load_state(self.out / rundir.STATE)
             self.train_log.truncate(state.offsets["train"])
             self.test_log.truncate(state.offsets["test"])
-            self.agent.load_state_dict(state.agent)
+            self.agent.actor.load_state_dict(state.agent["actor"])
+            self.agent.critic.load_state_dict(state.agent["critic"])
             self.learner.optimizer.load_state_dict(state.optimizer)
             torch.set_rng_state(state.torch_rng)
         else:
@@ -169,7 +186,7 @@ class Trial:
 
     def _save(self) -> None:
         state = self.state
-        state.agent = self.agent.state_dict()
+        state.agent = self.agent.weights()
         state.optimizer = self.learner.optimizer.state_dict()
         state.torch_rng = torch.get_rng_state()
         state.offsets = {"train": self.train_log.size(), "test": self.test_log.size()}
@@ -181,7 +198,9 @@ class Trial:
         try:
             from torch.utils.tensorboard import SummaryWriter
         except ImportError as error:  # tensorboard is an optional extra
-            raise RuntimeError("--tensorboard needs the [tensorboard] extra: pip install -e '.[tensorboard]'") from error
+            raise RuntimeError(
+                "--tensorboard needs the [tensorboard] extra: pip install -e '.[tensorboard]'"
+            ) from error
         # purge_step drops events logged after the last saved state of an interrupted run.
         return SummaryWriter(str(self.tensorboard_dir), purge_step=step or None)
 
@@ -196,7 +215,9 @@ class Trial:
         greedy = test.greedy if greedy is None else greedy
         actor = actor_of(self.policy, greedy, self.agent.num_actions)
         seed = derive_seed(self.config.seed, kind, *keys)
-        result = run_test(actor, self.scenario_for(value), steps=test.steps, envs=test.envs, seed=seed)
+        result = run_test(
+            actor, self.scenario_for(value), steps=test.steps, envs=test.envs, seed=seed
+        )
         task = self.state.tasks[-1]
         self.test_log.append(
             [
@@ -259,9 +280,17 @@ class Trial:
                 "curriculum/value": float(np.mean(task.value)),
             }
         )
-        self.progress({"phase": "train", "task": task.number, "tasks": None if self.adaptive else len(self.values),
-                       "value": task.value, "iteration": task.iterations, "test_reward": result.reward,
-                       "total_steps": state.total_steps})
+        self.progress(
+            {
+                "phase": "train",
+                "task": task.number,
+                "tasks": None if self.adaptive else len(self.values),
+                "value": task.value,
+                "iteration": task.iterations,
+                "test_reward": result.reward,
+                "total_steps": state.total_steps,
+            }
+        )
         task.mastered = result.reward >= self.curriculum.threshold
         if not (task.mastered or task.iterations >= self.curriculum.max_iterations):
             return
@@ -276,8 +305,7 @@ class Trial:
         rundir.save_checkpoint(
             rundir.checkpoint_path(self.out, task.number),
             {
-                "actor": self.agent.actor.state_dict(),
-                "critic": self.agent.critic.state_dict(),
+                **self.agent.weights(),
                 "agent": self.agent.spec(),
                 "task": task.number,
                 "value": task.value,
@@ -291,12 +319,31 @@ class Trial:
         """Adaptive: test on the goal task after training; stop or sample the next task."""
         state, task = self.state, self.state.tasks[-1]
         result = self._test(self.goal_value, "goal", state.sampling_iteration)
-        state.goal_rewards.append({"sampling_iteration": state.sampling_iteration, "value": task.value, "goal_reward": result.reward})
+        state.goal_rewards.append(
+            {
+                "sampling_iteration": state.sampling_iteration,
+                "value": task.value,
+                "goal_reward": result.reward,
+            }
+        )
         self._scalars({"curriculum/goal_reward": result.reward})
-        self.progress({"phase": "goal", "task": task.number, "tasks": None, "value": task.value,
-                       "iteration": task.iterations, "test_reward": result.reward, "total_steps": state.total_steps})
+        self.progress(
+            {
+                "phase": "goal",
+                "task": task.number,
+                "tasks": None,
+                "value": task.value,
+                "iteration": task.iterations,
+                "test_reward": result.reward,
+                "total_steps": state.total_steps,
+            }
+        )
         at_goal = schedules.near_goal(task.value, self.goal_value, 1.0)
-        if result.reward >= self.curriculum.threshold or at_goal or state.sampling_iteration >= self.curriculum.adaptive.sampling_iterations:
+        if (
+            result.reward >= self.curriculum.threshold
+            or at_goal
+            or state.sampling_iteration >= self.curriculum.adaptive.sampling_iterations
+        ):
             state.final = {"test_reward": result.reward}
             state.phase = "final"
         else:
@@ -308,7 +355,10 @@ class Trial:
         state.sampling_iteration += 1
         current = state.tasks[-1].value
         candidates = schedules.draw_candidates(settings, current, state.rng)
-        rewards = [self._test(c, "sample", state.sampling_iteration, i).reward for i, c in enumerate(candidates)]
+        rewards = [
+            self._test(c, "sample", state.sampling_iteration, i).reward
+            for i, c in enumerate(candidates)
+        ]
         chosen = candidates[schedules.choose_candidate(candidates, rewards, settings)]
         state.tasks.append(TaskRecord(len(state.tasks) + 1, chosen))
         state.phase = "train"
@@ -321,7 +371,9 @@ class Trial:
             checkpoint = rundir.load_checkpoint(rundir.checkpoint_path(self.out, task.number))
             self.agent.actor.load_state_dict(checkpoint["actor"])
             self.policy = self.agent.numpy_policy()
-            state.final["test_reward"] = self._test(self.goal_value, "final", 0, greedy=False).reward
+            state.final["test_reward"] = self._test(
+                self.goal_value, "final", 0, greedy=False
+            ).reward
         state.final["greedy_reward"] = self._test(self.goal_value, "final", 1, greedy=True).reward
         state.phase = "done"
 

@@ -75,8 +75,3 @@ class WindRandomization:
         scale = rng.uniform(*self.speed_scale)
         noise = rng.uniform(-self.noise, self.noise, size=(num_stations, 2))
         return scale * np.exp(1j * angle), noise[:, 0] + 1j * noise[:, 1]
-
-    @property
-    def max_factor(self) -> float:
-        """The largest speed multiplier, for checking that winds stay within the cube's scale."""
-        return max(abs(self.speed_scale[0]), abs(self.speed_scale[1]))

@@ -60,7 +60,7 @@ def wind_vectors(
     return u + 1j * v
 
 
-#: up to this many thresholds in all (a grid of up to 17 stations per axis, say), a grid's
+#: up to this many thresholds in all (e.g. a 9 × 9 × 9 grid has 8 + 8 + 8 = 24), a grid's
 #: nearest station is found by comparing every coordinate with every threshold of its axis;
 #: beyond, by locating the cell first (fewer operations per balloon, more per call).
 _COMPARE_ALL_UP_TO = 24
@@ -83,16 +83,12 @@ class WindField(ABC):
     def num_stations(self) -> int:
         return len(self.stations)
 
-    @property
-    def station_winds(self) -> np.ndarray:
-        """The default table as real (u, v) pairs, shape (S, 2)."""
-        return np.stack([self.table.real, self.table.imag], axis=-1)
-
     def same_geometry(self, other: WindField) -> bool:
         """Whether ``other`` reads its stations the same way (so tables can be swapped or blended)."""
         return (
             type(self) is type(other)
             and self.lookup_mode == other.lookup_mode
+            and getattr(self, "power", None) == getattr(other, "power", None)
             and self.stations.shape == other.stations.shape
             and bool(np.array_equal(self.stations, other.stations))
         )
@@ -171,7 +167,6 @@ class GridWind(WindField):
         self._cells = np.maximum(counts - 1, 1).astype(np.float64)[:, None]  # cells per axis
         self._last = (counts - 1).astype(np.float64)[:, None]  # highest index per axis
         self._strides = np.array([self.shape[1] * self.shape[2], self.shape[2], 1])
-        self._axes = axes
         self._scalar_strides = self._strides.tolist()
         per_axis = [thresholds(axis) for axis in axes]
         self._thresholds = [t.tolist() for t in per_axis]  # for nearest_one
@@ -235,8 +230,8 @@ class GridWind(WindField):
 class StationWind(WindField):
     """An explicit list of stations anywhere in the cube.
 
-    Lookups: ``nearest`` (brute force over all stations, the first station wins a tie) and
-    ``idw`` (inverse-distance weighting with exponent ``power``; a position on a station takes
+    Lookups: ``nearest`` (exact Euclidean distance; among equidistant stations the lowest
+    (x, y, z) wins, as on a grid) and ``idw`` (inverse-distance weighting with exponent ``power``; a position on a station takes
     that station's wind).
     """
 
@@ -257,6 +252,8 @@ class StationWind(WindField):
         self.table = wind_vectors(direction_deg, speed, convention).reshape(-1)
         if len(self.table) != len(self.stations):
             raise ValueError(f"{len(self.stations)} station positions but {len(self.table)} winds")
+        # Stations in lexicographic (x, y, z) order, for the tie rule of the nearest lookup.
+        self._order = np.lexsort(self.stations.T[::-1])
 
     def _squared_distances(self, coords: np.ndarray) -> np.ndarray:
         """(S, M) squared distances, summed as (dx² + dy²) + dz²."""
@@ -267,7 +264,7 @@ class StationWind(WindField):
     def lookup(self, coords: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         squared = self._squared_distances(coords)
         if self.lookup_mode == "nearest":
-            return squared.argmin(axis=0), None
+            return self._nearest(coords, squared), None
         on_station = squared == 0.0
         with np.errstate(divide="ignore"):
             weight = np.where(on_station, 0.0, squared ** (-self.power / 2))
@@ -276,6 +273,28 @@ class StationWind(WindField):
         weight /= weight.sum(axis=0, keepdims=True)
         index = np.broadcast_to(np.arange(self.num_stations)[:, None], weight.shape)
         return index, weight
+
+    def _nearest(self, coords: np.ndarray, squared: np.ndarray) -> np.ndarray:
+        """The nearest station in exact arithmetic; among equidistant ones the lowest (x, y, z).
+
+        Float distances decide unless two stations come within round-off of each other; those
+        few positions are settled with exact fractions, as on a grid.
+        """
+        ranked = squared[self._order]  # stations in lexicographic order, so ties go lowest
+        nearest = self._order[ranked.argmin(axis=0)]
+        best = ranked.min(axis=0)
+        close = np.count_nonzero(ranked <= best * (1 + 1e-12) + 1e-300, axis=0) > 1
+        for column in np.flatnonzero(close):
+            point = [Fraction(float(c)) for c in coords[:, column]]
+            exact = [
+                sum(
+                    (p - Fraction(float(s))) ** 2
+                    for p, s in zip(point, self.stations[i], strict=True)
+                )
+                for i in self._order
+            ]
+            nearest[column] = self._order[exact.index(min(exact))]
+        return nearest
 
 
 class LayerWind(WindField):

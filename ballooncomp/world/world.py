@@ -21,7 +21,7 @@ CLIMB = {
 }
 
 
-# Read-only (1, 1) flags for the scalar path: callers only read them.
+# Read-only (1, 1) flags for the scalar path (the batched path's are read-only too).
 _FLAGS = {flag: np.full((1, 1), flag) for flag in (False, True)}
 for _flag in _FLAGS.values():
     _flag.flags.writeable = False
@@ -86,16 +86,6 @@ class World:
         """Balloon positions, shape (E, N, 3), float64 (a view of :attr:`coords`)."""
         return self.coords.transpose(1, 2, 0)
 
-    @property
-    def start_positions(self) -> np.ndarray:
-        """Launch positions of this episode, shape (E, N, 3) (a view of :attr:`start_coords`)."""
-        return self.start_coords.transpose(1, 2, 0)
-
-    def inside(self) -> np.ndarray:
-        """(E, N): balloons inside the cube (within the bounds tolerance)."""
-        inside = (self.coords >= self._low) & (self.coords <= self._high)
-        return inside[0] & inside[1] & inside[2]
-
     # ----------------------------------------------------------------- wind
     def _set_wind_source(self, wind: WindField | WindSchedule) -> None:
         self.schedule = wind if isinstance(wind, WindSchedule) else None
@@ -147,8 +137,14 @@ class World:
         """
         self._set_wind_source(wind)
 
+    def set_steps(self, steps: np.ndarray | int) -> None:
+        """Set every environment's step count (planning, restoring a state): the wind follows."""
+        self.steps[:] = steps
+        if self.schedule is not None:
+            self._refresh_tables()
+
     def station_winds(self) -> np.ndarray:
-        """Each environment's station winds as (u, v), shape (E, S, 2)."""
+        """Each environment's station winds as (u, v), shape (E, S, 2): the coming step's."""
         return np.stack([self.tables.real, self.tables.imag], axis=-1)
 
     # ---------------------------------------------------------------- reset
@@ -187,9 +183,10 @@ class World:
 
     # ----------------------------------------------------------------- step
     def step(self, actions: np.ndarray) -> WorldStep:
-        """Move every balloon by one step; ``actions`` (E, N) are indices into the climb table."""
-        if self.schedule is not None:
-            self._refresh_tables()
+        """Move every balloon by one step; ``actions`` (E, N) are indices into the climb table.
+
+        The returned arrays are read-only: copy them to change them.
+        """
         if self._single:
             return self._step_one(actions)
         flat = self._flat
@@ -208,12 +205,16 @@ class World:
         flat[1] += wind.imag
         flat[2] += climb.reshape(-1)
         self.steps += 1
+        if self.schedule is not None:
+            self._refresh_tables()  # the wind of the coming step, which observations show
         outside = (flat < self._low) | (flat > self._high)
         left = (outside[0] | outside[1] | outside[2]).reshape(self.alive.shape)
         left &= self.alive
         self.alive &= ~left
         self.left_cube |= left
-        return WorldStep(left, self.steps >= self.max_steps)
+        truncated = self.steps >= self.max_steps
+        left.flags.writeable = truncated.flags.writeable = False  # as on the scalar path
+        return WorldStep(left, truncated)
 
     def _step_one(self, actions: np.ndarray) -> WorldStep:
         """The same step for a batch of one, in Python floats.
@@ -239,6 +240,8 @@ class World:
                 self.left_cube[0, 0] = True
         steps = self.steps.item() + 1
         self.steps[0] = steps
+        if self.schedule is not None:
+            self._refresh_tables()
         return WorldStep(_FLAGS[left], _FLAGS[steps >= self.max_steps][0])
 
     # --------------------------------------------------------------- memory

@@ -27,7 +27,7 @@ SCENARIOS = {
 
 
 def make_pair(name: str, num_envs: int):
-    env_id = ballooncomp.GENERIC_ID if name == "randomised" else name
+    env_id = name if name in ballooncomp.ENV_IDS else ballooncomp.GENERIC_ID
     kwargs = SCENARIOS[name]
     native = gymnasium.make_vec(
         env_id, num_envs=num_envs, vectorization_mode="vector_entry_point", **kwargs
@@ -68,6 +68,57 @@ def test_vector_env_equals_single_envs_with_the_same_seeds(name):
         np.testing.assert_array_equal(trunc_n, trunc_s)
         ended += int((term_n | trunc_n).sum())
     assert ended > 20  # the comparison went through many autoresets
+
+
+def test_reseeding_some_environments_keeps_the_others_generators():
+    native, singles = make_pair("randomised", 3)
+    native.reset(seed=0)
+    singles.reset(seed=0)
+    for _ in range(2):  # a None seed keeps that env's generator, as the sync vector env does
+        obs_native, _ = native.reset(seed=[5, None, 7])
+        obs_singles, _ = singles.reset(seed=[5, None, 7])
+        np.testing.assert_array_equal(obs_native["station_winds"], obs_singles["station_winds"])
+
+
+def test_reset_mask_must_be_a_bool_array_after_a_first_reset():
+    envs = BalloonVectorEnv(2)
+    with pytest.raises(ResetNeeded, match="first full reset"):
+        envs.reset(options={"reset_mask": np.array([True, False])})
+    envs.reset(seed=0)
+    with pytest.raises(ValueError, match="bool numpy array of shape"):
+        envs.reset(options={"reset_mask": np.array([0, 1])})
+
+
+def test_task_state_in_observations_is_copied(isolated_registry):
+    from ballooncomp.tasks.jdg import JudgeDeclaredGoal
+
+    class Counting(JudgeDeclaredGoal):
+        """Observes its own float32 state: a step counter."""
+
+        def __init__(self, config, batch):
+            super().__init__(config, batch)
+            self.count = np.zeros((*self.shape, 1), dtype=np.float32)
+
+        def observation_keys(self):
+            return {
+                **super().observation_keys(),
+                "count": ballooncomp.task.ObservationKey((1,), 0, 1000),
+            }
+
+        def observe(self, world):
+            return {**super().observe(world), "count": self.count}
+
+        def step(self, world, left, task_action):
+            self.count += 1
+            return super().step(world, left, task_action)
+
+    ballooncomp.register_task("counting", Counting)
+    data = builtin("paper")
+    data["task"] = {"id": "counting"}
+    envs = ballooncomp.make_vec(data, num_envs=2)
+    first, _ = envs.reset(seed=0)
+    envs.step(np.ones(2, dtype=int))
+    assert first["count"].tolist() == [[0.0], [0.0]]
 
 
 def test_disabled_autoreset_resets_only_the_masked_environments():

@@ -41,6 +41,30 @@ def test_world_feels_the_scheduled_wind_of_its_own_step():
     assert np.diff([0.5, *xs]) == pytest.approx([0.01, 0.01, 0.03, 0.03])
 
 
+def test_observed_winds_are_those_of_the_coming_step():
+    schedule = WindSchedule([0, 2], [layers(0.01), layers(0.02)], "hold")
+    for envs in (1, 3):  # the scalar and the batched path
+        world = World(schedule, num_envs=envs, max_steps=10, actions=3)
+        world.reset(slice(None), np.array([0.5, 0.5, 0.5]), 0.1)
+        hold = np.ones((envs, 1), dtype=int)
+        for _ in range(4):
+            shown = world.station_winds()[0, 0, 0]
+            before = world.coords[0, 0, 0]
+            world.step(hold)
+            assert world.coords[0, 0, 0] - before == pytest.approx(shown)
+
+
+def test_resetting_one_env_does_not_change_the_others_wind():
+    schedule = WindSchedule([0, 3], [layers(0.01), layers(0.03)], "linear")
+    world = World(schedule, num_envs=2, max_steps=10, actions=3)
+    world.reset(slice(None), np.array([0.5, 0.5, 0.5]), 0.1)
+    world.step(np.ones((2, 1), dtype=int))
+    before = world.station_winds()[0].copy()
+    world.reset(np.array([1]), np.array([0.5, 0.5, 0.5]), 0.1)
+    assert np.array_equal(world.station_winds()[0], before)
+    assert world.station_winds()[1, 0, 0] == pytest.approx(0.01)
+
+
 def test_set_wind_replaces_the_wind_mid_episode_and_keeps_the_stations():
     world = World(layers(0.01), max_steps=10, actions=3)
     world.reset(slice(None), np.array([0.5, 0.5, 0.5]), 0.1)

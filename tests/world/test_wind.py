@@ -14,13 +14,14 @@ from ballooncomp.world.wind import thresholds
 
 
 def brute_force_nearest(stations: np.ndarray, position) -> int:
-    """The first station (in station order) at the smallest exact Euclidean distance."""
+    """The station at the smallest exact Euclidean distance; among those, the lowest (x, y, z)."""
     point = [Fraction(float(c)) for c in position]
     squared = [
         sum((p - Fraction(float(s))) ** 2 for p, s in zip(point, station, strict=True))
         for station in stations
     ]
-    return squared.index(min(squared))
+    nearest = [i for i, d in enumerate(squared) if d == min(squared)]
+    return min(nearest, key=lambda i: tuple(stations[i]))
 
 
 def grid(shape) -> GridWind:
@@ -120,6 +121,38 @@ def test_large_grids_take_the_cell_path_and_agree_with_brute_force(case):
     batched = wind.nearest(np.ascontiguousarray(positions.T))
     for position, index in zip(positions, batched, strict=True):
         assert index == brute_force_nearest(wind.stations, position)
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    stations=st.lists(
+        st.tuples(*[st.sampled_from([0.0, 0.25, 0.5, 0.75, 1.0, 1 / 3])] * 3),
+        min_size=1,
+        max_size=8,
+        unique=True,
+    ),
+    positions=st.lists(
+        st.tuples(
+            *[st.sampled_from([0.0, 0.125, 0.5, 0.625, 1 / 6, float(np.nextafter(0.5, 1))])] * 3
+        ),
+        min_size=1,
+        max_size=6,
+    ),
+)
+def test_station_list_nearest_equals_brute_force_including_ties(stations, positions):
+    wind = StationWind(list(reversed(stations)), [0] * len(stations), [0.1] * len(stations))
+    index, _ = wind.lookup(np.ascontiguousarray(np.array(positions).T))
+    for position, found in zip(positions, index, strict=True):
+        assert found == brute_force_nearest(wind.stations, position)
+
+
+def test_a_station_list_of_the_grid_stations_reads_like_the_grid():
+    grid_wind = grid((2, 2, 3))
+    listed = StationWind(grid_wind.stations[::-1], [0] * 12, [0.1] * 12)
+    rng = np.random.default_rng(0)
+    coords = np.round(rng.random((3, 400)) * 4) / 4  # many exact midpoints and ties
+    expected = grid_wind.stations[grid_wind.nearest(coords)]
+    assert np.array_equal(listed.stations[listed.lookup(coords)[0]], expected)
 
 
 def test_station_list_nearest_takes_the_first_of_equidistant_stations():

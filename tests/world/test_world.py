@@ -94,13 +94,28 @@ def test_scalar_path_equals_batched_path_bit_for_bit(start, vertical_speed, acti
     one = launch(wind, start, vertical_speed)  # a batch of one takes the scalar path
     many = launch(wind, start, vertical_speed, envs=2)  # the numpy path
     assert one._single and not many._single
-    for action in actions:
-        left_one = one.step(np.array([[action]])).left[0, 0]
-        left_many = many.step(np.full((2, 1), action)).left[0, 0]
-        assert left_one == left_many
-        assert one.coords[:, 0, 0].tolist() == many.coords[:, 0, 0].tolist()
-        if left_one:
-            break
+    for action in actions:  # on past the end of the flight: dead balloons must agree too
+        moved_one = one.step(np.array([[action]]))
+        moved_many = many.step(np.full((2, 1), action))
+        assert moved_one.left[0, 0] == moved_many.left[0, 0]
+        assert moved_one.truncated[0] == moved_many.truncated[0]
+        for name in ("coords", "previous_coords", "alive", "left_cube"):
+            env_zero = [np.take(getattr(world, name), 0, axis=-2).tolist() for world in (one, many)]
+            assert env_zero[0] == env_zero[1], name
+        assert one.steps[0] == many.steps[0]
+
+
+def test_step_flags_are_read_only_on_both_paths(wind):
+    for envs in (1, 2):
+        moved = launch(wind, [0.5, 0.5, 0.5], envs=envs).step(np.ones((envs, 1), dtype=int))
+        assert not moved.left.flags.writeable and not moved.truncated.flags.writeable
+
+
+def test_previous_coords_hold_the_start_of_the_step(wind):
+    world = launch(wind, [0.5, 0.5, 0.0], envs=2)
+    world.step(np.ones((2, 1), dtype=int))
+    world.step(np.ones((2, 1), dtype=int))
+    assert world.previous_coords[:, 0, 0].tolist() == pytest.approx([0.51, 0.5, 0.025])
 
 
 def test_world_state_is_small(wind):
