@@ -15,6 +15,7 @@ registering it under the entry-point group ``ballooncomp.tasks`` (see docs/tasks
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -164,6 +165,24 @@ def distance(coords: np.ndarray, point: np.ndarray, horizontal: bool = False) ->
     if not horizontal:
         squared = squared + delta[2]
     return np.sqrt(squared)
+
+
+def squared_distance(coords: np.ndarray, point: np.ndarray) -> np.ndarray:
+    """The squared Euclidean distance of :func:`distance`, before its square root."""
+    delta = coords - point
+    delta = delta * delta
+    return (delta[0] + delta[1]) + delta[2]
+
+
+def squared_limit(radius: float) -> float:
+    """The largest float s with sqrt(s) < radius: ``squared_distance(...) <= squared_limit(r)``
+    says exactly what ``distance(...) < r`` says, without the square root."""
+    limit = radius * radius
+    while math.sqrt(limit) >= radius:
+        limit = math.nextafter(limit, -math.inf)
+    while math.sqrt(math.nextafter(limit, math.inf)) < radius:
+        limit = math.nextafter(limit, math.inf)
+    return limit
 
 
 def as_point(point: Sequence[float] | np.ndarray) -> np.ndarray:

@@ -5,7 +5,17 @@ from __future__ import annotations
 import numpy as np
 from pydantic import Field
 
-from ballooncomp.task import Batch, ObservationKey, Point, Task, TaskConfig, TaskStep, distance
+from ballooncomp.task import (
+    Batch,
+    ObservationKey,
+    Point,
+    Task,
+    TaskConfig,
+    TaskStep,
+    distance,
+    squared_distance,
+    squared_limit,
+)
 from ballooncomp.world import World
 
 
@@ -31,6 +41,7 @@ class HesitationWaltz(Task):
         super().__init__(config, batch)
         self.goals = np.array(config.goals, dtype=np.float64)  # (K, 3)
         self._goals_t = self.goals.T.reshape(3, -1, 1, 1)  # (3, K, 1, 1) against (3, 1, E, N)
+        self._squared_limit = squared_limit(config.radius)
         self._goals_obs = np.broadcast_to(
             self.goals.astype(np.float32), (*self.shape, *self.goals.shape)
         )
@@ -46,7 +57,8 @@ class HesitationWaltz(Task):
         return distance(world.coords[:, None], self._goals_t).min(axis=0)
 
     def step(self, world: World, left: np.ndarray, task_action: np.ndarray | None) -> TaskStep:
-        reached = self.nearest_distance(world) < self.config.radius
+        nearest = squared_distance(world.coords[:, None], self._goals_t).min(axis=0)
+        reached = nearest <= self._squared_limit  # distance < radius, exactly
         reached = reached & world.alive
         return TaskStep(reached.astype(np.float64), reached)
 

@@ -14,6 +14,8 @@ from ballooncomp.task import (
     TaskStep,
     as_point,
     distance,
+    squared_distance,
+    squared_limit,
 )
 from ballooncomp.world import World
 
@@ -40,7 +42,7 @@ class JudgeDeclaredGoal(Task):
     def __init__(self, config: JudgeDeclaredGoalConfig, batch: Batch) -> None:
         super().__init__(config, batch)
         self.goal = as_point(config.goal)
-        self._radius = float(config.radius)
+        self._squared_limit = squared_limit(config.radius)  # distance < radius, exactly
         self._goal_obs = np.broadcast_to(np.float32(config.goal), (*self.shape, 3))
 
     def observation_keys(self) -> dict[str, ObservationKey]:
@@ -50,7 +52,7 @@ class JudgeDeclaredGoal(Task):
         return {"goal": self._goal_obs}
 
     def step(self, world: World, left: np.ndarray, task_action: np.ndarray | None) -> TaskStep:
-        reached = np.less(distance(world.coords, self.goal), self._radius)
+        reached = squared_distance(world.coords, self.goal) <= self._squared_limit
         reached = reached & world.alive
         return TaskStep(reached.astype(np.float64), reached)
 

@@ -175,7 +175,7 @@ class GridWind(WindField):
         flat = np.concatenate(per_axis) if any(len(t) for t in per_axis) else np.zeros(0)
         self._threshold_column = flat[:, None]
         self._threshold_axis = np.repeat(np.arange(3), [len(t) for t in per_axis])
-        self._threshold_stride = self._strides[self._threshold_axis]
+        self._threshold_weight = self._strides[self._threshold_axis].astype(np.float64)
         # For large grids: the cell (lower neighbour) by index arithmetic, then one threshold.
         self._last_cell = np.maximum(counts - 2, 0)[:, None]
         self._cell_offset = np.cumsum([0] + [max(len(t), 1) for t in per_axis[:-1]])[:, None]
@@ -196,7 +196,8 @@ class GridWind(WindField):
         """
         if len(self._threshold_column) <= _COMPARE_ALL_UP_TO:
             above = coords[self._threshold_axis] > self._threshold_column
-            return self._threshold_stride @ above
+            # A float product is exact for these small integers, and faster than an int one.
+            return np.dot(self._threshold_weight, above).astype(np.intp)
         cell = (coords * self._cells).astype(np.intp)  # truncation, then clipped
         np.clip(cell, 0, self._last_cell, out=cell)
         cell += coords > self._cell_threshold.take(cell + self._cell_offset)

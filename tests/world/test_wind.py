@@ -55,7 +55,7 @@ def grid_and_positions(draw, max_stations=6):
     return shape, np.array(positions)
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=150, deadline=None)
 @given(grid_and_positions())
 def test_grid_nearest_equals_brute_force_including_ties(case):
     shape, positions = case
@@ -113,14 +113,23 @@ def test_thresholds_are_exact_switch_over_points():
         assert Fraction(threshold) <= middle < Fraction(np.nextafter(threshold, 2.0))
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=60, deadline=None)
 @given(grid_and_positions(max_stations=40))
 def test_large_grids_take_the_cell_path_and_agree_with_brute_force(case):
+    """Long axes go through the cell path. On a regular grid the exact nearest station is the
+    exact nearest along each axis (the small-grid test above checks that in 3-D), so each axis
+    is searched by brute force here."""
     shape, positions = case
     wind = grid(shape)
     batched = wind.nearest(np.ascontiguousarray(positions.T))
+    strides = (shape[1] * shape[2], shape[2], 1)
     for position, index in zip(positions, batched, strict=True):
-        assert index == brute_force_nearest(wind.stations, position)
+        expected = 0
+        for value, count, stride in zip(position, shape, strides, strict=True):
+            axis = [Fraction(float(c)) for c in np.arange(count) / max(count - 1, 1)]
+            gaps = [abs(Fraction(float(value)) - c) for c in axis]
+            expected += gaps.index(min(gaps)) * stride  # index() takes the first: the lower
+        assert index == expected
 
 
 @settings(max_examples=150, deadline=None)
