@@ -17,6 +17,12 @@ from ballooncomp.task import Batch, Task
 from ballooncomp.world import World
 
 
+# Read-only (1, 1) flags for a batch of one.
+_FLAGS = {flag: np.full((1, 1), flag) for flag in (False, True)}
+for _flag in _FLAGS.values():
+    _flag.flags.writeable = False
+
+
 class Outcome(NamedTuple):
     """One step's result per balloon, each (E, N).
 
@@ -51,6 +57,7 @@ class Simulator:
         )
         self.start = np.array(scenario.balloon.start, dtype=np.float64)
         self.vertical_speed = float(scenario.balloon.vertical_speed)
+        self._single = num_envs * num_balloons == 1
         self._no_task_action = (
             np.zeros((num_envs, num_balloons), dtype=np.intp) if self.task_actions > 1 else None
         )
@@ -88,6 +95,14 @@ class Simulator:
         verdict = self.task.step(self.world, moved.left, task_action)
         finished = verdict.finished
         alive = self.world.alive
+        if self._single:  # the same bookkeeping in Python scalars: most of the cost for one
+            left, done = moved.left.item(), finished.item()
+            if done:
+                alive[0, 0] = False
+            truncated = moved.truncated.item() and alive.item()
+            return Outcome(
+                verdict.reward, _FLAGS[left or done], _FLAGS[truncated], moved.left, finished
+            )
         np.logical_and(alive, ~finished, out=alive)
         truncated = moved.truncated[:, None] & alive
         return Outcome(verdict.reward, moved.left | finished, truncated, moved.left, finished)

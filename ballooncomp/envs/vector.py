@@ -16,6 +16,13 @@ from ballooncomp.envs.observation import Observer, balloon_space
 from ballooncomp.envs.single import InvalidActionError, action_space, describe_actions
 from ballooncomp.simulator import Simulator
 
+# The unsigned integer type of each signed one (same size): a view, not a copy.
+_UNSIGNED = {
+    np.dtype(t).char: np.dtype(t.replace("int", "uint"))
+    for t in ("int8", "int16", "int32", "int64")
+}
+_UNSIGNED[np.dtype(np.intp).char] = np.dtype(np.uintp)
+
 _MODES = {
     "nextstep": AutoresetMode.NEXT_STEP,
     "next_step": AutoresetMode.NEXT_STEP,
@@ -155,7 +162,10 @@ class BalloonVectorEnv(VectorEnv):
         if restarted is not None and restarted.any():
             ids = np.flatnonzero(restarted)
             self.sim.reset(ids, self._rngs)
-            reward[ids], terminated[ids], truncated[ids] = 0.0, False, False
+            # The simulator's arrays may be read-only (a batch of one): make new ones.
+            reward = np.where(restarted, 0.0, reward)
+            terminated = terminated & ~restarted
+            truncated = truncated & ~restarted
         self._done = terminated | truncated
         if self.render_mode:
             self._record(np.flatnonzero(restarted) if restarted is not None else [], reset=True)
@@ -170,7 +180,7 @@ class BalloonVectorEnv(VectorEnv):
                 f"{values.dtype} {values.shape}; each action is {describe_actions(self.sim)}"
             )
         # Seen as unsigned, a negative action is huge: one comparison checks both ends.
-        unsigned = values.view(values.dtype.str.replace("i", "u"))
+        unsigned = values.view(_UNSIGNED.get(values.dtype.char, values.dtype))
         limits = self._limits
         if np.count_nonzero(unsigned >= limits):
             env = int(

@@ -67,12 +67,9 @@ class World:
         shape = (self.num_envs, self.num_balloons)
         # Coordinates are stored axis-first, (3, E, N): per-axis arithmetic then runs over
         # contiguous memory, which is several times faster in numpy than (E, N, 3).
-        # Where balloons are, where the last step started, and where they launched: one block,
-        # so that a reset writes all three in one operation.
-        self._places = np.zeros((3, 3, *shape))
-        self.coords = self._places[0]
-        self.previous_coords = self._places[1]  # before the last step's move
-        self.start_coords = self._places[2]
+        self.coords = np.zeros((3, *shape))
+        self.previous_coords = np.zeros((3, *shape))  # where the last step started
+        self.start_coords = np.zeros((3, *shape))
         self.vertical_speed = np.zeros(shape)
         self.alive = np.zeros(shape, dtype=bool)
         self.left_cube = np.zeros(shape, dtype=bool)  # left the cube this episode
@@ -167,7 +164,9 @@ class World:
         start = np.asarray(start, dtype=np.float64)
         # (3,) → (3, 1, 1); (k, N, 3) → (3, k, N): broadcast into the axis-first storage.
         start = start.reshape(3, 1, 1) if start.ndim == 1 else np.moveaxis(start, -1, 0)
-        self._places[:, :, env_ids] = start
+        # previous_coords are written by every step before anything reads them: not here.
+        self.coords[:, env_ids] = start
+        self.start_coords[:, env_ids] = start
         self.vertical_speed[env_ids] = vertical_speed
         self.alive[env_ids] = True
         self.left_cube[env_ids] = False
@@ -249,7 +248,9 @@ class World:
     def state_nbytes(self) -> int:
         """Bytes held by the world's state arrays (shared, broadcast tables count once)."""
         arrays = [
-            self._places,
+            self.coords,
+            self.previous_coords,
+            self.start_coords,
             self.vertical_speed,
             self.alive,
             self.left_cube,

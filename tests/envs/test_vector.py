@@ -191,3 +191,13 @@ def test_render_gives_a_frame_per_environment():
     envs.step(np.array([1, 1]))
     frames = envs.render()
     assert len(frames) == 2 and frames[0].ndim == 3
+
+
+def test_a_batch_of_one_autoresets():
+    envs = BalloonVectorEnv(1)
+    envs.reset(seed=0)
+    ended = 0
+    for action in np.random.default_rng(0).integers(0, 2, 60):
+        _, reward, terminated, truncated, _ = envs.step(np.array([action]))
+        ended += int(terminated[0] or truncated[0])
+    assert ended > 3
