@@ -168,10 +168,10 @@ def fly_command(
 def bench_env_command(
     seconds: Annotated[
         float, typer.Option(min=0.01, callback=finite, help="Length of each timed run.")
-    ] = 1.0,
+    ] = 0.5,
     repeats: Annotated[
         int, typer.Option(min=1, help="Timed runs per figure (the median is kept).")
-    ] = 3,
+    ] = 7,
     json_path: Annotated[
         Path | None, typer.Option("--json", help="Also write the figures as JSON.")
     ] = None,

@@ -16,7 +16,6 @@ from ballooncomp.config import Scenario
 from ballooncomp.task import Batch, Task
 from ballooncomp.world import World
 
-
 # Read-only (1, 1) flags for a batch of one.
 _FLAGS = {flag: np.full((1, 1), flag) for flag in (False, True)}
 for _flag in _FLAGS.values():

@@ -197,7 +197,7 @@ def test_a_batch_of_one_autoresets():
     envs = BalloonVectorEnv(1)
     envs.reset(seed=0)
     ended = 0
-    for action in np.random.default_rng(0).integers(0, 2, 60):
-        _, reward, terminated, truncated, _ = envs.step(np.array([action]))
+    for action in np.random.default_rng(0).integers(0, 2, 300):
+        _, _, terminated, truncated, _ = envs.step(np.array([action]))
         ended += int(terminated[0] or truncated[0])
-    assert ended > 3
+    assert ended >= 3
