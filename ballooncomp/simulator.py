@@ -6,15 +6,24 @@ arrays, calls :meth:`Simulator.step`, and presents the arrays it gets back in it
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from typing import NamedTuple
+from collections.abc import Mapping, Sequence
+from typing import Any, NamedTuple
 
 import numpy as np
+from pydantic import BaseModel, ValidationError
 
 from ballooncomp import registry
-from ballooncomp.config import Scenario
+from ballooncomp.config import Scenario, WindConfig
+from ballooncomp.errors import ConfigError, explain
 from ballooncomp.task import Batch, Task
-from ballooncomp.world import World
+from ballooncomp.world import WindField, WindSchedule, World
+
+
+class _WindHolder(BaseModel):
+    """Lets error messages name fields below ``wind``."""
+
+    wind: WindConfig
+
 
 # Read-only (1, 1) flags for a batch of one.
 _FLAGS = {flag: np.full((1, 1), flag) for flag in (False, True)}
@@ -72,6 +81,16 @@ class Simulator:
     @property
     def task_actions(self) -> int:
         return type(self.task).task_actions
+
+    def set_wind(self, wind: WindField | WindSchedule | Mapping[str, Any]) -> None:
+        """Replace the wind from the next step on: a field, a schedule, or a scenario's ``wind``
+        mapping (validated as in a scenario file). The stations and lookup must stay the same."""
+        if isinstance(wind, Mapping):
+            try:
+                wind = _WindHolder.model_validate({"wind": dict(wind)}).wind.build()
+            except ValidationError as error:
+                raise ConfigError(explain(error, _WindHolder)) from None
+        self.world.set_wind(wind)
 
     def reset(self, env_ids: np.ndarray, rngs: Sequence[np.random.Generator]) -> None:
         """Launch new episodes in ``env_ids`` (indices or a slice).

@@ -185,6 +185,11 @@ class BalloonEnv(gym.Env):
             f"use {describe_actions(self.sim)}"
         )
 
+    def set_wind(self, wind: Any) -> None:
+        """Replace the wind mid-episode, from the next step on: a scenario's ``wind`` mapping
+        (validated as in a file), a WindField or a WindSchedule, with the same stations."""
+        self.sim.set_wind(wind)
+
     # -------------------------------------------------------------- render
     def render(self) -> np.ndarray | None:
         if self.render_mode is None:

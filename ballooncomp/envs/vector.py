@@ -207,6 +207,11 @@ class BalloonVectorEnv(VectorEnv):
         """
         return self.sim.task.results(self.sim.world)[:, 0]
 
+    def set_wind(self, wind: Any) -> None:
+        """Replace the wind mid-episode, from the next step on: a scenario's ``wind`` mapping
+        (validated as in a file), a WindField or a WindSchedule, with the same stations."""
+        self.sim.set_wind(wind)
+
     # -------------------------------------------------------------- render
     def _record(self, reset_ids: Any, reset: bool) -> None:
         positions = self.sim.world.coords[:, :, 0].T.copy()

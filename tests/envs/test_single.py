@@ -166,3 +166,20 @@ def test_same_seed_same_episode_with_randomised_wind():
     other = env.reset(seed=4)[0]["station_winds"]
     again = env.reset(seed=3)[0]["station_winds"]
     assert np.array_equal(first, again) and not np.array_equal(first, other)
+
+
+def test_the_wind_can_be_replaced_mid_episode():
+    env = ballooncomp.make("paper", actions=3).unwrapped
+    env.reset(seed=0)
+    env.step(1)  # hold on the ground: the bottom wind, +0.01
+    calm = ballooncomp.scenarios.builtin("paper")["wind"]
+    calm["speed"] = [[[0.02, 0.05, 0.05]] * 2] * 2
+    env.set_wind(calm)
+    obs, *_, info = env.step(1)
+    assert info["position"][0] == pytest.approx(0.53)
+    assert obs["station_winds"][0, 0] == pytest.approx(0.02)
+    calm["speed"][0][0][0] = -1
+    with pytest.raises(
+        ballooncomp.ConfigError, match=r"wind.speed\[0\]\[0\]\[0\]: must be at least 0.0"
+    ):
+        env.set_wind(calm)
