@@ -30,7 +30,7 @@ bench_app = typer.Typer(
 )
 app.add_typer(bench_app, name="bench")
 
-out = Console()
+console = Console()
 err = Console(stderr=True)
 
 USER_ERRORS = (
@@ -118,7 +118,7 @@ def tasks_command() -> None:
         table.add_row(
             task_id, escape(task.name), task.better, actions, params, escape(f"{source} ({target})")
         )
-    out.print(table)
+    console.print(table)
 
 
 @app.command("fly")
@@ -149,7 +149,7 @@ def fly_command(
     output = figure_path(output)
     if policy == "planner":
         chosen, plan = planned_policy(loaded)
-        out.print(f"planner: the shortest successful flight takes {len(plan)} steps")
+        console.print(f"planner: the shortest successful flight takes {len(plan)} steps")
     elif policy == "random":
         chosen = random_policy(loaded, seed)
     else:
@@ -157,10 +157,194 @@ def fly_command(
     flight = fly(loaded, chosen, seed)
     path = draw_flights([flight], output)
     result = "no result" if flight.result is None else f"result {flight.result:.4f}"
-    out.print(
+    console.print(
         f"{loaded.name}: {flight.steps} steps, {flight.outcome}, reward {flight.total_reward:g}, "
         f"{result}; figure written to {path}"
     )
+
+
+Curriculum = Annotated[
+    str | None,
+    typer.Option(
+        help="fast, slow, linear, two_steps, from_scratch or adaptive (default: the config's, else fast)."
+    ),
+]
+
+
+@app.command("train")
+@user_errors
+def train_command(
+    config: Annotated[
+        Path | None,
+        typer.Argument(help="A training config (YAML/TOML/JSON), e.g. examples/train/fast.yaml."),
+    ] = None,
+    curriculum: Curriculum = None,
+    preset: Annotated[
+        str | None, typer.Option(help="PPO preset: paper (REFERENCE.md §2 exactly) or fast (ours).")
+    ] = None,
+    seed: Annotated[
+        int | None, typer.Option(min=0, help="Seed of everything random in the trial.")
+    ] = None,
+    scenario: Annotated[
+        str | None, typer.Option(help="The final task's scenario: a built-in name or a file.")
+    ] = None,
+    out: Annotated[Path, typer.Option(help="The run directory to write.")] = Path("runs/trial"),
+    resume: Annotated[
+        bool, typer.Option("--resume", help="Continue an interrupted run in --out.")
+    ] = False,
+    device: Annotated[str | None, typer.Option(help="torch device: cpu (default) or cuda.")] = None,
+    tensorboard: Annotated[
+        Path | None,
+        typer.Option(help="Also log TensorBoard scalars here (needs the [tensorboard] extra)."),
+    ] = None,
+    quiet: Annotated[bool, typer.Option("--quiet", help="No progress bar.")] = False,
+    settings: Annotated[
+        list[str],
+        typer.Option(
+            "--set",
+            help="Override a training field, KEY=VALUE, e.g. --set ppo.learning_rate=0.001.",
+        ),
+    ] = [],  # noqa: B006
+) -> None:
+    """Train one trial: PPO on a curriculum of tasks, written to a run directory."""
+    from ballooncomp.train.config import load_train_config
+    from ballooncomp.train.runner import Trial, check_device
+
+    overrides = {
+        "curriculum.schedule": curriculum,
+        "preset": preset,
+        "seed": seed,
+        "scenario": scenario,
+        "device": device,
+        **parse_settings(settings),
+    }
+    if resume and (out / "config.yaml").exists():
+        loaded = load_train_config(out / "config.yaml")
+    else:
+        loaded = load_train_config(config, **overrides)
+    check_device(loaded.device)
+    trial = Trial(loaded, out, tensorboard=tensorboard)
+    summary = run_with_progress(trial, resume, quiet)
+    print_summary(loaded, summary, out)
+
+
+def print_summary(config: Any, summary: dict[str, Any], run: Path) -> None:
+    solved = "solved" if summary["solved"] else "not solved"
+    console.print(
+        f"{config.curriculum.schedule} curriculum, {config.preset} preset, seed {config.seed}: "
+        f"{summary['training_steps']:,} training steps, {summary['tasks']} tasks, final test reward "
+        f"{summary['final_test_reward']:.3f} (greedy {summary['final_greedy_reward']:.3f}), {solved}, "
+        f"{summary['wall_seconds']:.1f} s; run directory {run}",
+        highlight=False,
+    )
+
+
+def run_with_progress(trial: Any, resume: bool, quiet: bool) -> dict[str, Any]:
+    """Run a trial with a rich progress line: task, iteration, latest test reward, steps."""
+    if quiet:
+        return trial.run(resume=resume)
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    with Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        TextColumn("{task.fields[detail]}"),
+        TimeElapsedColumn(),
+        console=err,
+        transient=True,
+    ) as progress:
+        job = progress.add_task("training", total=None, detail="starting")
+
+        def show(event: dict[str, Any]) -> None:
+            tasks = event["tasks"]
+            label = f"task {event['task']}" + (f"/{tasks}" if tasks else "")
+            progress.update(
+                job,
+                total=tasks,
+                completed=event["task"] - 1,
+                description=label,
+                detail=f"{event['phase']} · iteration {event['iteration']} · test reward "
+                f"{event['test_reward']:.2f} · {event['total_steps']:,} steps",
+            )
+
+        trial.progress = show
+        return trial.run(resume=resume)
+
+
+@app.command("eval")
+@user_errors
+def eval_command(
+    run: Annotated[Path, typer.Argument(help="A run directory made by `ballooncomp train`.")],
+    vertical_speed: Annotated[
+        float | None, typer.Option(help="Test on the run's scenario with this vertical speed.")
+    ] = None,
+    scenario: Annotated[
+        str | None, typer.Option(help="Test on this scenario (a file or built-in name) instead.")
+    ] = None,
+    version: Annotated[
+        int | None,
+        typer.Option(min=1, help="Agent version (the best model of that task; default: the last)."),
+    ] = None,
+    episodes: Annotated[
+        int | None, typer.Option(min=1, help="Test this many episodes instead of 5000 steps.")
+    ] = None,
+    greedy: Annotated[
+        bool, typer.Option("--greedy", help="Take the most likely action instead of sampling.")
+    ] = False,
+    seed: Annotated[int, typer.Option(min=0, help="Seed of the test environments.")] = 0,
+) -> None:
+    """Test an agent of a run: the paper's test (5000 steps), or a number of episodes."""
+    from ballooncomp.train.evaluate import evaluate_run
+
+    if vertical_speed is not None and scenario is not None:
+        fail("give --vertical-speed or --scenario, not both")
+    report = evaluate_run(
+        run,
+        version=version,
+        scenario=scenario,
+        vertical_speed=vertical_speed,
+        episodes=episodes,
+        greedy=greedy,
+        seed=seed,
+    )
+    result = report["result"]
+    mode = "greedy" if greedy else "stochastic"
+    console.print(
+        f"agent version {report['version']} on {report['scenario']} ({mode}): test reward "
+        f"{result.reward:.3f} over {result.episodes} episodes ({result.successes} successful); "
+        f"episode length mean {result.mean_length:.1f}, min {result.min_length}, max {result.max_length}",
+        highlight=False,
+    )
+
+
+@app.command("render")
+@user_errors
+def render_command(
+    run: Annotated[Path, typer.Argument(help="A run directory made by `ballooncomp train`.")],
+    version: Annotated[
+        list[int] | None,
+        typer.Option(
+            min=1,
+            help="Agent version(s) to fly (repeatable; default: up to four across the curriculum).",
+        ),
+    ] = None,
+    output: Annotated[
+        Path,
+        typer.Option(
+            "--out",
+            help="PNG (x–z flights, as the paper's Figure 4) or MP4 (a flight in three panels, [video] extra).",
+        ),
+    ] = Path("flights.png"),
+    attempts: Annotated[
+        int, typer.Option(min=1, help="Episodes to try for a successful flight.")
+    ] = 50,
+    seed: Annotated[int, typer.Option(min=0, help="Seed of the flights.")] = 0,
+) -> None:
+    """Draw flights of a run's agents on their tasks: each version flies its own task."""
+    from ballooncomp.figures import render_run
+
+    path = render_run(run, versions=version, path=output, attempts=attempts, seed=seed)
+    console.print(f"written to {path}")
 
 
 @bench_app.command("env")
@@ -201,14 +385,14 @@ def bench_env_command(
             f"{row['peer']:,.0f}",
             f"{row['ratio']:.2f}×",
         )
-    out.print(table)
+    console.print(table)
     for label, size in figures["bytes_per_balloon"].items():
-        out.print(f"world state, {label}: {size:.1f} bytes per balloon")
+        console.print(f"world state, {label}: {size:.1f} bytes per balloon")
     for target, met in figures["targets"].items():
-        out.print(f"{'met' if met else 'NOT met'}: {target}")
+        console.print(f"{'met' if met else 'NOT met'}: {target}")
     if json_path is not None:
         json_path.write_text(json.dumps(figures, indent=2))
 
 
-def main() -> None:
+if __name__ == "__main__":
     app()

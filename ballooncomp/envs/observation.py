@@ -67,6 +67,14 @@ class Observer:
         )
         self._winds_source: np.ndarray | None = None
 
+    def __setstate__(self, state: dict) -> None:
+        # Unpickled (a resumed run): broadcast views came back as copies; make them views again.
+        self.__dict__.update(state)
+        self._stations_batch = np.broadcast_to(
+            self._stations, (*self._shape, *self._stations.shape)
+        )
+        self._winds_source = None
+
     def _station_winds(self) -> np.ndarray:
         """(E, S, 2) float32, recomputed only when the world's wind tables changed."""
         tables = self.sim.world.tables

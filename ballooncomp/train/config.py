@@ -5,12 +5,14 @@ Every field has a one-line description; the CLI's help and docs/training.md come
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import Field, model_validator
+from pydantic import Field, ValidationError, field_validator, model_validator
 
-from ballooncomp.config import StrictModel
-from ballooncomp.errors import FieldProblem
+from ballooncomp.config import StrictModel, load_scenario
+from ballooncomp.errors import ConfigError, FieldProblem, explain
 
 
 class PPOConfig(StrictModel):
@@ -163,6 +165,15 @@ class TrainConfig(StrictModel):
         1, ge=1, description="balloons per environment; >1 trains one shared policy for all"
     )
 
+    @field_validator("scenario")
+    @classmethod
+    def _scenario(cls, value: Any) -> Any:
+        try:
+            load_scenario(value)
+        except ConfigError as error:
+            raise FieldProblem([((), problem) for problem in error.problems]) from None
+        return value
+
     @model_validator(mode="after")
     def _ppo(self) -> TrainConfig:
         self.resolved_ppo()  # validates the overrides
@@ -179,3 +190,39 @@ class TrainConfig(StrictModel):
             raise FieldProblem(
                 [(("ppo", *path), message) for path, message in problems(error, PPOConfig)]
             ) from None
+
+
+def load_train_config(
+    source: str | Path | Mapping[str, Any] | None = None, **overrides: Any
+) -> TrainConfig:
+    """A training configuration from a YAML/TOML/JSON file or a mapping, with overrides.
+
+    ``overrides`` set fields by dotted path (``curriculum.schedule``, ``ppo.learning_rate``);
+    ``None`` values are ignored (unset command-line flags). Problems raise ConfigError.
+    """
+    from ballooncomp.config import apply_overrides, read_config_file
+
+    if source is None:
+        data, label = {}, "the training options"
+    elif isinstance(source, Mapping):
+        data, label = dict(source), "the given mapping"
+    else:
+        path = Path(source)
+        if not path.exists():
+            raise ConfigError(
+                [f"no training config file {str(source)!r}; see examples/train/ for some"]
+            )
+        data, label = read_config_file(path), str(path)
+        if not isinstance(data, Mapping):
+            raise ConfigError(
+                [f"{path} must hold a mapping of training fields, got {type(data).__name__}"]
+            )
+        # A scenario given by a relative path is relative to the config file.
+        scenario = data.get("scenario")
+        if isinstance(scenario, str) and (path.parent / scenario).exists():
+            data = {**data, "scenario": str(path.parent / scenario)}
+    data = apply_overrides(data, {k: v for k, v in overrides.items() if v is not None})
+    try:
+        return TrainConfig.model_validate(data)
+    except ValidationError as error:
+        raise ConfigError(explain(error, TrainConfig), label) from None

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -24,6 +26,8 @@ Actor = Callable[[np.ndarray, np.random.Generator], np.ndarray]
 @dataclass(frozen=True)
 class TestResult:
     """The mean episode reward over completed episodes, with episode statistics."""
+
+    __test__ = False  # not a pytest test class, despite the name
 
     reward: float
     episodes: int
@@ -123,3 +127,55 @@ def version_task_matrix(
                 actor, tasks[number], steps=steps, envs=envs, seed=seed + number
             ).reward
     return matrix
+
+
+def load_policy(run: Path, version: int | None = None) -> tuple[NumpyPolicy, dict[str, Any]]:
+    """Agent version ``version`` of a run (the last when None) as a policy, and its checkpoint."""
+    from ballooncomp.train import rundir
+    from ballooncomp.train.ppo import Agent
+
+    run = rundir.require_run(run)
+    available = rundir.versions(run)
+    if not available:
+        raise rundir.RunDirectoryError(
+            f"{run} has no agent checkpoints yet (checkpoints/ is empty)"
+        )
+    version = available[-1] if version is None else version
+    if version not in available:
+        raise rundir.RunDirectoryError(
+            f"{run} has no agent version {version}; it has {', '.join(map(str, available))}"
+        )
+    checkpoint = rundir.load_checkpoint(rundir.checkpoint_path(run, version))
+    spec = checkpoint["agent"]
+    agent = Agent(
+        spec["observation_size"], spec["num_actions"], tuple(spec["hidden"]), orthogonal=False
+    )
+    agent.load_state_dict(checkpoint["weights"])
+    return agent.numpy_policy(), checkpoint
+
+
+def evaluate_run(
+    run: Path,
+    *,
+    version: int | None = None,
+    scenario: Any = None,
+    vertical_speed: float | None = None,
+    episodes: int | None = None,
+    greedy: bool = False,
+    seed: int = 0,
+    steps: int = 5000,
+    envs: int = 25,
+) -> dict[str, Any]:
+    """Test an agent version of a run (default: the last) on the run's final scenario, that
+    scenario at another vertical speed, or another scenario."""
+    from ballooncomp.config import load_scenario
+    from ballooncomp.train import rundir
+
+    policy, checkpoint = load_policy(run, version)
+    config = rundir.read_yaml(Path(run) / rundir.CONFIG)
+    target = load_scenario(config["scenario"] if scenario is None else scenario)
+    if vertical_speed is not None:
+        target = load_scenario(target, vertical_speed=vertical_speed)
+    actor = actor_of(policy, greedy, checkpoint["agent"]["num_actions"])
+    result = run_test(actor, target, steps=steps, envs=envs, seed=seed, episodes=episodes)
+    return {"version": checkpoint["task"], "scenario": target.name, "result": result}

@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 import torch
+import torch.nn.functional as F
 from torch import nn
 
 from ballooncomp.train.config import PPOConfig
@@ -32,44 +33,65 @@ def flatten_observation(observation: dict[str, np.ndarray]) -> np.ndarray:
     return np.concatenate(parts, axis=1, dtype=np.float32)
 
 
-def mlp(
-    inputs: int, hidden: tuple[int, ...], outputs: int, orthogonal: bool, head_gain: float
-) -> nn.Sequential:
-    layers: list[nn.Module] = []
-    sizes = [inputs, *hidden]
-    for size_in, size_out in itertools.pairwise(sizes):
-        layers += [nn.Linear(size_in, size_out), nn.ReLU()]
-    layers.append(nn.Linear(sizes[-1], outputs))
-    if orthogonal:
-        linears = [layer for layer in layers if isinstance(layer, nn.Linear)]
-        for number, layer in enumerate(linears):
-            gain = head_gain if number == len(linears) - 1 else np.sqrt(2)
-            nn.init.orthogonal_(layer.weight, gain)
-            nn.init.zeros_(layer.bias)
-    return nn.Sequential(*layers)
-
-
 class Agent(nn.Module):
-    """Actor and critic for a discrete action space."""
+    """Actor and critic for a discrete action space: two MLPs, no weights shared.
+
+    Both have the same hidden layers (ReLU), so their weights are stored stacked, index 0 the
+    actor's and 1 the critic's, and one batched matmul per layer evaluates both networks; their
+    heads are separate (logits for the actor, one value for the critic). The networks stay
+    independent: nothing mixes the two halves. (Evaluating them together halves the autograd
+    work of an update, most of its cost for networks this small.)
+    """
 
     def __init__(
         self, observation_size: int, num_actions: int, hidden: tuple[int, ...], orthogonal: bool
     ) -> None:
         super().__init__()
-        self.observation_size, self.num_actions, self.hidden = (
-            observation_size,
-            num_actions,
-            tuple(hidden),
+        self.observation_size, self.num_actions = observation_size, num_actions
+        self.hidden = tuple(hidden)
+        sizes = [observation_size, *self.hidden]
+        self.weights_ = nn.ParameterList(
+            nn.Parameter(torch.empty(2, size_in, size_out))
+            for size_in, size_out in itertools.pairwise(sizes)
         )
-        self.actor = mlp(observation_size, self.hidden, num_actions, orthogonal, head_gain=0.01)
-        self.critic = mlp(observation_size, self.hidden, 1, orthogonal, head_gain=1.0)
+        self.biases = nn.ParameterList(
+            nn.Parameter(torch.empty(2, 1, size)) for size in self.hidden
+        )
+        self.actor_head = nn.Linear(self.hidden[-1], num_actions)
+        self.critic_head = nn.Linear(self.hidden[-1], 1)
+        for weight, bias in zip(self.weights_, self.biases, strict=True):
+            for network in range(2):  # each network's layer as nn.Linear would be, (out, in)
+                layer = weight.data[network].T
+                if orthogonal:
+                    nn.init.orthogonal_(layer, np.sqrt(2))
+                    nn.init.zeros_(bias.data[network])
+                else:  # nn.Linear's default: U(±1/sqrt(fan_in)) for weights and biases
+                    bound = 1 / np.sqrt(layer.shape[1])
+                    nn.init.uniform_(layer, -bound, bound)
+                    nn.init.uniform_(bias.data[network], -bound, bound)
+        if orthogonal:
+            for head, gain in ((self.actor_head, 0.01), (self.critic_head, 1.0)):
+                nn.init.orthogonal_(head.weight, gain)
+                nn.init.zeros_(head.bias)
+        # (weight, bias) per layer as a plain list: slicing a ParameterList costs more than
+        # the layer's maths.
+        self._layers = list(zip(self.weights_, self.biases, strict=True))
 
-    def weights(self) -> dict[str, dict[str, torch.Tensor]]:
-        """Copies of both networks' state dicts (detached from any shared buffer)."""
-        return {
-            "actor": {k: v.detach().clone() for k, v in self.actor.state_dict().items()},
-            "critic": {k: v.detach().clone() for k, v in self.critic.state_dict().items()},
-        }
+    def forward(self, observations: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Logits (B, A) and values (B,) for flat observations (B, D)."""
+        (first_weight, first_bias), *rest = self._layers
+        hidden = torch.relu(torch.matmul(observations, first_weight) + first_bias)
+        for weight, bias in rest:
+            hidden = torch.relu(torch.baddbmm(bias, hidden, weight))
+        actor, critic = self.actor_head, self.critic_head
+        return (
+            F.linear(hidden[0], actor.weight, actor.bias),
+            F.linear(hidden[1], critic.weight, critic.bias).squeeze(-1),
+        )
+
+    def weights(self) -> dict[str, torch.Tensor]:
+        """A copy of the state dict, detached from any shared buffer."""
+        return {key: value.detach().clone() for key, value in self.state_dict().items()}
 
     def spec(self) -> dict[str, Any]:
         """What it takes to rebuild this agent (plain data: loads with weights_only=True)."""
@@ -81,16 +103,15 @@ class Agent(nn.Module):
 
     def numpy_policy(self) -> NumpyPolicy:
         """A numpy copy of the actor, for fast acting; refresh it after every update."""
-        linears = [layer for layer in self.actor if isinstance(layer, nn.Linear)]
-        return NumpyPolicy(
-            [
-                (
-                    layer.weight.detach().cpu().numpy().T.copy(),
-                    layer.bias.detach().cpu().numpy().copy(),
-                )
-                for layer in linears
-            ]
+        layers = [
+            (weight.detach()[0].cpu().numpy().copy(), bias.detach()[0, 0].cpu().numpy().copy())
+            for weight, bias in zip(self.weights_, self.biases, strict=True)
+        ]
+        head = self.actor_head
+        layers.append(
+            (head.weight.detach().cpu().numpy().T.copy(), head.bias.detach().cpu().numpy().copy())
         )
+        return NumpyPolicy(layers)
 
 
 @dataclass
@@ -213,6 +234,17 @@ class Collector:
         return rollout
 
 
+def _actor_part(agent: Agent, name: str, parameter: torch.Tensor) -> torch.Tensor:
+    """A bool mask of ``parameter``'s elements that belong to the actor."""
+    if name.startswith("actor_head"):
+        return torch.ones_like(parameter, dtype=torch.bool)
+    if name.startswith("critic_head"):
+        return torch.zeros_like(parameter, dtype=torch.bool)
+    mask = torch.zeros_like(parameter, dtype=torch.bool)
+    mask[0] = True  # stacked layers: index 0 is the actor
+    return mask
+
+
 def make_adam(parameters: nn.Parameter, learning_rate: float) -> torch.optim.Adam:
     """Adam, with the fused kernel where this torch has it (several times faster on the CPU)."""
     try:
@@ -225,25 +257,30 @@ class PPO:
     """The learner: an agent, its optimizer, and the update.
 
     Both networks' parameters (and gradients) live in one flat buffer, the parameters being
-    views of it, and Adam steps that buffer. Adam works element by element, so this is the
-    same as one Adam per network, as the paper has it, with one step per minibatch instead of
-    one per parameter tensor: the small networks here make that overhead most of the cost.
+    views of it, and Adam steps that buffer. Adam works element by element,
+    so this is the same as one Adam per network, as the paper has it, with one step per
+    minibatch instead of one per parameter tensor: for networks this small, per-call overhead
+    is most of the cost.
     """
 
     def __init__(self, agent: Agent, config: PPOConfig, device: str = "cpu") -> None:
         self.agent = agent.to(device)
         self.config = config
         self.device = device
-        actor, critic = list(agent.actor.parameters()), list(agent.critic.parameters())
-        flat = torch.cat([p.detach().reshape(-1) for p in actor + critic])
+        parameters = list(agent.parameters())
+        flat = torch.cat([p.detach().reshape(-1) for p in parameters])
         self.gradient = torch.zeros_like(flat)
         offset = 0
-        for parameter in actor + critic:
+        for parameter in parameters:
             size = parameter.numel()
             parameter.data = flat[offset : offset + size].view_as(parameter)
             parameter.grad = self.gradient[offset : offset + size].view_as(parameter)
             offset += size
-        self.actor_size = sum(p.numel() for p in actor)
+        # Which elements of the flat buffer are the actor's and which the critic's (stacked
+        # layers hold both, index 0 the actor's): for clipping each network's gradient norm.
+        self.actor_mask = torch.cat(
+            [_actor_part(agent, name, p).reshape(-1) for name, p in agent.named_parameters()]
+        )
         self.parameters = nn.Parameter(flat)
         self.parameters.grad = self.gradient
         self.optimizer = make_adam(self.parameters, config.learning_rate)
@@ -253,9 +290,10 @@ class PPO:
         if config.grad_clip_value is not None:
             self.gradient.clamp_(-config.grad_clip_value, config.grad_clip_value)
         if config.grad_clip_norm is not None:
-            for part in (self.gradient[: self.actor_size], self.gradient[self.actor_size :]):
-                norm = torch.linalg.vector_norm(part)
-                part.mul_(torch.clamp(config.grad_clip_norm / (norm + 1e-6), max=1.0))
+            for mask in (self.actor_mask, ~self.actor_mask):
+                norm = torch.linalg.vector_norm(self.gradient[mask])
+                scale = torch.clamp(config.grad_clip_norm / (norm + 1e-6), max=1.0)
+                self.gradient.mul_(torch.where(mask, scale, 1.0))
 
     def update(self, rollout: Rollout, rng: np.random.Generator) -> dict[str, float]:
         config, agent = self.config, self.agent
@@ -266,22 +304,15 @@ class PPO:
             nexts = torch.from_numpy(rollout.next_observations.reshape(observations.shape)).to(
                 self.device
             )
-            values = (
-                agent.critic(observations).squeeze(-1).cpu().numpy().reshape(rollout.rewards.shape)
-            )
-            next_values = (
-                agent.critic(nexts).squeeze(-1).cpu().numpy().reshape(rollout.rewards.shape)
-            )
+            logits, values = agent(observations)
+            _, next_values = agent(nexts)
             actions = torch.from_numpy(rollout.actions.reshape(-1)).to(self.device)
-            old_log_probs = (
-                torch.log_softmax(agent.actor(observations), dim=-1)
-                .gather(1, actions[:, None])
-                .squeeze(1)
-            )
+            old_log_probs = -F.cross_entropy(logits, actions, reduction="none")
+        shape = rollout.rewards.shape
         advantages, returns = gae(
             rollout.rewards,
-            values,
-            next_values,
+            values.cpu().numpy().reshape(shape),
+            next_values.cpu().numpy().reshape(shape),
             rollout.terminated,
             rollout.ended,
             config.gamma,
@@ -290,27 +321,29 @@ class PPO:
         advantages_t = torch.from_numpy(advantages.reshape(-1).astype(np.float32)).to(self.device)
         returns_t = torch.from_numpy(returns.reshape(-1).astype(np.float32)).to(self.device)
         count = len(advantages_t)
-        clip_fractions, policy_losses, value_losses, entropies = [], [], [], []
+        policy_losses, value_losses, entropies = [], [], []
         for _ in range(config.epochs):
+            # One gather per epoch; the minibatches are then slices (views) of it.
             order = torch.from_numpy(rng.permutation(count)).to(self.device)
+            epoch = [
+                t[order] for t in (observations, actions, old_log_probs, advantages_t, returns_t)
+            ]
             for start in range(0, count, config.minibatch_size):
-                batch = order[start : start + config.minibatch_size]
-                logits = agent.actor(observations[batch])
-                log_probs_all = torch.log_softmax(logits, dim=-1)
-                log_probs = log_probs_all.gather(1, actions[batch, None]).squeeze(1)
-                advantage = advantages_t[batch]
-                if config.normalize_advantages and len(batch) > 1:
+                part = slice(start, start + config.minibatch_size)
+                batch_obs, batch_actions, batch_old, advantage, batch_returns = (
+                    t[part] for t in epoch
+                )
+                logits, value = agent(batch_obs)
+                log_probs = -F.cross_entropy(logits, batch_actions, reduction="none")
+                if config.normalize_advantages and len(advantage) > 1:
                     advantage = (advantage - advantage.mean()) / (advantage.std() + 1e-8)
-                ratio = torch.exp(log_probs - old_log_probs[batch])
+                ratio = torch.exp(log_probs - batch_old)
                 clipped = torch.clamp(ratio, 1 - config.clip, 1 + config.clip)
                 policy_loss = -torch.min(ratio * advantage, clipped * advantage).mean()
-                value_loss = (
-                    (agent.critic(observations[batch]).squeeze(-1) - returns_t[batch]) ** 2
-                ).mean()
-                loss = (
-                    policy_loss + value_loss
-                )  # disjoint parameters: the same as two backward passes
+                value_loss = F.mse_loss(value, batch_returns)
+                loss = policy_loss + value_loss  # disjoint parameters: as two backward passes
                 if config.entropy_coef:
+                    log_probs_all = torch.log_softmax(logits, dim=-1)
                     entropy = -(log_probs_all.exp() * log_probs_all).sum(-1).mean()
                     loss = loss - config.entropy_coef * entropy
                     entropies.append(entropy.detach())
@@ -318,13 +351,15 @@ class PPO:
                 loss.backward()
                 self._clip_gradients()
                 self.optimizer.step()
-                with torch.no_grad():
-                    policy_losses.append(policy_loss.detach())
-                    value_losses.append(value_loss.detach())
-                    clip_fractions.append(((ratio - 1).abs() > config.clip).float().mean())
+                policy_losses.append(policy_loss.detach())
+                value_losses.append(value_loss.detach())
+        with torch.no_grad():  # how far the update moved the policy, over all samples
+            logits, _ = agent(observations)
+            ratio = torch.exp(-F.cross_entropy(logits, actions, reduction="none") - old_log_probs)
+            clip_fraction = float(((ratio - 1).abs() > config.clip).float().mean())
         return {
             "policy_loss": float(torch.stack(policy_losses).mean()),
             "value_loss": float(torch.stack(value_losses).mean()),
-            "clip_fraction": float(torch.stack(clip_fractions).mean()),
+            "clip_fraction": clip_fraction,
             "entropy": float(torch.stack(entropies).mean()) if entropies else 0.0,
         }

@@ -69,6 +69,10 @@ def read_json(path: Path) -> Any:
     return json.loads(path.read_text())
 
 
+def read_yaml(path: Path) -> Any:
+    return yaml.safe_load(path.read_text())
+
+
 def read_jsonl(path: Path) -> list[dict]:
     if not path.exists():
         return []

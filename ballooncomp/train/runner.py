@@ -78,6 +78,18 @@ class TrialState:
     collector_task: int = 0
 
 
+def check_device(device: str) -> None:
+    """A clear error for a device this machine does not have."""
+    try:
+        kind = torch.device(device).type
+    except RuntimeError:
+        raise UserError(f"device {device!r} is not a torch device; use cpu or cuda") from None
+    if kind == "cuda" and not torch.cuda.is_available():
+        raise UserError(
+            f"device {device!r} requested, but this machine has no CUDA device; use cpu"
+        )
+
+
 class RunExistsError(UserError):
     """The output directory already holds a run."""
 
@@ -133,10 +145,14 @@ class Trial:
             )
         threads = torch.get_num_threads()
         torch.set_num_threads(1)  # one core per trial: deterministic, and trials run side by side
+        # Adam's moments of parameters whose gradient is zero (dead ReLU units) decay into
+        # subnormal floats, which the CPU handles several times slower: flush them to zero.
+        torch.set_flush_denormal(True)
         try:
             return self._run(resume and state_path.exists())
         finally:
             torch.set_num_threads(threads)
+            torch.set_flush_denormal(False)
 
     def _run(self, resuming: bool) -> dict[str, Any]:
         self.train_log = rundir.JsonLines(self.out / rundir.TRAIN)
@@ -151,8 +167,7 @@ class Trial:
             state = rundir.load_state(self.out / rundir.STATE)
             self.train_log.truncate(state.offsets["train"])
             self.test_log.truncate(state.offsets["test"])
-            self.agent.actor.load_state_dict(state.agent["actor"])
-            self.agent.critic.load_state_dict(state.agent["critic"])
+            self.agent.load_state_dict(state.agent)
             self.learner.optimizer.load_state_dict(state.optimizer)
             torch.set_rng_state(state.torch_rng)
         else:
@@ -305,7 +320,7 @@ class Trial:
         rundir.save_checkpoint(
             rundir.checkpoint_path(self.out, task.number),
             {
-                **self.agent.weights(),
+                "weights": self.agent.weights(),
                 "agent": self.agent.spec(),
                 "task": task.number,
                 "value": task.value,
@@ -369,7 +384,7 @@ class Trial:
         state, task = self.state, self.state.tasks[-1]
         if not self.adaptive:
             checkpoint = rundir.load_checkpoint(rundir.checkpoint_path(self.out, task.number))
-            self.agent.actor.load_state_dict(checkpoint["actor"])
+            self.agent.load_state_dict(checkpoint["weights"])
             self.policy = self.agent.numpy_policy()
             state.final["test_reward"] = self._test(
                 self.goal_value, "final", 0, greedy=False

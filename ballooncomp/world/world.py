@@ -74,7 +74,6 @@ class World:
         self.alive = np.zeros(shape, dtype=bool)
         self.left_cube = np.zeros(shape, dtype=bool)  # left the cube this episode
         self.steps = np.zeros(self.num_envs, dtype=np.int64)
-        self._flat = self.coords.reshape(3, -1)  # (3, E·N) view for the hot path
         self._climb = CLIMB[actions]
         self._climb_list = self._climb.tolist()
         self._low, self._high = -self.bounds_tolerance, 1.0 + self.bounds_tolerance
@@ -87,6 +86,11 @@ class World:
         return self.coords.transpose(1, 2, 0)
 
     # ----------------------------------------------------------------- wind
+    def __setstate__(self, state: dict) -> None:
+        # Unpickled (a resumed run): rebuild the derived tables, which may have been views.
+        self.__dict__.update(state)
+        self._refresh_tables()
+
     def _set_wind_source(self, wind: WindField | WindSchedule) -> None:
         self.schedule = wind if isinstance(wind, WindSchedule) else None
         geometry = wind.geometry if isinstance(wind, WindSchedule) else wind
@@ -189,7 +193,8 @@ class World:
         """
         if self._single:
             return self._step_one(actions)
-        flat = self._flat
+        # A view made per step rather than kept: views do not survive pickling (resume).
+        flat = self.coords.reshape(3, -1)
         np.copyto(self.previous_coords, self.coords)
         index, weight = self.wind.lookup(flat)
         if self._per_env:
@@ -222,7 +227,7 @@ class World:
         For one balloon numpy's per-call overhead is most of the cost; IEEE double arithmetic
         in the same order gives bit-identical results (the tests compare both paths).
         """
-        flat = self._flat
+        flat = self.coords.reshape(3, -1)
         left = False
         x, y, z = flat[:, 0].tolist()
         previous = self.previous_coords

@@ -150,3 +150,22 @@ def test_world_imports_numpy_only():
                 assert allowed or name.startswith("ballooncomp.world"), (
                     f"{source.name} imports {name}"
                 )
+
+
+def test_a_pickled_world_flies_on_exactly(wind):
+    import pickle
+
+    from ballooncomp.world import WindRandomization
+
+    world = World(wind, num_envs=3, randomization=WindRandomization(rotation_deg=20, noise=0.002))
+    rngs = [np.random.default_rng(i) for i in range(3)]
+    world.reset(slice(None), np.array([0.5, 0.5, 0.0]), 0.025, rngs)
+    actions = np.random.default_rng(1).integers(0, 2, (30, 3, 1))
+    for row in actions[:10]:
+        world.step(row)
+    copy = pickle.loads(pickle.dumps(world))
+    for row in actions[10:]:
+        world.step(row)
+        copy.step(row)
+        assert np.array_equal(world.coords, copy.coords)
+        assert np.array_equal(world.station_winds(), copy.station_winds())

@@ -1,0 +1,135 @@
+"""Trials: run directories, learning, determinism, and resuming after SIGKILL."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from ballooncomp.train import rundir
+from ballooncomp.train.config import TrainConfig
+from ballooncomp.train.evaluate import evaluate_run, load_policy
+from ballooncomp.train.runner import RunExistsError, Trial
+
+# A short trial: the paper's PPO with 250-step iterations, three fast-curriculum tasks.
+SHORT = {
+    "preset": "paper",
+    "ppo": {"steps_per_iteration": 250, "epochs": 4},
+    "curriculum": {"schedule": "custom", "values": [0.25, 0.125, 0.0833], "max_iterations": 4},
+    "test": {"steps": 1000, "envs": 10},
+    "seed": 5,
+}
+
+
+def comparable(summary: dict) -> dict:
+    return {k: v for k, v in summary.items() if k != "wall_seconds"}
+
+
+def test_a_trial_writes_its_run_directory(tmp_path):
+    summary = Trial(TrainConfig(**SHORT), tmp_path / "run").run()
+    run = tmp_path / "run"
+    for name in (rundir.CONFIG, rundir.TRAIN, rundir.TEST, rundir.SUMMARY):
+        assert (run / name).exists(), name
+    assert not (run / rundir.STATE).exists()  # removed once the trial ended
+    assert {"training_steps", "tasks", "final_test_reward", "wall_seconds", "solved"} <= set(
+        summary
+    )
+    assert summary["tasks"] == 3
+    assert summary["training_steps"] == sum(t["iterations"] for t in summary["task_list"]) * 250
+    episodes = rundir.read_jsonl(run / rundir.TRAIN)
+    assert set(episodes[0]) == {
+        "trial",
+        "task",
+        "iteration",
+        "episode",
+        "reward",
+        "steps",
+        "total_steps",
+    }
+    assert [e["episode"] for e in episodes] == list(range(1, len(episodes) + 1))
+    tests = rundir.read_jsonl(run / rundir.TEST)
+    assert {t["kind"] for t in tests} == {"task", "final"}
+    # One checkpoint per agent version, loadable with weights_only=True.
+    assert rundir.versions(run) == [1, 2, 3]
+    policy, checkpoint = load_policy(run, 2)
+    assert checkpoint["task"] == 2 and checkpoint["value"] == 0.125
+    result = evaluate_run(run, version=1, episodes=20, seed=1)["result"]
+    assert result.episodes == 20
+    config = rundir.read_yaml(run / rundir.CONFIG)
+    assert config["ppo"]["minibatch_size"] == 32 and config["scenario"]["task"]["id"] == "jdg"
+
+
+def test_the_same_seed_gives_the_same_trial(tmp_path):
+    first = Trial(TrainConfig(**SHORT), tmp_path / "a").run()
+    second = Trial(TrainConfig(**SHORT), tmp_path / "b").run()
+    assert comparable(first) == comparable(second)
+    for name in (rundir.TRAIN, rundir.TEST):
+        assert (tmp_path / "a" / name).read_text() == (tmp_path / "b" / name).read_text()
+
+
+def test_ppo_masters_the_fast_task_within_a_small_budget(tmp_path):
+    config = TrainConfig(
+        preset="paper",
+        curriculum={"schedule": "custom", "values": [0.25], "max_iterations": 40},
+        seed=0,
+    )
+    summary = Trial(config, tmp_path / "run").run()
+    assert summary["solved"], summary["task_list"]
+    assert summary["final_test_reward"] >= 0.75
+
+
+def test_an_existing_run_is_not_overwritten(tmp_path):
+    Trial(
+        TrainConfig(
+            **{
+                **SHORT,
+                "curriculum": {**SHORT["curriculum"], "values": [0.25], "max_iterations": 1},
+            }
+        ),
+        tmp_path / "run",
+    ).run()
+    with pytest.raises(RunExistsError, match="--resume"):
+        Trial(TrainConfig(**SHORT), tmp_path / "run").run()
+
+
+def test_resume_after_sigkill_ends_as_an_uninterrupted_run(tmp_path):
+    config_file = tmp_path / "short.json"
+    # Never mastered (threshold 2): every task runs its 4 iterations, 14 tests in all.
+    config_file.write_text(
+        json.dumps({**SHORT, "curriculum": {**SHORT["curriculum"], "threshold": 2.0}})
+    )
+    command = [sys.executable, "-m", "ballooncomp", "train", str(config_file), "--quiet"]
+    reference = tmp_path / "reference"
+    subprocess.run([*command, "--out", str(reference)], check=True, capture_output=True)
+
+    killed = tmp_path / "killed"
+    process = subprocess.Popen(
+        [*command, "--out", str(killed)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
+    deadline = time.time() + 120
+    while time.time() < deadline:  # kill in the middle: after a few tests, before the end
+        tests = killed / rundir.TEST
+        if tests.exists() and len(tests.read_text().splitlines()) >= 5:
+            break
+        time.sleep(0.05)
+    os.kill(process.pid, signal.SIGKILL)
+    process.wait()
+    assert not (killed / rundir.SUMMARY).exists(), "the trial ended before it could be killed"
+    subprocess.run([*command, "--out", str(killed), "--resume"], check=True, capture_output=True)
+    assert comparable(rundir.read_json(killed / rundir.SUMMARY)) == comparable(
+        rundir.read_json(reference / rundir.SUMMARY)
+    )
+    for name in (rundir.TRAIN, rundir.TEST):
+        assert (killed / name).read_text() == (reference / name).read_text()
+    assert rundir.versions(killed) == rundir.versions(reference)
+
+
+def test_not_a_run_directory(tmp_path):
+    with pytest.raises(rundir.RunDirectoryError, match="not a run directory"):
+        load_policy(Path(tmp_path))
