@@ -87,6 +87,9 @@ class TestConfig(StrictModel):
         25, ge=1, description="test environments run side by side (25 × 200 steps = 5000)"
     )
     greedy: bool = Field(False, description="test with the most likely action instead of sampling")
+    episodes: int | None = Field(
+        None, ge=1, description="test this many episodes instead of `steps` steps"
+    )
 
 
 class AdaptiveConfig(StrictModel):

@@ -27,7 +27,7 @@ from ballooncomp.envs.vector import BalloonVectorEnv
 from ballooncomp.errors import UserError
 from ballooncomp.train import curriculum as schedules
 from ballooncomp.train import rundir
-from ballooncomp.train.config import TrainConfig
+from ballooncomp.train.config import TestConfig, TrainConfig
 from ballooncomp.train.evaluate import TestResult, actor_of, run_test
 from ballooncomp.train.ppo import PPO, Agent, Collector, flatten_observation
 
@@ -225,13 +225,22 @@ class Trial:
                 self.writer.add_scalar(key, value, self.state.total_steps)
 
     # ------------------------------------------------------------ phases
-    def _test(self, value: Any, kind: str, *keys: int, greedy: bool | None = None) -> TestResult:
-        test = self.config.test
+    def _test(
+        self, value: Any, kind: str, *keys: int, greedy: bool | None = None, protocol: bool = False
+    ) -> TestResult:
+        """Test the current policy on a task; ``protocol``: the paper's test (5000 steps) rather
+        than the configured one (which may be shorter, e.g. one greedy episode)."""
+        test = TestConfig() if protocol else self.config.test
         greedy = test.greedy if greedy is None else greedy
         actor = actor_of(self.policy, greedy, self.agent.num_actions)
         seed = derive_seed(self.config.seed, kind, *keys)
         result = run_test(
-            actor, self.scenario_for(value), steps=test.steps, envs=test.envs, seed=seed
+            actor,
+            self.scenario_for(value),
+            steps=test.steps,
+            envs=test.envs,
+            seed=seed,
+            episodes=test.episodes,
         )
         task = self.state.tasks[-1]
         self.test_log.append(
@@ -359,7 +368,6 @@ class Trial:
             or at_goal
             or state.sampling_iteration >= self.curriculum.adaptive.sampling_iterations
         ):
-            state.final = {"test_reward": result.reward}
             state.phase = "final"
         else:
             state.phase = "sample"
@@ -386,10 +394,13 @@ class Trial:
             checkpoint = rundir.load_checkpoint(rundir.checkpoint_path(self.out, task.number))
             self.agent.load_state_dict(checkpoint["weights"])
             self.policy = self.agent.numpy_policy()
-            state.final["test_reward"] = self._test(
-                self.goal_value, "final", 0, greedy=False
-            ).reward
-        state.final["greedy_reward"] = self._test(self.goal_value, "final", 1, greedy=True).reward
+        goal = self.goal_value
+        state.final["test_reward"] = self._test(
+            goal, "final", 0, greedy=False, protocol=True
+        ).reward
+        state.final["greedy_reward"] = self._test(
+            goal, "final", 1, greedy=True, protocol=True
+        ).reward
         state.phase = "done"
 
     # ----------------------------------------------------------- summary

@@ -113,7 +113,7 @@ def test_adaptive_curriculum_follows_algorithm_3(tmp_path: Path, monkeypatch):
         task.mastered = True
         self.state.phase = "goal"
 
-    def fake_test(self, value, kind, *keys, greedy=None):
+    def fake_test(self, value, kind, *keys, greedy=None, protocol=False):
         reward = stub.reward(value)
         task = self.state.tasks[-1]
         self.test_log.append(
@@ -151,4 +151,5 @@ def test_adaptive_curriculum_follows_algorithm_3(tmp_path: Path, monkeypatch):
     assert summary["tasks"] == len(tasks) <= 10
     last_goal_test = [t for t in tests if t["kind"] == "goal"][-1]
     assert last_goal_test["reward"] >= 0.75 or tasks[-1]["value"] == 0.025
-    assert summary["final_test_reward"] == last_goal_test["reward"]
+    final = [t for t in tests if t["kind"] == "final"]
+    assert summary["final_test_reward"] == final[0]["reward"]  # the agent after the last training

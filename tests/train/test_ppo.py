@@ -72,7 +72,7 @@ def test_numpy_policy_is_the_actor():
 def test_actor_and_critic_share_no_weights():
     agent = Agent(67, 2, (16, 8), orthogonal=True)
     observations = torch.randn(4, 67)
-    logits, values = agent(observations)
+    logits, _values = agent(observations)
     logits.sum().backward()  # the actor's loss reaches no critic weight
     assert agent.critic_head.weight.grad is None or not agent.critic_head.weight.grad.any()
     for weight in agent.weights_:

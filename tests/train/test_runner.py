@@ -57,7 +57,7 @@ def test_a_trial_writes_its_run_directory(tmp_path):
     assert {t["kind"] for t in tests} == {"task", "final"}
     # One checkpoint per agent version, loadable with weights_only=True.
     assert rundir.versions(run) == [1, 2, 3]
-    policy, checkpoint = load_policy(run, 2)
+    _policy, checkpoint = load_policy(run, 2)
     assert checkpoint["task"] == 2 and checkpoint["value"] == 0.125
     result = evaluate_run(run, version=1, episodes=20, seed=1)["result"]
     assert result.episodes == 20

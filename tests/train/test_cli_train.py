@@ -1,0 +1,157 @@
+"""train, eval and render from the command line, bad input included."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from typer.testing import CliRunner
+
+from ballooncomp.cli import app
+from ballooncomp.train import rundir
+
+runner = CliRunner()
+
+TINY = [
+    "--set",
+    "ppo.steps_per_iteration=200",
+    "--set",
+    "ppo.epochs=2",
+    "--set",
+    "curriculum.max_iterations=2",
+    "--set",
+    "test.steps=400",
+    "--set",
+    "test.envs=4",
+]
+
+
+def run(*args):
+    return runner.invoke(app, [str(a) for a in args], env={"COLUMNS": "200"})
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+    out = tmp_path_factory.mktemp("runs") / "two"
+    result = run(
+        "train", "--curriculum", "two_steps", "--seed", "1", "--out", out, "--quiet", *TINY
+    )
+    assert result.exit_code == 0, result.output
+    return out, result.output
+
+
+def test_train_writes_a_run_and_reports_it(trained):
+    out, output = trained
+    assert "two_steps curriculum, paper preset, seed 1" in output and "2 tasks" in output
+    summary = rundir.read_json(out / rundir.SUMMARY)
+    assert summary["tasks"] == 2 and summary["curriculum"] == "two_steps"
+    assert rundir.versions(out) == [1, 2]
+
+
+def test_resume_of_a_finished_run_gives_its_summary(trained):
+    out, _ = trained
+    result = run("train", "--out", out, "--resume", "--quiet")
+    assert result.exit_code == 0, result.output
+    assert "2 tasks" in result.output
+
+
+def test_eval_reports_the_test_reward(trained):
+    out, _ = trained
+    result = run("eval", out, "--episodes", "10", "--greedy")
+    assert result.exit_code == 0, result.output
+    assert (
+        "agent version 2 on paper (greedy)" in result.output and "over 10 episodes" in result.output
+    )
+    result = run("eval", out, "--vertical-speed", "0.25", "--version", "1")
+    assert result.exit_code == 0, result.output
+    assert "agent version 1" in result.output
+
+
+def test_render_draws_flights(trained, tmp_path):
+    out, _ = trained
+    result = run("render", out, "--out", tmp_path / "flights.png", "--attempts", "5")
+    assert result.exit_code == 0, result.output
+    assert (tmp_path / "flights.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_render_a_video(trained, tmp_path):
+    pytest.importorskip("moviepy")
+    out, _ = trained
+    result = run(
+        "render", out, "--version", "1", "--out", tmp_path / "flight.mp4", "--attempts", "3"
+    )
+    assert result.exit_code == 0, result.output
+    assert (tmp_path / "flight.mp4").stat().st_size > 1000
+
+
+def test_config_files_and_flags(tmp_path):
+    config = tmp_path / "train.json"
+    config.write_text(
+        json.dumps({"preset": "fast", "curriculum": {"schedule": "custom", "values": [0.25]}})
+    )
+    result = run(
+        "train",
+        config,
+        "--seed",
+        "2",
+        "--out",
+        tmp_path / "run",
+        "--quiet",
+        *TINY,
+        "--set",
+        "ppo.steps_per_iteration=64",
+        "--set",
+        "ppo.minibatch_size=32",
+    )
+    assert result.exit_code == 0, result.output
+    saved = rundir.read_yaml(tmp_path / "run" / rundir.CONFIG)
+    assert saved["preset"] == "fast" and saved["seed"] == 2 and saved["ppo"]["num_envs"] == 16
+
+
+def test_tensorboard_logs_namespaced_scalars(tmp_path):
+    pytest.importorskip("tensorboard")
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    logs = tmp_path / "tb"
+    result = run(
+        "train",
+        "--curriculum",
+        "from_scratch",
+        "--out",
+        tmp_path / "run",
+        "--quiet",
+        "--tensorboard",
+        logs,
+        *TINY,
+    )
+    assert result.exit_code == 0, result.output
+    events = EventAccumulator(str(logs))
+    events.Reload()
+    tags = set(events.Tags()["scalars"])
+    assert {"train/episode_reward", "test/reward", "curriculum/task"} <= tags
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (("train", "missing.yaml"), "no training config file 'missing.yaml'"),
+        (("train", "--curriculum", "fastest"), "curriculum.schedule: must be 'fast'"),
+        (("train", "--preset", "slow"), "preset: must be 'paper' or 'fast'"),
+        (("train", "--scenario", "nowhere.yaml"), "no scenario file 'nowhere.yaml'"),
+        (("train", "--device", "cuda:0"), "no CUDA device"),
+        (("train", "--set", "ppo.epochs=0"), "ppo.epochs: must be at least 1"),
+        (("eval", "/"), "is not a run directory"),
+        (("eval", "nowhere"), "is not a directory"),
+        (("render", "nowhere"), "is not a directory"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_code_2(args, message):
+    result = run(*args)
+    assert result.exit_code == 2, result.output
+    assert message in result.output and "Traceback" not in result.output
+
+
+def test_an_existing_run_needs_resume(trained):
+    out, _ = trained
+    result = run("train", "--out", out, "--quiet")
+    assert result.exit_code == 2 and "--resume" in result.output
