@@ -10,6 +10,7 @@ from __future__ import annotations
 import statistics
 import time
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import gymnasium
@@ -134,4 +135,81 @@ def bench_env(
             ),
             "≤ 200 bytes per balloon": max(memory.values()) <= 200,
         },
+    }
+
+
+def _train_one(job: tuple[str, str, int, str]) -> dict[str, Any]:
+    """One benchmark trial (in a worker process: one core)."""
+    from ballooncomp.train.config import TrainConfig
+    from ballooncomp.train.runner import Trial
+
+    preset, curriculum, seed, out = job
+    config = TrainConfig(preset=preset, curriculum={"schedule": curriculum}, seed=seed, trial=seed)
+    summary = Trial(config, Path(out)).run()
+    return {
+        "preset": preset,
+        "seed": seed,
+        "wall_seconds": summary["wall_seconds"],
+        "training_steps": summary["training_steps"],
+        "test_reward": summary["final_test_reward"],
+        "greedy_reward": summary["final_greedy_reward"],
+        "solved": summary["solved"],
+    }
+
+
+def bench_train(
+    seeds: int = 5,
+    presets: tuple[str, ...] = ("paper", "fast"),
+    curriculum: str = "fast",
+    out: Path | None = None,
+    jobs: int = 1,
+    progress: Callable[[str], None] | None = None,
+) -> dict[str, Any]:
+    """Fast-curriculum trials per preset: medians of wall time, steps and final test rewards.
+
+    Each trial runs on one core (``jobs`` trials side by side); ``wall_seconds`` is the trial's
+    own training time, from its summary.
+    """
+    import tempfile
+    from concurrent.futures import ProcessPoolExecutor
+
+    say = progress or (lambda _: None)
+    root = Path(out) if out is not None else Path(tempfile.mkdtemp(prefix="ballooncomp-bench-"))
+    work = [
+        (preset, curriculum, seed, str(root / f"{preset}-{seed}"))
+        for preset in presets
+        for seed in range(seeds)
+    ]
+    rows: list[dict[str, Any]] = []
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        for row in pool.map(_train_one, work):
+            rows.append(row)
+            say(
+                f"{row['preset']} seed {row['seed']}: {row['training_steps']:,} steps, {row['wall_seconds']:.1f} s"
+            )
+    medians = {}
+    for preset in presets:
+        mine = [r for r in rows if r["preset"] == preset]
+        medians[preset] = {
+            key: statistics.median(r[key] for r in mine)
+            for key in ("wall_seconds", "training_steps", "test_reward", "greedy_reward")
+        }
+        medians[preset]["solved"] = sum(r["solved"] for r in mine)
+    targets = {}
+    if "paper" in medians:
+        targets["paper preset: fast-curriculum trial ≤ 60 s median"] = (
+            medians["paper"]["wall_seconds"] <= 60
+        )
+    if "fast" in medians:
+        fast = medians["fast"]
+        targets["fast preset: ≤ 10 s median"] = fast["wall_seconds"] <= 10
+        targets["fast preset: ≤ 71,000 training steps median"] = fast["training_steps"] <= 71_000
+        targets["fast preset: greedy test reward ≥ 0.95 median"] = fast["greedy_reward"] >= 0.95
+    return {
+        "curriculum": curriculum,
+        "seeds": seeds,
+        "rows": rows,
+        "medians": medians,
+        "targets": targets,
+        "runs": str(root),
     }

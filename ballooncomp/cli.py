@@ -347,6 +347,109 @@ def render_command(
     console.print(f"written to {path}")
 
 
+@app.command("reproduce")
+@user_errors
+def reproduce_command(
+    out: Annotated[
+        Path, typer.Option(help="The reproduction directory (one run directory per trial).")
+    ] = Path("runs/reproduction"),
+    trials: Annotated[int, typer.Option(min=1, help="Trials per experiment.")] = 10,
+    experiments: Annotated[
+        str, typer.Option(help="Comma-separated curricula.")
+    ] = "fast,slow,linear,two_steps,from_scratch,adaptive",
+    preset: Annotated[
+        list[str] | None,
+        typer.Option(help="PPO preset(s): paper, fast (repeatable; default paper)."),
+    ] = None,
+    seed: Annotated[int, typer.Option(min=0, help="Trial NN uses seed + NN.")] = 0,
+    jobs: Annotated[
+        int | None, typer.Option(min=1, help="Trials side by side (default: the number of cores).")
+    ] = None,
+    backend: Annotated[
+        str, typer.Option(help="local (a process pool) or ray (the [ray] extra).")
+    ] = "local",
+    address: Annotated[
+        str | None,
+        typer.Option(help="A Ray cluster's address (--backend ray); default: a local Ray."),
+    ] = None,
+    resume: Annotated[
+        bool, typer.Option("--resume", help="Continue an interrupted reproduction in --out.")
+    ] = False,
+    quiet: Annotated[bool, typer.Option("--quiet", help="No progress bar.")] = False,
+    settings: Annotated[
+        list[str],
+        typer.Option("--set", help="Override a training field in every trial, KEY=VALUE."),
+    ] = [],  # noqa: B006
+) -> None:
+    """Run the paper's experiments: every curriculum, several trials each, in parallel."""
+    import time
+
+    from ballooncomp.train.sweep import reproduce
+
+    chosen = [name.strip() for name in experiments.split(",") if name.strip()]
+    overrides = parse_settings(settings)
+    started = time.perf_counter()
+    if quiet:
+        summaries = reproduce(
+            out,
+            presets=tuple(preset or ("paper",)),
+            experiments=chosen,
+            trials=trials,
+            seed=seed,
+            jobs=jobs,
+            backend=backend,
+            address=address,
+            resume=resume,
+            overrides=overrides,
+        )
+    else:
+        from rich.progress import (
+            BarColumn,
+            MofNCompleteColumn,
+            Progress,
+            TextColumn,
+            TimeElapsedColumn,
+        )
+
+        with Progress(
+            TextColumn("[bold]trials"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TextColumn("{task.fields[detail]}"),
+            TimeElapsedColumn(),
+            console=err,
+            transient=True,
+        ) as progress:
+            job = progress.add_task("trials", total=None, detail="")
+
+            def show(counts: dict[str, int]) -> None:
+                progress.update(
+                    job,
+                    total=counts["total"],
+                    completed=counts["done"],
+                    detail=f"{counts['running']} running, {counts['left']} left",
+                )
+
+            summaries = reproduce(
+                out,
+                presets=tuple(preset or ("paper",)),
+                experiments=chosen,
+                trials=trials,
+                seed=seed,
+                jobs=jobs,
+                backend=backend,
+                address=address,
+                resume=resume,
+                overrides=overrides,
+                progress=show,
+            )
+    console.print(
+        f"{len(summaries)} trials in {out} ({time.perf_counter() - started:.0f} s); "
+        f"write the report with: ballooncomp report {out}",
+        highlight=False,
+    )
+
+
 @bench_app.command("env")
 @user_errors
 def bench_env_command(
@@ -388,6 +491,67 @@ def bench_env_command(
     console.print(table)
     for label, size in figures["bytes_per_balloon"].items():
         console.print(f"world state, {label}: {size:.1f} bytes per balloon")
+    for target, met in figures["targets"].items():
+        console.print(f"{'met' if met else 'NOT met'}: {target}")
+    if json_path is not None:
+        json_path.write_text(json.dumps(figures, indent=2))
+
+
+@bench_app.command("train")
+@user_errors
+def bench_train_command(
+    seeds: Annotated[int, typer.Option(min=1, help="Trials per preset (seeds 0, 1, ...).")] = 5,
+    preset: Annotated[
+        list[str] | None, typer.Option(help="Preset(s) to measure (default: paper and fast).")
+    ] = None,
+    curriculum: Annotated[str, typer.Option(help="The curriculum of every trial.")] = "fast",
+    jobs: Annotated[int, typer.Option(min=1, help="Trials side by side, one core each.")] = 1,
+    out: Annotated[
+        Path | None,
+        typer.Option(help="Keep the run directories here (default: a temporary folder)."),
+    ] = None,
+    json_path: Annotated[
+        Path | None, typer.Option("--json", help="Also write the figures as JSON.")
+    ] = None,
+) -> None:
+    """Median wall time, training steps and final test rewards of fast-curriculum trials."""
+    from rich.progress import Progress
+
+    from ballooncomp.bench import bench_train
+    from ballooncomp.train.config import PRESETS
+
+    presets = tuple(preset or ("paper", "fast"))
+    for name in presets:
+        if name not in PRESETS:
+            fail(f"--preset {name!r} is unknown; use {' or '.join(PRESETS)}")
+    if json_path is not None and json_path.is_dir():
+        fail(f"--json {json_path} is a directory; give a file name")
+    with Progress(transient=True, console=err) as progress:
+        job = progress.add_task("training", total=seeds * len(presets))
+        figures = bench_train(
+            seeds,
+            presets,
+            curriculum,
+            out,
+            jobs,
+            progress=lambda line: (
+                progress.console.print(line, highlight=False),
+                progress.advance(job),
+            ),
+        )
+    table = Table(title=f"{curriculum} curriculum, {seeds} seeds per preset (medians)")
+    for column in ("preset", "wall s", "training steps", "test reward", "greedy reward", "solved"):
+        table.add_column(column, justify="right")
+    for name, row in figures["medians"].items():
+        table.add_row(
+            name,
+            f"{row['wall_seconds']:.1f}",
+            f"{row['training_steps']:,.0f}",
+            f"{row['test_reward']:.3f}",
+            f"{row['greedy_reward']:.3f}",
+            f"{row['solved']}/{seeds}",
+        )
+    console.print(table)
     for target, met in figures["targets"].items():
         console.print(f"{'met' if met else 'NOT met'}: {target}")
     if json_path is not None:

@@ -1,0 +1,225 @@
+"""Many trials: the paper's experiments, in a local process pool or as Ray tasks.
+
+A reproduction directory holds one run directory per trial::
+
+    DIR/
+      reproduction.json                 what was asked: presets, experiments, trials, seed
+      <preset>/<experiment>/trial-NN/   a run directory (see ballooncomp.train.rundir)
+
+Trial NN of every experiment uses seed ``seed + NN``. Each trial is resumable on its own, so an
+interrupted reproduction resumes with ``resume=True``: finished trials are skipped, interrupted
+ones continue from their last saved state, and none is lost.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ballooncomp.errors import UserError
+from ballooncomp.train import rundir
+from ballooncomp.train.config import CURRICULA, PRESETS, TrainConfig
+
+EXPERIMENTS = CURRICULA  # fast, slow, linear, two_steps, from_scratch, adaptive
+MANIFEST = "reproduction.json"
+
+
+@dataclass(frozen=True)
+class TrialJob:
+    """One trial of a reproduction: what to train and where."""
+
+    preset: str
+    experiment: str
+    trial: int
+    seed: int
+    out: str
+    overrides: tuple[tuple[str, Any], ...] = ()
+
+    def config(self) -> TrainConfig:
+        from ballooncomp.train.config import load_train_config
+
+        data = {
+            "preset": self.preset,
+            "curriculum": {"schedule": self.experiment},
+            "seed": self.seed,
+            "trial": self.trial,
+        }
+        return load_train_config(data, **dict(self.overrides))
+
+
+def run_trial(job: TrialJob) -> dict[str, Any]:
+    """Train (or finish) one trial; its summary. Runs in a worker process or a Ray task."""
+    from ballooncomp.train.runner import Trial
+
+    out = Path(job.out)
+    resume = (out / rundir.CONFIG).exists()
+    return Trial(job.config(), out).run(resume=resume)
+
+
+def trial_dir(root: Path, preset: str, experiment: str, trial: int) -> Path:
+    return root / preset / experiment / f"trial-{trial:02d}"
+
+
+def plan(
+    root: Path,
+    presets: Sequence[str],
+    experiments: Sequence[str],
+    trials: int,
+    seed: int,
+    overrides: dict[str, Any] | None = None,
+) -> list[TrialJob]:
+    """Every trial of the reproduction, in a fixed order."""
+    for preset in presets:
+        if preset not in PRESETS:
+            raise UserError(f"unknown preset {preset!r}; use {', '.join(PRESETS)}")
+    for experiment in experiments:
+        if experiment not in EXPERIMENTS:
+            raise UserError(f"unknown experiment {experiment!r}; use {', '.join(EXPERIMENTS)}")
+    frozen = tuple(sorted((overrides or {}).items()))
+    return [
+        TrialJob(
+            preset,
+            experiment,
+            number,
+            seed + number,
+            str(trial_dir(root, preset, experiment, number)),
+            frozen,
+        )
+        for preset in presets
+        for experiment in experiments
+        for number in range(trials)
+    ]
+
+
+Progress = Callable[[dict[str, int]], None]
+
+
+def reproduce(
+    root: Path,
+    *,
+    presets: Sequence[str] = ("paper",),
+    experiments: Sequence[str] = EXPERIMENTS,
+    trials: int = 10,
+    seed: int = 0,
+    jobs: int | None = None,
+    backend: str = "local",
+    address: str | None = None,
+    resume: bool = False,
+    overrides: dict[str, Any] | None = None,
+    progress: Progress | None = None,
+) -> list[dict[str, Any]]:
+    """Run every trial of the reproduction; the summaries, in plan order.
+
+    ``jobs``: trials side by side (default: the number of cores), each on one core.
+    ``backend``: ``local`` (a process pool) or ``ray`` (Ray tasks; ``address`` of a cluster, or a
+    local Ray instance when None). Both give identical summaries for the same seeds.
+    """
+    root = Path(root)
+    manifest = {
+        "presets": list(presets),
+        "experiments": list(experiments),
+        "trials": trials,
+        "seed": seed,
+        "overrides": overrides or {},
+    }
+    if (root / MANIFEST).exists() and not resume:
+        raise UserError(
+            f"{root} already holds a reproduction; pass --resume to continue it or choose another --out"
+        )
+    if resume and (root / MANIFEST).exists():
+        manifest = rundir.read_json(root / MANIFEST)
+    root.mkdir(parents=True, exist_ok=True)
+    rundir.write_json(root / MANIFEST, manifest)
+    jobs_list = plan(
+        root,
+        manifest["presets"],
+        manifest["experiments"],
+        manifest["trials"],
+        manifest["seed"],
+        manifest["overrides"],
+    )
+    results: dict[int, dict[str, Any]] = {}
+    pending = []
+    for index, job in enumerate(jobs_list):
+        summary = Path(job.out) / rundir.SUMMARY
+        if summary.exists():
+            results[index] = rundir.read_json(summary)
+        else:
+            pending.append(index)
+    report = progress or (lambda _: None)
+    counts = {"done": len(results), "running": 0, "left": len(pending), "total": len(jobs_list)}
+    report(dict(counts))
+    workers = jobs or os.cpu_count() or 1
+    if backend == "local":
+        _run_local(jobs_list, pending, workers, results, counts, report)
+    elif backend == "ray":
+        _run_ray(jobs_list, pending, workers, address, results, counts, report)
+    else:
+        raise UserError(f"unknown backend {backend!r}; use local or ray")
+    return [results[index] for index in range(len(jobs_list))]
+
+
+def _run_local(
+    jobs: list[TrialJob],
+    pending: list[int],
+    workers: int,
+    results: dict,
+    counts: dict,
+    report: Progress,
+) -> None:
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        queue = list(pending)
+        running: dict = {}
+        while queue or running:
+            while queue and len(running) < workers:
+                index = queue.pop(0)
+                running[pool.submit(run_trial, jobs[index])] = index
+            counts.update(running=len(running), left=len(queue))
+            report(dict(counts))
+            finished, _ = wait(running, return_when=FIRST_COMPLETED)
+            for future in finished:
+                results[running.pop(future)] = future.result()
+                counts["done"] += 1
+        counts.update(running=0, left=0)
+        report(dict(counts))
+
+
+def _run_ray(
+    jobs: list[TrialJob],
+    pending: list[int],
+    workers: int,
+    address: str | None,
+    results: dict,
+    counts: dict,
+    report: Progress,
+) -> None:
+    try:
+        import ray
+    except ImportError:
+        raise UserError("--backend ray needs the [ray] extra: pip install -e '.[ray]'") from None
+    started = not ray.is_initialized()
+    if started:
+        if address:
+            ray.init(address=address, log_to_driver=False)
+        else:
+            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+    try:
+        remote = ray.remote(num_cpus=1)(run_trial)
+        running = {remote.remote(jobs[index]): index for index in pending}
+        while running:
+            # Ray queues what it cannot start yet: at most `workers` run at a time here.
+            counts.update(running=min(len(running), workers), left=max(len(running) - workers, 0))
+            report(dict(counts))
+            finished, _ = ray.wait(list(running), num_returns=1)
+            for reference in finished:
+                results[running.pop(reference)] = ray.get(reference)
+                counts["done"] += 1
+        counts.update(running=0, left=0)
+        report(dict(counts))
+    finally:
+        if started:
+            ray.shutdown()
