@@ -1,0 +1,99 @@
+"""Reproductions: many trials in a process pool or on Ray, resumable."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from ballooncomp.errors import UserError
+from ballooncomp.train import rundir
+from ballooncomp.train.sweep import plan, reproduce
+
+TINY = {
+    "ppo.steps_per_iteration": 200,
+    "ppo.epochs": 2,
+    "curriculum.max_iterations": 2,
+    "test.steps": 400,
+    "test.envs": 4,
+}
+
+
+def comparable(summary: dict) -> dict:
+    return {k: v for k, v in summary.items() if k != "wall_seconds"}
+
+
+def test_the_plan_gives_each_trial_its_seed_and_directory(tmp_path):
+    jobs = plan(tmp_path, ["paper", "fast"], ["fast", "adaptive"], 3, seed=10)
+    assert len(jobs) == 12
+    assert [j.seed for j in jobs[:3]] == [10, 11, 12]
+    assert jobs[4].out.endswith("paper/adaptive/trial-01")
+    with pytest.raises(UserError, match="unknown experiment 'fastest'"):
+        plan(tmp_path, ["paper"], ["fastest"], 1, 0)
+
+
+def test_ray_gives_the_same_summaries_as_the_local_pool(tmp_path):
+    pytest.importorskip("ray")
+    local = reproduce(
+        tmp_path / "local", experiments=["two_steps"], trials=2, jobs=2, overrides=TINY
+    )
+    remote = reproduce(
+        tmp_path / "ray", experiments=["two_steps"], trials=2, jobs=2, backend="ray", overrides=TINY
+    )
+    assert [comparable(s) for s in local] == [comparable(s) for s in remote]
+
+
+def test_an_interrupted_reproduction_resumes_and_loses_no_finished_trial(tmp_path):
+    out = tmp_path / "reproduction"
+    command = [
+        sys.executable,
+        "-m",
+        "ballooncomp",
+        "reproduce",
+        "--out",
+        str(out),
+        "--trials",
+        "3",
+        "--experiments",
+        "from_scratch",
+        "--jobs",
+        "1",
+        "--quiet",
+    ]
+    for key, value in {**TINY, "curriculum.max_iterations": 6}.items():
+        command += ["--set", f"{key}={value}"]
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    first = out / "paper" / "from_scratch" / "trial-00" / rundir.SUMMARY
+    deadline = time.time() + 120
+    while not first.exists() and time.time() < deadline:
+        time.sleep(0.05)
+    os.kill(process.pid, signal.SIGKILL)
+    process.wait()
+    assert first.exists()
+    kept = first.read_text(), first.stat().st_mtime_ns
+    subprocess.run([*command, "--resume"], check=True, capture_output=True)
+    assert (first.read_text(), first.stat().st_mtime_ns) == kept  # not run again
+    for number in range(3):
+        assert (out / "paper" / "from_scratch" / f"trial-{number:02d}" / rundir.SUMMARY).exists()
+    clean = reproduce(
+        tmp_path / "clean",
+        experiments=["from_scratch"],
+        trials=3,
+        jobs=1,
+        overrides={**TINY, "curriculum.max_iterations": 6},
+    )
+    resumed = [
+        rundir.read_json(out / "paper" / "from_scratch" / f"trial-{n:02d}" / rundir.SUMMARY)
+        for n in range(3)
+    ]
+    assert [comparable(s) for s in resumed] == [comparable(s) for s in clean]
+
+
+def test_an_existing_reproduction_needs_resume(tmp_path):
+    reproduce(tmp_path / "r", experiments=["from_scratch"], trials=1, jobs=1, overrides=TINY)
+    with pytest.raises(UserError, match="--resume"):
+        reproduce(tmp_path / "r", experiments=["from_scratch"], trials=1, jobs=1, overrides=TINY)
