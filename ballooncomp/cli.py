@@ -450,6 +450,48 @@ def reproduce_command(
     )
 
 
+@app.command("report")
+@user_errors
+def report_command(
+    reproduction: Annotated[
+        Path, typer.Argument(help="A reproduction directory made by `ballooncomp reproduce`.")
+    ],
+    out: Annotated[
+        Path | None, typer.Option(help="Where to write the report (default: DIR/report).")
+    ] = None,
+    trials_for_figures: Annotated[
+        list[int] | None,
+        typer.Option(
+            min=0,
+            help="Trial number(s) the figures use (repeatable; default: all). Table 1 uses every trial.",
+        ),
+    ] = None,
+    test_steps: Annotated[
+        int, typer.Option(min=1, help="Figure 5: test steps per agent version and task.")
+    ] = 5000,
+    test_envs: Annotated[
+        int, typer.Option(min=1, help="Figure 5: test environments side by side.")
+    ] = 25,
+    quiet: Annotated[bool, typer.Option("--quiet", help="No progress line.")] = False,
+) -> None:
+    """Table 1 and Figures 1–6 of the paper from a reproduction's run directories."""
+    from ballooncomp.report import HeatmapBudget, write_report
+
+    budget = HeatmapBudget(steps=test_steps, envs=test_envs)
+    if quiet:
+        report = write_report(reproduction, out, figure_trials=trials_for_figures, budget=budget)
+    else:
+        with err.status("report") as status:
+            report = write_report(
+                reproduction,
+                out,
+                figure_trials=trials_for_figures,
+                budget=budget,
+                progress=lambda what: status.update(escape(what)),
+            )
+    console.print(escape(report.summary()), highlight=False)
+
+
 @bench_app.command("env")
 @user_errors
 def bench_env_command(

@@ -230,8 +230,24 @@ class WindRandomizationConfig(StrictModel):
         return WindRandomization(self.rotation_deg, self.speed_scale, self.noise)
 
 
+class LaunchArea(StrictModel):
+    """Balloons launch at points drawn uniformly in this box, every episode, per balloon."""
+
+    low: Point = Field(description="the box's lowest corner (x, y, z)")
+    high: Point = Field(description="the box's highest corner (x, y, z)")
+
+    @model_validator(mode="after")
+    def _ordered(self) -> LaunchArea:
+        if any(lo > hi for lo, hi in zip(self.low, self.high, strict=True)):
+            raise FieldProblem.at((), f"low {list(self.low)} must not exceed high {list(self.high)} on any axis")
+        return self
+
+
 class BalloonConfig(StrictModel):
     start: Point = Field((0.5, 0.5, 0.0), description="launch position (x, y, z) in the cube")
+    launch_area: LaunchArea | None = Field(
+        None, description="draw each balloon's launch point in this box instead of `start`"
+    )
     vertical_speed: float = Field(
         0.025,
         gt=0.0,

@@ -98,8 +98,17 @@ class Simulator:
         ``rngs[env]`` is environment ``env``'s generator: a sequence over all E envs, indexed
         only where a random draw is needed (so resetting costs nothing per env otherwise).
         """
-        self.world.reset(env_ids, self.start, self.vertical_speed, rngs)
+        self.world.reset(env_ids, self._launch_points(env_ids, rngs), self.vertical_speed, rngs)
         self.task.reset(self.world, env_ids, rngs)
+
+    def _launch_points(self, env_ids: Any, rngs: Sequence[np.random.Generator]) -> np.ndarray:
+        """The scenario's start, or points drawn in its launch area: (3,) or (k, N, 3)."""
+        area = self.scenario.balloon.launch_area
+        if area is None:
+            return self.start
+        envs = np.arange(self.num_envs)[env_ids]
+        size = (self.num_balloons, 3)
+        return np.array([rngs[env].uniform(area.low, area.high, size=size) for env in envs]).reshape(-1, *size)
 
     def step(self, vertical: np.ndarray, task_action: np.ndarray | None = None) -> Outcome:
         """Advance every environment one step; ``vertical`` (E, N) are climb-action indices.

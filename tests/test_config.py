@@ -255,6 +255,7 @@ def test_every_documented_field_is_in_docs():
     models = [
         config.Scenario,
         config.BalloonConfig,
+        config.LaunchArea,
         config.GridWindConfig,
         config.StationsWindConfig,
         config.LayersWindConfig,

@@ -58,24 +58,11 @@ class PPOConfig(StrictModel):
 PRESETS: dict[str, dict[str, Any]] = {
     # REFERENCE.md §2, exactly.
     "paper": {},
-    # Our tuning: 16 environments, short rollouts, larger minibatches, normalised advantages,
-    # orthogonal init, a small entropy bonus, gradient-norm clipping.
-    "fast": {
-        "num_envs": 16,
-        "steps_per_iteration": 512,
-        "epochs": 4,
-        "minibatch_size": 128,
-        "learning_rate": 1e-3,
-        "gamma": 0.99,
-        "gae_lambda": 0.95,
-        "clip": 0.2,
-        "grad_clip_value": None,
-        "grad_clip_norm": 0.5,
-        "entropy_coef": 0.01,
-        "normalize_advantages": True,
-        "orthogonal_init": True,
-        "hidden": (64, 64),
-    },
+    # Our tuning. The paper's protocol with a 4× learning rate was the most sample-efficient of
+    # the variants we measured on the fast curriculum (3 seeds each: more environments, larger
+    # minibatches, advantage normalisation, orthogonal init and entropy bonuses all needed more
+    # samples here; see docs/performance.md).
+    "fast": {"learning_rate": 1e-3},
 }
 
 

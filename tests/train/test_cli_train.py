@@ -105,7 +105,8 @@ def test_config_files_and_flags(tmp_path):
     )
     assert result.exit_code == 0, result.output
     saved = rundir.read_yaml(tmp_path / "run" / rundir.CONFIG)
-    assert saved["preset"] == "fast" and saved["seed"] == 2 and saved["ppo"]["num_envs"] == 16
+    assert saved["preset"] == "fast" and saved["seed"] == 2
+    assert saved["ppo"]["learning_rate"] == 0.001 and saved["ppo"]["minibatch_size"] == 32
 
 
 def test_tensorboard_logs_namespaced_scalars(tmp_path):

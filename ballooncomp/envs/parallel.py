@@ -1,0 +1,238 @@
+"""The multi-balloon PettingZoo environment: N pilots fly one task in one wind and are ranked."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from pettingzoo import ParallelEnv
+
+from ballooncomp.config import Scenario, load_scenario
+from ballooncomp.envs.observation import POSITION_BOUNDS, Observer, balloon_space
+from ballooncomp.envs.single import InvalidActionError, action_space, describe_actions
+from ballooncomp.scoring import Scores, score
+from ballooncomp.simulator import Simulator
+
+
+class BalloonParallelEnv(ParallelEnv):
+    """Several balloons, one task, one wind: a balloon competition as a PettingZoo ParallelEnv.
+
+    Agents ``balloon_0 … balloon_{N-1}`` each fly a balloon of one shared world. Each observes
+    its own state and the task's keys, as in :class:`~ballooncomp.envs.single.BalloonEnv`; with
+    ``observe_others=True`` also ``others`` (N − 1, 4): the other balloons' positions and whether
+    they still fly, in agent order — watching other balloons is how pilots read the wind at
+    altitudes they are not flying.
+
+    Rewards: each agent's own from the task (``reward="task"``); or, with ``reward="rank"``, the
+    competition's normalised points (winner 1, see :mod:`ballooncomp.scoring`) at the end of the
+    episode, 0 before. An agent whose balloon lands, reaches its goal or leaves the cube leaves
+    ``agents`` (with ``reward="rank"`` it stays, frozen, until the episode ends, to receive its
+    points). The episode ends when every balloon is done, or at ``max_steps`` (truncation).
+
+    When it ends, every agent's info holds ``result`` (None: no result), ``rank`` and ``points``,
+    and ``ranking``: the whole field's.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "name": "ballooncomp_parallel_v0", "render_fps": 10}
+
+    def __init__(
+        self,
+        scenario: str | Path | dict | Scenario = "paper",
+        num_balloons: int = 8,
+        observe_others: bool = False,
+        reward: Literal["task", "rank"] = "task",
+        render_mode: str | None = None,
+        **overrides: Any,
+    ) -> None:
+        if int(num_balloons) < 1:
+            raise ValueError(f"num_balloons must be at least 1, got {num_balloons}")
+        if reward not in ("task", "rank"):
+            raise ValueError(f"reward must be 'task' or 'rank', got {reward!r}")
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode {render_mode!r} is not supported; use 'rgb_array' or None")
+        self.scenario = load_scenario(scenario, **overrides)
+        self.num_balloons = int(num_balloons)
+        self.sim = Simulator(self.scenario, 1, self.num_balloons)
+        self.observer = Observer(self.sim)
+        self.observe_others = observe_others
+        self.reward_mode = reward
+        self.render_mode = render_mode
+        self.possible_agents = [f"balloon_{i}" for i in range(self.num_balloons)]
+        self.agents: list[str] = []
+        self._index = {agent: i for i, agent in enumerate(self.possible_agents)}
+        space = balloon_space(self.sim)
+        if observe_others:
+            others = spaces.Box(*POSITION_BOUNDS, (self.num_balloons - 1, 4), dtype=np.float32)
+            space = spaces.Dict([*space.spaces.items(), ("others", others)])
+        self._observation_space = space
+        self._action_space = action_space(self.sim)
+        self._rng: np.random.Generator | None = None
+        self._vertical = np.zeros((1, self.num_balloons), dtype=np.intp)
+        self._task_action = np.zeros((1, self.num_balloons), dtype=np.intp) if self.sim.task_actions > 1 else None
+        self._done = np.zeros(self.num_balloons, dtype=bool)
+        self._constant_key: tuple = ()
+        self._indexed_agents: list[str] | None = None
+        self._agent_indices: list[int] = []
+        self._constant_views: list[dict[str, np.ndarray]] = []
+        self._paths: list[list[np.ndarray]] = []
+        self._figure = None
+
+    # The same space objects every call, as PettingZoo expects.
+    def observation_space(self, agent: str) -> spaces.Space:
+        return self._observation_space
+
+    def action_space(self, agent: str) -> spaces.Space:
+        return self._action_space
+
+    # ------------------------------------------------------------------ API
+    def reset(
+        self, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, dict[str, np.ndarray]], dict[str, dict[str, Any]]]:
+        if seed is not None or self._rng is None:
+            self._rng, _ = seeding.np_random(seed)
+        self.sim.reset(slice(None), [self._rng])
+        self.agents = list(self.possible_agents)
+        self._done[:] = False
+        self._paths = [[p] for p in self.sim.world.coords[:, 0].T.copy()] if self.render_mode else []
+        return self._observations(self.agents), self._infos(self.agents)
+
+    def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
+        if not self.agents:
+            raise RuntimeError("the episode has ended: call reset() before stepping again")
+        self._set_actions(actions)
+        reward, terminated, truncated, _, _ = self.sim.step(self._vertical, self._task_action)
+        reward, terminated, truncated = reward[0], terminated[0], truncated[0]
+        acting = self._indices(self.agents)
+        self._done |= terminated
+        over = bool(self._done.all() or truncated[acting].any())
+        if self.reward_mode == "rank":
+            # Everyone waits for the end: then the normalised points are the only reward.
+            reward = self.scores().normalised() if over else np.zeros(self.num_balloons)
+            terminated = np.full(self.num_balloons, over) & ~truncated
+        agents = self.agents
+        indices = acting
+        rewards = dict(zip(agents, reward[indices].tolist(), strict=True))
+        terminations = dict(zip(agents, terminated[indices].tolist(), strict=True))
+        ends = (truncated[indices] | (over & ~terminated[indices])).tolist()
+        truncations = dict(zip(agents, ends, strict=True))
+        observations = self._observations(agents)
+        infos = self._infos(agents)
+        if over:
+            ranking = self.ranking()
+            for agent in agents:
+                infos[agent].update(ranking[agent], ranking=ranking)
+        if self.render_mode:
+            for number, path in enumerate(self._paths):
+                path.append(self.sim.world.coords[:, 0, number].copy())
+        gone = terminated[indices] | truncated[indices] | over
+        self.agents = [a for a, done in zip(agents, gone.tolist(), strict=True) if not done]
+        return observations, rewards, terminations, truncations, infos
+
+    def _set_actions(self, actions: dict[str, Any]) -> None:
+        try:
+            if self._task_action is None:
+                chosen = np.fromiter(map(actions.__getitem__, self.agents), dtype=np.int64, count=len(self.agents))
+            else:
+                chosen = np.array([actions[agent] for agent in self.agents])
+        except KeyError as error:
+            raise InvalidActionError(f"no action for {error.args[0]!r}; give one per agent in env.agents") from None
+        except (ValueError, TypeError):
+            chosen = np.array([], dtype=float)  # ragged or not integers: reported below
+        shape = (len(self.agents), 2) if self._task_action is not None else (len(self.agents),)
+        limits = np.array([self.sim.world.num_actions, self.sim.task_actions])[: len(shape[1:]) + 1]
+        if chosen.shape != shape or chosen.dtype.kind not in "iu" or (chosen < 0).any() or (chosen >= limits).any():
+            raise InvalidActionError(
+                f"actions must be one per agent in env.agents, each in {self._action_space}: "
+                f"{describe_actions(self.sim)}"
+            )
+        indices = self._indices(self.agents)
+        if self._task_action is None:
+            self._vertical[0, indices] = chosen
+        else:
+            self._vertical[0, indices], self._task_action[0, indices] = chosen[:, 0], chosen[:, 1]
+
+    def _observations(self, agents: list[str]) -> dict[str, dict[str, np.ndarray]]:
+        """Per agent: views into this step's fresh batch arrays, and into the read-only constant
+        ones (station positions, static winds, fixed goals), kept per agent between steps."""
+        batch = self.observer.batch()
+        constant = {name: value for name, value in batch.items() if not value.flags.writeable}
+        key = tuple(id(value) for value in constant.values())
+        if key != self._constant_key:
+            self._constant_views = [
+                {name: value[0, i] for name, value in constant.items()} for i in range(self.num_balloons)
+            ]
+            self._constant_key = key
+            self._constant_arrays = constant  # kept alive: the key holds their ids
+        fresh = [(name, value[0]) for name, value in batch.items() if value.flags.writeable]
+        if self.observe_others:
+            world = self.sim.world
+            others = np.concatenate([world.coords[:, 0].T, world.alive[0][:, None]], axis=1)
+            others = others.astype(np.float32)
+            keep = ~np.eye(self.num_balloons, dtype=bool)
+            fresh.append(("others", others[None].repeat(self.num_balloons, 0)[keep].reshape(self.num_balloons, -1, 4)))
+        names = [name for name, _ in fresh]
+        rows = [list(column) for _, column in fresh]  # per name, every balloon's row (views)
+        constant_views = self._constant_views
+        out = {}
+        for agent, index in zip(agents, self._indices(agents), strict=True):
+            values = constant_views[index].copy()
+            for name, column in zip(names, rows, strict=True):
+                values[name] = column[index]
+            out[agent] = values
+        return out
+
+    def _indices(self, agents: list[str]) -> list[int]:
+        """Balloon indices of ``agents`` (cached: the list changes only when agents leave)."""
+        if agents is not self._indexed_agents:
+            self._indexed_agents = agents
+            self._agent_indices = [self._index[agent] for agent in agents]
+        return self._agent_indices
+
+    def _infos(self, agents: list[str]) -> dict[str, dict[str, Any]]:
+        world = self.sim.world
+        rows = list(world.coords[:, 0].T.copy())  # one fresh (N, 3) array; each info a row of it
+        step = int(world.steps[0])
+        return {
+            agent: {"position": rows[index], "step": step}
+            for agent, index in zip(agents, self._indices(agents), strict=True)
+        }
+
+    # --------------------------------------------------------------- scoring
+    def scores(self) -> Scores:
+        """Ranks and competition points of the whole field, from the task's results now."""
+        results = self.sim.task.results(self.sim.world)[0]
+        return score(results, type(self.sim.task).better)
+
+    def ranking(self) -> dict[str, dict[str, Any]]:
+        """Per agent: result (None: no result), rank (0: none) and points."""
+        results = self.sim.task.results(self.sim.world)[0]
+        scores = self.scores()
+        return {
+            agent: {
+                "result": None if np.isnan(results[i]) else float(results[i]),
+                "rank": int(scores.rank[i]),
+                "points": int(scores.points[i]),
+            }
+            for i, agent in enumerate(self.possible_agents)
+        }
+
+    # ---------------------------------------------------------------- render
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            return None
+        from ballooncomp.envs.render import FlightFigure
+
+        if self._figure is None:
+            world, task = self.sim.world, self.sim.task
+            self._figure = FlightFigure(
+                world.wind.stations, world.station_winds()[0], task.goal_points(),
+                getattr(task.config, "radius", None), title=f"{self.scenario.name}: {task.name}",
+            )
+        labels = list(self.possible_agents) if self.num_balloons <= 10 else None
+        return self._figure.draw([np.array(p) for p in self._paths], labels, winds=self.sim.world.station_winds()[0])
+
+    def close(self) -> None:
+        self._figure = None

@@ -1,0 +1,573 @@
+"""The reproduction report: the paper's Table 1 and Figures 1–6 from a reproduction directory.
+
+:func:`write_report` reads only the run directories that ``ballooncomp reproduce --out DIR``
+wrote, and writes, for each preset present, into ``OUT/<preset>/`` (``OUT`` = ``DIR/report``)::
+
+    table1.md, table1.csv     Table 1: our mean over trials, its spread, the paper's number beside
+    figure1.png … figure6.png the paper's figures (report_figures.py)
+    figure5.json              the agent-version × task test rewards, also a cache (the costly part)
+
+With several presets, ``OUT/table1.md`` and ``OUT/table1.csv`` set them side by side; ``OUT/report.md``
+gathers everything with the notes. Missing data (an experiment not run, a trial unfinished, no
+checkpoints) leaves a row or a figure out with a note; it never stops the report.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import statistics
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ballooncomp import report_figures as figures
+from ballooncomp.errors import UserError
+from ballooncomp.report_figures import MissingData, label
+from ballooncomp.train import rundir
+from ballooncomp.train.config import PRESETS
+from ballooncomp.train.sweep import EXPERIMENTS, MANIFEST
+
+if TYPE_CHECKING:
+    from ballooncomp.config import Scenario
+    from ballooncomp.train.config import TrainConfig
+
+#: REFERENCE.md §3, Table 1: means over the paper's 10 trials (it has no row for from scratch).
+PAPER_TABLE1: dict[str, dict[str, float]] = {
+    "fast": {"training_steps": 142_274.4, "tasks": 10.0, "final_test_reward": 0.84},
+    "slow": {"training_steps": 128_851.9, "tasks": 10.0, "final_test_reward": 0.52},
+    "linear": {"training_steps": 197_475.6, "tasks": 10.0, "final_test_reward": 0.72},
+    "two_steps": {"training_steps": 119_039.3, "tasks": 2.0, "final_test_reward": 0.18},
+    "adaptive": {"training_steps": 177_922.9, "tasks": 4.4, "final_test_reward": 0.75},
+}
+#: Table 1's columns: summary.json field → heading
+METRICS = {"training_steps": "training steps", "tasks": "tasks", "final_test_reward": "test reward"}
+#: per metric: Markdown formats of (mean and std, min and max, the paper's number)
+FORMATS = {
+    "training_steps": ("{:,.1f}", "{:,.0f}", "{:,.1f}"),
+    "tasks": ("{:.1f}", "{:g}", "{:.1f}"),
+    "final_test_reward": ("{:.3f}", "{:.3f}", "{:.2f}"),
+}
+STATISTICS = ("mean", "std", "min", "max")
+CSV_COLUMNS = [
+    "preset",
+    "experiment",
+    "trials",
+    "solved",
+    *(f"{metric}_{name}" for metric in METRICS for name in (*STATISTICS, "paper")),
+]
+_GIVE = "give a directory made by `ballooncomp reproduce --out DIR`"
+
+
+# ------------------------------------------------------------------- the run directories
+@dataclass(frozen=True)
+class TrialRun:
+    """One finished trial: its run directory and its summary.json."""
+
+    experiment: str
+    number: int
+    path: Path
+    summary: dict[str, Any]
+
+    def config(self) -> TrainConfig:
+        from ballooncomp.train.config import load_train_config
+
+        return load_train_config(self.path / rundir.CONFIG)
+
+    def episodes(self) -> list[dict[str, Any]]:
+        return rundir.read_jsonl(self.path / rundir.TRAIN)
+
+
+@dataclass
+class PresetRuns:
+    """The finished trials of one preset, per experiment (in EXPERIMENTS order)."""
+
+    preset: str
+    trials: dict[str, list[TrialRun]]
+    notes: list[str] = field(default_factory=list)
+
+    def only(self, numbers: Sequence[int] | None) -> PresetRuns:
+        """The same runs restricted to the given trial numbers (all when None)."""
+        if numbers is None:
+            return self
+        chosen = {
+            name: [run for run in runs if run.number in numbers]
+            for name, runs in self.trials.items()
+        }
+        return PresetRuns(self.preset, {name: runs for name, runs in chosen.items() if runs})
+
+    def reference_scenario(self) -> Scenario:
+        """The final scenario of the first trial (every trial of a reproduction shares it)."""
+        from ballooncomp.config import load_scenario
+
+        first = next(run for runs in self.trials.values() for run in runs)
+        return load_scenario(rundir.read_yaml(first.path / rundir.CONFIG)["scenario"])
+
+
+@dataclass
+class Reproduction:
+    """A reproduction directory's finished trials, per preset, and what is missing from it."""
+
+    root: Path
+    presets: dict[str, PresetRuns]
+    notes: list[str] = field(default_factory=list)
+
+
+def find_runs(root: Path) -> Reproduction:
+    """The finished trials under ``root``; a UserError if it is not a reproduction directory."""
+    root = Path(root)
+    if not root.is_dir():
+        raise UserError(f"{root} is not a directory; {_GIVE}")
+    manifest = rundir.read_json(root / MANIFEST) if (root / MANIFEST).exists() else {}
+    found = [preset for preset in PRESETS if (root / preset).is_dir()]
+    if not manifest and not found:
+        folders = " or ".join(f"{preset}/" for preset in PRESETS)
+        raise UserError(f"{root} is not a reproduction (no {MANIFEST}, no {folders}); {_GIVE}")
+    # The manifest says which experiments were asked for: only those are missed when absent.
+    expected = manifest.get("experiments", EXPERIMENTS)
+    reproduction = Reproduction(root, {})
+    for preset in manifest.get("presets", []):
+        if preset not in found:
+            reproduction.notes.append(f"{preset} preset: no directory {root / preset}")
+    for preset in found:
+        runs = _preset_runs(root / preset, preset, expected)
+        if runs.trials:
+            reproduction.presets[preset] = runs
+        else:
+            reproduction.notes.append(f"{preset} preset: no finished trials yet")
+    if not reproduction.presets:
+        raise UserError(
+            f"{root} holds no finished trial yet (no summary.json in <preset>/<experiment>/"
+            f"trial-NN/); finish some with `ballooncomp reproduce --resume --out {root}`"
+        )
+    return reproduction
+
+
+def _preset_runs(folder: Path, preset: str, expected: Sequence[str]) -> PresetRuns:
+    runs = PresetRuns(preset, {})
+    for experiment in EXPERIMENTS:
+        finished = []
+        for path in sorted((folder / experiment).glob("trial-[0-9]*")):
+            if (path / rundir.SUMMARY).exists():
+                number = int(path.name.removeprefix("trial-"))
+                summary = rundir.read_json(path / rundir.SUMMARY)
+                finished.append(TrialRun(experiment, number, path, summary))
+            else:
+                runs.notes.append(
+                    f"{experiment}/{path.name}: unfinished (no summary.json), left out"
+                )
+        if finished:
+            runs.trials[experiment] = finished
+        elif experiment in expected:
+            runs.notes.append(
+                f"{experiment}: no finished trials, left out of the table and figures"
+            )
+    return runs
+
+
+# ------------------------------------------------------------------------------ Table 1
+@dataclass(frozen=True)
+class Spread:
+    """A metric across trials: mean, sample standard deviation (None for one trial), range."""
+
+    mean: float
+    std: float | None
+    min: float
+    max: float
+
+    @classmethod
+    def of(cls, values: Sequence[float]) -> Spread:
+        std = statistics.stdev(values) if len(values) > 1 else None
+        return cls(statistics.fmean(values), std, min(values), max(values))
+
+
+@dataclass(frozen=True)
+class TableRow:
+    """One experiment of Table 1 for one preset."""
+
+    preset: str
+    experiment: str
+    trials: int
+    solved: int
+    spreads: dict[str, Spread]
+
+    @property
+    def paper(self) -> dict[str, float]:
+        return PAPER_TABLE1.get(self.experiment, {})
+
+
+def table_rows(runs: PresetRuns) -> list[TableRow]:
+    """Table 1 of one preset: per experiment, every metric across its finished trials."""
+    return [
+        TableRow(
+            runs.preset,
+            experiment,
+            len(trials),
+            sum(bool(run.summary["solved"]) for run in trials),
+            {metric: Spread.of([run.summary[metric] for run in trials]) for metric in METRICS},
+        )
+        for experiment, trials in runs.trials.items()
+    ]
+
+
+def table_csv(rows: Sequence[TableRow]) -> str:
+    """Table 1 as CSV: one line per (preset, experiment); blank where there is no number."""
+    stream = io.StringIO()
+    writer = csv.writer(stream, lineterminator="\n")
+    writer.writerow(CSV_COLUMNS)
+    for row in rows:
+        cells: list[Any] = [row.preset, row.experiment, row.trials, row.solved]
+        for metric in METRICS:
+            spread = asdict(row.spreads[metric])
+            cells += [_blank(spread[name]) for name in STATISTICS]
+            cells.append(_blank(row.paper.get(metric)))
+        writer.writerow(cells)
+    return stream.getvalue()
+
+
+def _blank(value: float | None) -> Any:
+    return "" if value is None else value
+
+
+def spread_text(metric: str, spread: Spread, trials: int) -> str:
+    """``mean ± std (min–max)``, or the one value of a single trial."""
+    central, extreme, _ = FORMATS[metric]
+    if trials == 1:
+        return central.format(spread.mean)
+    return (
+        f"{central.format(spread.mean)} ± {central.format(spread.std)} "
+        f"({extreme.format(spread.min)}–{extreme.format(spread.max)})"
+    )
+
+
+def paper_text(metric: str, experiment: str) -> str:
+    value = PAPER_TABLE1.get(experiment, {}).get(metric)
+    return "" if value is None else FORMATS[metric][2].format(value)
+
+
+def table_markdown(rows: Sequence[TableRow], title: str, notes: Sequence[str] = ()) -> str:
+    """Table 1 of one preset: ours (mean ± std, min–max) beside the paper's, per metric."""
+    header = ["experiment", "trials", "solved"]
+    for heading in METRICS.values():
+        header += [f"{heading}: ours", f"{heading}: paper"]
+    lines = [f"# {title}", "", *_legend(), "", *_markdown_row(header), _rule(len(header))]
+    for row in rows:
+        cells = [label(row.experiment), str(row.trials), f"{row.solved}/{row.trials}"]
+        for metric in METRICS:
+            cells += [
+                spread_text(metric, row.spreads[metric], row.trials),
+                paper_text(metric, row.experiment),
+            ]
+        lines += _markdown_row(cells)
+    return "\n".join(lines + _notes(notes)) + "\n"
+
+
+def comparison_markdown(rows: dict[str, Sequence[TableRow]]) -> str:
+    """Table 1 of every preset side by side with the paper's: one small table per metric."""
+    presets = list(rows)
+    by_preset = {preset: {row.experiment: row for row in rows[preset]} for preset in presets}
+    experiments = [name for name in EXPERIMENTS if any(name in by_preset[p] for p in presets)]
+    lines = [f"# Table 1: the paper and our {' and '.join(presets)} presets", "", *_legend()]
+    for metric, heading in METRICS.items():
+        header = ["experiment", "paper", *(f"{preset} preset" for preset in presets)]
+        lines += ["", f"## {heading}", "", *_markdown_row(header), _rule(len(header))]
+        for experiment in experiments:
+            cells = [label(experiment), paper_text(metric, experiment)]
+            for preset in presets:
+                row = by_preset[preset].get(experiment)
+                cells.append(
+                    ""
+                    if row is None
+                    else f"{spread_text(metric, row.spreads[metric], row.trials)}, n = {row.trials}"
+                )
+            lines += _markdown_row(cells)
+    return "\n".join(lines) + "\n"
+
+
+def _legend() -> list[str]:
+    return [
+        "Ours: mean ± sample standard deviation (min–max) over the finished trials. The paper's:",
+        "means over 10 trials (REFERENCE.md §3). Test reward: the trial's final test",
+        "(`final_test_reward` in summary.json): fixed curricula, the final agent on the last task;",
+        "adaptive, the goal-task test after the last sampling iteration.",
+    ]
+
+
+def _markdown_row(cells: Sequence[str]) -> list[str]:
+    return ["| " + " | ".join(cells) + " |"]
+
+
+def _rule(count: int) -> str:
+    return "|" + " --- |" * count
+
+
+def _notes(notes: Sequence[str]) -> list[str]:
+    return ["", "Notes:", "", *(f"- {note}" for note in notes)] if notes else []
+
+
+# ---------------------------------------------------------------- Figure 5: the matrices
+@dataclass(frozen=True)
+class HeatmapGrid:
+    """The tasks (columns) and agent versions (rows, 0 = random) of one Figure 5 heat map."""
+
+    tasks: tuple[int, ...]
+    versions: tuple[int, ...]
+    #: (our number, the paper's) where they differ
+    paper_numbers: tuple[tuple[int, int], ...] = ()
+
+    def name(self, number: int) -> str:
+        return str(dict(self.paper_numbers).get(number, number))
+
+    def version_name(self, version: int) -> str:
+        return "0 (random)" if version == 0 else self.name(version)
+
+
+TEN_TASKS = HeatmapGrid((1, 3, 6, 8, 10), (0, 1, 3, 6, 8, 10))
+HEATMAP_GRIDS = {
+    "fast": TEN_TASKS,
+    "slow": TEN_TASKS,
+    "linear": TEN_TASKS,
+    # Two steps has two tasks; the paper calls its second (the goal task) task 10.
+    "two_steps": HeatmapGrid((1, 2), (0, 1, 2), ((2, 10),)),
+}
+
+
+@dataclass(frozen=True)
+class HeatmapBudget:
+    """The test behind each Figure 5 cell (default: the paper's, REFERENCE.md §2)."""
+
+    steps: int = 5000
+    envs: int = 25
+    seed: int = 0
+
+
+def trial_matrix(
+    run: TrialRun, grid: HeatmapGrid, budget: HeatmapBudget
+) -> list[list[float | None]] | None:
+    """Test reward of each agent version of ``grid`` on each of its tasks, for one trial;
+    None where the trial lacks the version (or the task); None if it has none of the versions."""
+    from ballooncomp.config import load_scenario
+    from ballooncomp.train.curriculum import schedule_values, task_scenario
+    from ballooncomp.train.evaluate import load_policy, version_task_matrix
+
+    saved = set(rundir.versions(run.path))
+    loaded = {
+        version: load_policy(run.path, version) for version in grid.versions if version in saved
+    }
+    if not loaded:
+        return None
+    config = run.config()
+    final = load_scenario(config.scenario)
+    values = schedule_values(config.curriculum)
+    tasks = {
+        number: task_scenario(final, config.curriculum.parameter, values[number - 1])
+        for number in grid.tasks
+        if number <= len(values)
+    }
+    policies = {0: None, **{version: policy for version, (policy, _) in loaded.items()}}
+    num_actions = next(iter(loaded.values()))[1]["agent"]["num_actions"]
+    matrix = version_task_matrix(
+        policies,
+        tasks,
+        num_actions=num_actions,
+        steps=budget.steps,
+        envs=budget.envs,
+        seed=budget.seed,
+    )
+    cells: list[list[float | None]] = [[None] * len(grid.tasks) for _ in grid.versions]
+    for row, version in enumerate(sorted(policies)):
+        for column, number in enumerate(sorted(tasks)):
+            cells[grid.versions.index(version)][grid.tasks.index(number)] = float(
+                matrix[row, column]
+            )
+    return cells
+
+
+def _fingerprint(run: TrialRun) -> list[list[Any]]:
+    """The trial's checkpoint files (name, size, modification time): a changed agent is retested."""
+    files = sorted((run.path / rundir.CHECKPOINTS).glob("version-*.pt"))
+    return [[path.name, path.stat().st_size, path.stat().st_mtime_ns] for path in files]
+
+
+def mean_matrix(matrices: Sequence[list[list[float | None]]]) -> list[list[float | None]]:
+    """The cell-wise mean over trials of the cells they have (None where none has it)."""
+    stack = np.array(matrices, dtype=np.float64)  # None → NaN
+    counts = np.sum(~np.isnan(stack), axis=0)
+    sums = np.nansum(stack, axis=0)
+    mean = np.divide(sums, counts, out=np.full(sums.shape, np.nan), where=counts > 0)
+    return [[None if np.isnan(value) else float(value) for value in row] for row in mean]
+
+
+def heatmap_matrices(
+    runs: PresetRuns,
+    budget: HeatmapBudget,
+    cache: Path,
+    note: Callable[[str], None],
+    progress: Callable[[str], None] = lambda _: None,
+) -> dict[str, dict[str, Any]]:
+    """Figure 5's data per fixed curriculum, averaged over the trials of ``runs``.
+
+    Each trial's matrix is kept in ``cache`` (figure5.json) under its experiment and trial,
+    with the budget, the grid and its checkpoints as the key: a report with the same trials and
+    budget tests nothing again; a new trial or budget tests only what changed.
+    """
+    stored = rundir.read_json(cache).get("trials", {}) if cache.exists() else {}
+    entries: dict[str, Any] = {}
+    figure: dict[str, dict[str, Any]] = {}
+    for experiment, grid in HEATMAP_GRIDS.items():
+        per_trial = {}
+        for run in runs.trials.get(experiment, []):
+            name = f"{experiment}/trial-{run.number:02d}"
+            # Through JSON, so that it compares equal to the key read back from the cache.
+            key = json.loads(
+                json.dumps(
+                    {
+                        "budget": asdict(budget),
+                        "grid": asdict(grid),
+                        "checkpoints": _fingerprint(run),
+                    }
+                )
+            )
+            entry = stored.get(name)
+            if entry is None or entry["key"] != key:
+                progress(f"figure 5: testing {runs.preset}/{name}")
+                entry = {"key": key, "matrix": trial_matrix(run, grid, budget)}
+            if entry["matrix"] is None:
+                note(f"figure 5: {name} has none of agent versions {grid.versions[1:]}, left out")
+                continue
+            entries[name] = entry
+            per_trial[run.number] = entry["matrix"]
+        if per_trial:
+            figure[experiment] = {
+                "trials": sorted(per_trial),
+                "tasks": list(grid.tasks),
+                "versions": list(grid.versions),
+                "task_labels": [grid.name(number) for number in grid.tasks],
+                "version_labels": [grid.version_name(version) for version in grid.versions],
+                "mean": mean_matrix(list(per_trial.values())),
+            }
+    rundir.write_json(cache, {"budget": asdict(budget), "experiments": figure, "trials": entries})
+    return figure
+
+
+# ------------------------------------------------------------------------------ the report
+@dataclass
+class Report:
+    """What :func:`write_report` wrote, and what it left out."""
+
+    out: Path
+    files: list[Path] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+
+    def summary(self) -> str:
+        """A few lines: where the files went, and the notes."""
+        folders: dict[Path, list[str]] = {}
+        for path in self.files:
+            folders.setdefault(path.parent, []).append(path.name)
+        lines = [f"report written to {self.out} ({len(self.files)} files):"]
+        lines += [f"  {folder}: {', '.join(names)}" for folder, names in folders.items()]
+        if self.notes:
+            lines += ["notes:", *(f"  {note}" for note in self.notes)]
+        return "\n".join(lines)
+
+
+def _write(path: Path, text: str, report: Report) -> None:
+    rundir.atomic_write(path, text.encode())
+    report.files.append(path)
+
+
+def write_report(
+    root: Path,
+    out: Path | None = None,
+    *,
+    figure_trials: Sequence[int] | None = None,
+    budget: HeatmapBudget | None = None,
+    attempts: int = 50,
+    progress: Callable[[str], None] = lambda _: None,
+) -> Report:
+    """Write Table 1 and Figures 1–6 of the reproduction in ``root`` (see the module's doc).
+
+    ``figure_trials``: the trial numbers the figures use (default: all; Table 1 always uses
+    every finished trial). ``budget``: Figure 5's test. ``attempts``: Figure 4's flights per agent.
+    """
+    budget = budget or HeatmapBudget()
+    reproduction = find_runs(root)
+    report = Report(Path(out) if out is not None else Path(root) / "report")
+    report.notes += reproduction.notes
+    rows = {}
+    for preset, runs in reproduction.presets.items():
+        folder = report.out / preset
+        rows[preset] = table_rows(runs)
+        title = f"Table 1: {preset} preset"
+        _write(folder / "table1.md", table_markdown(rows[preset], title, runs.notes), report)
+        _write(folder / "table1.csv", table_csv(rows[preset]), report)
+        report.notes += [f"{preset}: {note}" for note in runs.notes]
+        chosen = runs.only(figure_trials)
+        if not chosen.trials:
+            report.notes.append(f"{preset}: no trial among {list(figure_trials or [])}; no figures")
+            continue
+        _figures(chosen, folder, budget, attempts, report, progress)
+    if len(rows) > 1:
+        _write(report.out / "table1.md", comparison_markdown(rows), report)
+        _write(
+            report.out / "table1.csv",
+            table_csv([r for preset in rows.values() for r in preset]),
+            report,
+        )
+    _write(report.out / "report.md", index_markdown(reproduction, report), report)
+    return report
+
+
+def _figures(
+    runs: PresetRuns,
+    folder: Path,
+    budget: HeatmapBudget,
+    attempts: int,
+    report: Report,
+    progress: Callable[[str], None],
+) -> None:
+    """Draw every figure of one preset; a figure whose data is missing becomes a note."""
+
+    def note(text: str) -> None:
+        report.notes.append(f"{runs.preset}: {text}")
+
+    def heatmaps(path: Path) -> Path:
+        matrices = heatmap_matrices(runs, budget, folder / "figure5.json", note, progress)
+        report.files.append(folder / "figure5.json")
+        return figures.figure5(matrices, budget, path)
+
+    drawings: dict[str, Callable[[Path], Path]] = {
+        "figure1": lambda path: figures.figure1(runs, path),
+        "figure2": figures.figure2,
+        "figure3": lambda path: figures.figure3(runs, path),
+        "figure4": lambda path: figures.figure4(runs, path, note, attempts),
+        "figure5": heatmaps,
+        "figure6": lambda path: figures.figure6(runs, path),
+    }
+    for name, draw in drawings.items():
+        progress(f"{runs.preset}: {name}")
+        try:
+            report.files.append(draw(folder / f"{name}.png"))
+        except (MissingData, UserError) as error:  # UserError: e.g. an unreadable config.yaml
+            note(f"{name.replace('figure', 'figure ')} left out: {error}")
+
+
+def index_markdown(reproduction: Reproduction, report: Report) -> str:
+    """report.md: every table and figure of the report, linked, with the notes."""
+    lines = [f"# Reproduction report: {reproduction.root}", ""]
+    lines.append("Written by `ballooncomp report` from the run directories alone.")
+    written = set(report.files)
+    if (report.out / "table1.md") in written:
+        lines += ["", "Presets side by side: [table1.md](table1.md), [table1.csv](table1.csv)."]
+    for preset in reproduction.presets:
+        lines += ["", f"## {preset} preset", ""]
+        lines.append(f"[Table 1]({preset}/table1.md) ([CSV]({preset}/table1.csv))")
+        for number in range(1, 7):
+            path = report.out / preset / f"figure{number}.png"
+            if path in written:
+                lines += ["", f"![Figure {number}]({preset}/figure{number}.png)"]
+    return "\n".join(lines + _notes(report.notes)) + "\n"

@@ -1,0 +1,94 @@
+"""Competition scoring: rank the balloons' results and turn ranks into points.
+
+After the FAI rules' scoring formula, as public scorers implement it (REFERENCE.md §6). With P
+competitors: group A flew and has a valid result, group B flew without one, group C did not fly.
+
+- Ranks L = 1, 2, ... by result within group A, best first; ties share the best rank of their
+  group and the average of the points their places would get.
+- M, the median rank: ⌈P / 2⌉, or A when fewer than half the field is in group A.
+- W is the winning result, RM the result at rank M, SM = round(1000 (P + 1 − M) / P).
+- Group A, rank L ≤ M: 1000 − (1000 − SM)(R − W)/(RM − W): points by result, the winner 1000.
+- Group A, rank L > M: round(1000 (P + 1 − L) / P): points by rank.
+- Group B: round(1000 (P + 1 − A) / P) − 200; 500 each when nobody has a valid result.
+- Group C: 0.
+
+Points are rounded half up to whole points, as scoring programs print them. docs/multi-agent.md
+works an example through.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+
+def _round(value: float) -> int:
+    """Half up, as scorers round (Python's round() rounds half to even)."""
+    return int(math.floor(value + 0.5))
+
+
+@dataclass(frozen=True)
+class Scores:
+    """Per competitor: rank (0 for groups B and C), points, and group ("A", "B" or "C")."""
+
+    rank: np.ndarray
+    points: np.ndarray
+    group: np.ndarray
+
+    def normalised(self) -> np.ndarray:
+        """Points / 1000: the winner 1, no points 0 (a reward scale)."""
+        return self.points / 1000.0
+
+
+def rank_results(results: np.ndarray, better: Literal["smaller", "larger"]) -> np.ndarray:
+    """Competition ranks (1224 style: ties share the best rank) of finite results; 0 for NaN."""
+    results = np.asarray(results, dtype=np.float64)
+    valid = np.isfinite(results)
+    keys = results if better == "smaller" else -results
+    ranks = np.zeros(len(results), dtype=np.int64)
+    ordered = np.sort(keys[valid])
+    # The rank of a result is 1 + the number of strictly better results.
+    ranks[valid] = np.searchsorted(ordered, keys[valid], side="left") + 1
+    return ranks
+
+
+def score(
+    results: np.ndarray,
+    better: Literal["smaller", "larger"],
+    flew: np.ndarray | None = None,
+) -> Scores:
+    """Ranks and points of a field; ``results`` NaN means "no result"; ``flew`` False: group C."""
+    results = np.asarray(results, dtype=np.float64)
+    field = len(results)
+    flew = np.ones(field, dtype=bool) if flew is None else np.asarray(flew, dtype=bool)
+    valid = np.isfinite(results) & flew
+    group = np.where(valid, "A", np.where(flew, "B", "C"))
+    ranks = np.where(valid, rank_results(np.where(valid, results, np.nan), better), 0)
+    points = np.zeros(field, dtype=np.float64)
+    count = int(valid.sum())
+    if count:
+        points[valid] = _group_a_points(results[valid], ranks[valid], field, better)
+    points[group == "B"] = 500 if count == 0 else _round(1000 * (field + 1 - count) / field) - 200
+    return Scores(rank=ranks, points=points.astype(np.int64), group=group)
+
+
+def _group_a_points(results: np.ndarray, ranks: np.ndarray, field: int, better: str) -> np.ndarray:
+    count = len(results)
+    median = math.ceil(field / 2) if count >= field / 2 else count
+    order = np.argsort(results if better == "smaller" else -results, kind="stable")
+    winner, at_median = results[order[0]], results[order[median - 1]]
+    median_points = _round(1000 * (field + 1 - median) / field)
+    points = np.empty(count)
+    for rank in np.unique(ranks):
+        tied = np.flatnonzero(ranks == rank)
+        if rank <= median:  # by result: tied results get the same points anyway
+            spread = at_median - winner
+            fraction = 0.0 if spread == 0 else (results[tied[0]] - winner) / spread
+            points[tied] = _round(1000 - (1000 - median_points) * fraction)
+        else:  # by rank: the tied share the average of the places they take
+            places = np.arange(rank, rank + len(tied))
+            points[tied] = _round(float(np.mean([_round(1000 * (field + 1 - p) / field) for p in places])))
+    return points
