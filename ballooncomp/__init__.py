@@ -68,6 +68,22 @@ def make_vec(
     )
 
 
+def make_parallel(
+    scenario: str | Path | dict | Scenario = "paper", num_balloons: int = 8, **options: Any
+) -> Any:
+    """A PettingZoo ParallelEnv of ``num_balloons`` balloons flying one task in one wind.
+
+    ``scenario``: a Gymnasium id (``ballooncomp/HWZ-v0``), a built-in name, a file, a mapping or
+    a Scenario. ``options``: ``observe_others``, ``reward`` ("task" or "rank"), ``render_mode``,
+    and scenario overrides. The AEC form: ``pettingzoo.utils.parallel_to_aec(env)``.
+    """
+    from ballooncomp.envs.parallel import BalloonParallelEnv
+
+    if isinstance(scenario, str) and scenario in gymnasium.registry:
+        scenario = gymnasium.registry[scenario].kwargs["scenario"]
+    return BalloonParallelEnv(scenario, num_balloons=num_balloons, **options)
+
+
 __all__ = [
     "ENV_IDS",
     "ConfigError",
@@ -75,6 +91,7 @@ __all__ = [
     "get_task",
     "load_scenario",
     "make",
+    "make_parallel",
     "make_vec",
     "register_task",
     "task_ids",

@@ -193,6 +193,10 @@ def train_command(
         bool, typer.Option("--resume", help="Continue an interrupted run in --out.")
     ] = False,
     device: Annotated[str | None, typer.Option(help="torch device: cpu (default) or cuda.")] = None,
+    balloons: Annotated[
+        int | None,
+        typer.Option(min=1, help="Balloons per environment, one shared policy (default 1)."),
+    ] = None,
     tensorboard: Annotated[
         Path | None,
         typer.Option(help="Also log TensorBoard scalars here (needs the [tensorboard] extra)."),
@@ -216,6 +220,7 @@ def train_command(
         "seed": seed,
         "scenario": scenario,
         "device": device,
+        "balloons": balloons,
         **parse_settings(settings),
     }
     if resume and (out / "config.yaml").exists():
@@ -292,8 +297,15 @@ def eval_command(
         bool, typer.Option("--greedy", help="Take the most likely action instead of sampling.")
     ] = False,
     seed: Annotated[int, typer.Option(min=0, help="Seed of the test environments.")] = 0,
+    balloons: Annotated[
+        int | None,
+        typer.Option(
+            min=1, help="Also fly this many balloons together and rank them (default: the run's)."
+        ),
+    ] = None,
 ) -> None:
-    """Test an agent of a run: the paper's test (5000 steps), or a number of episodes."""
+    """Test an agent of a run: the paper's test (5000 steps), or a number of episodes; for a
+    multi-balloon run also the rank and points distribution of its balloons flying together."""
     from ballooncomp.train.evaluate import evaluate_run
 
     if vertical_speed is not None and scenario is not None:
@@ -306,6 +318,7 @@ def eval_command(
         episodes=episodes,
         greedy=greedy,
         seed=seed,
+        balloons=balloons,
     )
     result = report["result"]
     mode = "greedy" if greedy else "stochastic"
@@ -315,6 +328,18 @@ def eval_command(
         f"episode length mean {result.mean_length:.1f}, min {result.min_length}, max {result.max_length}",
         highlight=False,
     )
+    competition = report.get("competition")
+    if competition is not None:
+        ranks = ", ".join(
+            f"{'no result' if r == 0 else f'rank {r}'}: {n}"
+            for r, n in competition.rank_counts.items()
+        )
+        console.print(
+            f"{competition.balloons} balloons together, {competition.episodes} episodes: success rate "
+            f"{competition.success_rate:.3f}; points mean {competition.mean_points:.0f}, median "
+            f"{competition.median_points:.0f}; ranks {ranks}",
+            highlight=False,
+        )
 
 
 @app.command("render")

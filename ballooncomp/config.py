@@ -239,7 +239,9 @@ class LaunchArea(StrictModel):
     @model_validator(mode="after")
     def _ordered(self) -> LaunchArea:
         if any(lo > hi for lo, hi in zip(self.low, self.high, strict=True)):
-            raise FieldProblem.at((), f"low {list(self.low)} must not exceed high {list(self.high)} on any axis")
+            raise FieldProblem.at(
+                (), f"low {list(self.low)} must not exceed high {list(self.high)} on any axis"
+            )
         return self
 
 

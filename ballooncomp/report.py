@@ -4,7 +4,7 @@
 wrote, and writes, for each preset present, into ``OUT/<preset>/`` (``OUT`` = ``DIR/report``)::
 
     table1.md, table1.csv     Table 1: our mean over trials, its spread, the paper's number beside
-    figure1.png … figure6.png the paper's figures (report_figures.py)
+    figure1.png … figure6.png the paper's figures (see ballooncomp.report_figures)
     figure5.json              the agent-version × task test rewards, also a cache (the costly part)
 
 With several presets, ``OUT/table1.md`` and ``OUT/table1.csv`` set them side by side; ``OUT/report.md``
@@ -23,11 +23,9 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
-
 from ballooncomp import report_figures as figures
 from ballooncomp.errors import UserError
-from ballooncomp.report_figures import MissingData, label
+from ballooncomp.report_figures import HeatmapBudget, MissingData, heatmap_matrices, label
 from ballooncomp.train import rundir
 from ballooncomp.train.config import PRESETS
 from ballooncomp.train.sweep import EXPERIMENTS, MANIFEST
@@ -122,7 +120,7 @@ def find_runs(root: Path) -> Reproduction:
     root = Path(root)
     if not root.is_dir():
         raise UserError(f"{root} is not a directory; {_GIVE}")
-    manifest = rundir.read_json(root / MANIFEST) if (root / MANIFEST).exists() else {}
+    manifest = _manifest(root / MANIFEST)
     found = [preset for preset in PRESETS if (root / preset).is_dir()]
     if not manifest and not found:
         folders = " or ".join(f"{preset}/" for preset in PRESETS)
@@ -145,6 +143,15 @@ def find_runs(root: Path) -> Reproduction:
             f"trial-NN/); finish some with `ballooncomp reproduce --resume --out {root}`"
         )
     return reproduction
+
+
+def _manifest(path: Path) -> dict[str, Any]:
+    if not path.exists():
+        return {}
+    try:
+        return rundir.read_json(path)
+    except json.JSONDecodeError as error:
+        raise UserError(f"{path} is not valid JSON ({error}); {_GIVE}") from None
 
 
 def _preset_runs(folder: Path, preset: str, expected: Sequence[str]) -> PresetRuns:
@@ -309,151 +316,6 @@ def _notes(notes: Sequence[str]) -> list[str]:
     return ["", "Notes:", "", *(f"- {note}" for note in notes)] if notes else []
 
 
-# ---------------------------------------------------------------- Figure 5: the matrices
-@dataclass(frozen=True)
-class HeatmapGrid:
-    """The tasks (columns) and agent versions (rows, 0 = random) of one Figure 5 heat map."""
-
-    tasks: tuple[int, ...]
-    versions: tuple[int, ...]
-    #: (our number, the paper's) where they differ
-    paper_numbers: tuple[tuple[int, int], ...] = ()
-
-    def name(self, number: int) -> str:
-        return str(dict(self.paper_numbers).get(number, number))
-
-    def version_name(self, version: int) -> str:
-        return "0 (random)" if version == 0 else self.name(version)
-
-
-TEN_TASKS = HeatmapGrid((1, 3, 6, 8, 10), (0, 1, 3, 6, 8, 10))
-HEATMAP_GRIDS = {
-    "fast": TEN_TASKS,
-    "slow": TEN_TASKS,
-    "linear": TEN_TASKS,
-    # Two steps has two tasks; the paper calls its second (the goal task) task 10.
-    "two_steps": HeatmapGrid((1, 2), (0, 1, 2), ((2, 10),)),
-}
-
-
-@dataclass(frozen=True)
-class HeatmapBudget:
-    """The test behind each Figure 5 cell (default: the paper's, REFERENCE.md §2)."""
-
-    steps: int = 5000
-    envs: int = 25
-    seed: int = 0
-
-
-def trial_matrix(
-    run: TrialRun, grid: HeatmapGrid, budget: HeatmapBudget
-) -> list[list[float | None]] | None:
-    """Test reward of each agent version of ``grid`` on each of its tasks, for one trial;
-    None where the trial lacks the version (or the task); None if it has none of the versions."""
-    from ballooncomp.config import load_scenario
-    from ballooncomp.train.curriculum import schedule_values, task_scenario
-    from ballooncomp.train.evaluate import load_policy, version_task_matrix
-
-    saved = set(rundir.versions(run.path))
-    loaded = {
-        version: load_policy(run.path, version) for version in grid.versions if version in saved
-    }
-    if not loaded:
-        return None
-    config = run.config()
-    final = load_scenario(config.scenario)
-    values = schedule_values(config.curriculum)
-    tasks = {
-        number: task_scenario(final, config.curriculum.parameter, values[number - 1])
-        for number in grid.tasks
-        if number <= len(values)
-    }
-    policies = {0: None, **{version: policy for version, (policy, _) in loaded.items()}}
-    num_actions = next(iter(loaded.values()))[1]["agent"]["num_actions"]
-    matrix = version_task_matrix(
-        policies,
-        tasks,
-        num_actions=num_actions,
-        steps=budget.steps,
-        envs=budget.envs,
-        seed=budget.seed,
-    )
-    cells: list[list[float | None]] = [[None] * len(grid.tasks) for _ in grid.versions]
-    for row, version in enumerate(sorted(policies)):
-        for column, number in enumerate(sorted(tasks)):
-            cells[grid.versions.index(version)][grid.tasks.index(number)] = float(
-                matrix[row, column]
-            )
-    return cells
-
-
-def _fingerprint(run: TrialRun) -> list[list[Any]]:
-    """The trial's checkpoint files (name, size, modification time): a changed agent is retested."""
-    files = sorted((run.path / rundir.CHECKPOINTS).glob("version-*.pt"))
-    return [[path.name, path.stat().st_size, path.stat().st_mtime_ns] for path in files]
-
-
-def mean_matrix(matrices: Sequence[list[list[float | None]]]) -> list[list[float | None]]:
-    """The cell-wise mean over trials of the cells they have (None where none has it)."""
-    stack = np.array(matrices, dtype=np.float64)  # None → NaN
-    counts = np.sum(~np.isnan(stack), axis=0)
-    sums = np.nansum(stack, axis=0)
-    mean = np.divide(sums, counts, out=np.full(sums.shape, np.nan), where=counts > 0)
-    return [[None if np.isnan(value) else float(value) for value in row] for row in mean]
-
-
-def heatmap_matrices(
-    runs: PresetRuns,
-    budget: HeatmapBudget,
-    cache: Path,
-    note: Callable[[str], None],
-    progress: Callable[[str], None] = lambda _: None,
-) -> dict[str, dict[str, Any]]:
-    """Figure 5's data per fixed curriculum, averaged over the trials of ``runs``.
-
-    Each trial's matrix is kept in ``cache`` (figure5.json) under its experiment and trial,
-    with the budget, the grid and its checkpoints as the key: a report with the same trials and
-    budget tests nothing again; a new trial or budget tests only what changed.
-    """
-    stored = rundir.read_json(cache).get("trials", {}) if cache.exists() else {}
-    entries: dict[str, Any] = {}
-    figure: dict[str, dict[str, Any]] = {}
-    for experiment, grid in HEATMAP_GRIDS.items():
-        per_trial = {}
-        for run in runs.trials.get(experiment, []):
-            name = f"{experiment}/trial-{run.number:02d}"
-            # Through JSON, so that it compares equal to the key read back from the cache.
-            key = json.loads(
-                json.dumps(
-                    {
-                        "budget": asdict(budget),
-                        "grid": asdict(grid),
-                        "checkpoints": _fingerprint(run),
-                    }
-                )
-            )
-            entry = stored.get(name)
-            if entry is None or entry["key"] != key:
-                progress(f"figure 5: testing {runs.preset}/{name}")
-                entry = {"key": key, "matrix": trial_matrix(run, grid, budget)}
-            if entry["matrix"] is None:
-                note(f"figure 5: {name} has none of agent versions {grid.versions[1:]}, left out")
-                continue
-            entries[name] = entry
-            per_trial[run.number] = entry["matrix"]
-        if per_trial:
-            figure[experiment] = {
-                "trials": sorted(per_trial),
-                "tasks": list(grid.tasks),
-                "versions": list(grid.versions),
-                "task_labels": [grid.name(number) for number in grid.tasks],
-                "version_labels": [grid.version_name(version) for version in grid.versions],
-                "mean": mean_matrix(list(per_trial.values())),
-            }
-    rundir.write_json(cache, {"budget": asdict(budget), "experiments": figure, "trials": entries})
-    return figure
-
-
 # ------------------------------------------------------------------------------ the report
 @dataclass
 class Report:
@@ -552,8 +414,10 @@ def _figures(
         progress(f"{runs.preset}: {name}")
         try:
             report.files.append(draw(folder / f"{name}.png"))
-        except (MissingData, UserError) as error:  # UserError: e.g. an unreadable config.yaml
+        # UserError, OSError: a damaged run directory (e.g. no config.yaml) costs one figure.
+        except (MissingData, UserError, OSError) as error:
             note(f"{name.replace('figure', 'figure ')} left out: {error}")
+            (folder / f"{name}.png").unlink(missing_ok=True)  # not an earlier report's
 
 
 def index_markdown(reproduction: Reproduction, report: Report) -> str:

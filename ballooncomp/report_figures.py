@@ -1,23 +1,29 @@
 """The report's figures: the paper's Figures 1–6, drawn from a reproduction's run directories.
 
 Each ``figureN`` function writes one PNG and returns its path, or raises :class:`MissingData`
-when the runs lack what it needs (the report notes that and goes on). Matplotlib is imported
-inside the functions and used through its object API on the Agg canvas: no pyplot state.
+when the runs lack what it needs (the report notes that and goes on). Figure 5 needs tests of
+every agent version on several tasks: :func:`heatmap_matrices` runs them and caches them.
+Matplotlib is imported inside the functions and used through its object API on the Agg canvas:
+no pyplot state.
 """
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Callable, Mapping, Sequence
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ballooncomp.train import rundir
+
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-    from ballooncomp.report import HeatmapBudget, PresetRuns
+    from ballooncomp.report import PresetRuns, TrialRun
 
 #: the fixed curricula of Figures 2 and 5, in the paper's order
 FIXED = ("fast", "slow", "linear", "two_steps")
@@ -46,17 +52,8 @@ def moving_average(values: Sequence[float], window: int = 100) -> np.ndarray:
 
 
 def episode_steps(episodes: Sequence[Mapping[str, Any]]) -> np.ndarray:
-    """Total training steps at each episode's end, as near as train.jsonl tells.
-
-    Each line holds the total at the end of the episode's iteration; the episodes of one
-    iteration are spread evenly over it, so a progress curve is a line rather than stairs.
-    """
-    totals = np.array([episode["total_steps"] for episode in episodes], dtype=np.float64)
-    ends, first, counts = np.unique(totals, return_index=True, return_counts=True)
-    starts = np.concatenate([[0.0], ends[:-1]])
-    which = np.searchsorted(ends, totals)
-    rank = np.arange(len(totals)) - first[which] + 1
-    return starts[which] + (ends[which] - starts[which]) * rank / counts[which]
+    """Total training steps at each episode's end (train.jsonl records them per episode)."""
+    return np.array([episode["total_steps"] for episode in episodes], dtype=np.float64)
 
 
 def task_switches(summary: Mapping[str, Any]) -> list[int]:
@@ -119,8 +116,8 @@ def figure1(runs: PresetRuns, path: Path) -> Path:
             color=palette[number],
         )
     axes3d.scatter(*scenario.balloon.start, color="black", s=25, label="start")
-    for goal in sim.task.goal_points():
-        axes3d.scatter(*goal, color=GOAL, marker="*", s=80)
+    for number, goal in enumerate(sim.task.goal_points()):
+        axes3d.scatter(*goal, color=GOAL, marker="*", s=80, label=None if number else "goal")
     axes3d.set(xlim=(0, 1), ylim=(0, 1), zlim=(0, 1), xlabel="x", ylabel="y", zlabel="z")
     axes3d.set_title("stations and their wind")
     axes3d.legend(loc="upper left", fontsize=6)
@@ -241,7 +238,6 @@ def figure4(
     task (first trial): the first successful one of ``attempts``, else the best."""
     from ballooncomp.config import load_scenario
     from ballooncomp.figures import fly_until_success, xz_panels
-    from ballooncomp.train import rundir
     from ballooncomp.train.evaluate import actor_of, load_policy
 
     trials = runs.trials.get("fast")
@@ -269,12 +265,157 @@ def figure4(
     return xz_panels(flights, path, title=title)
 
 
+# ------------------------------------------------------- Figure 5: the test rewards
+@dataclass(frozen=True)
+class HeatmapGrid:
+    """The tasks (columns) and agent versions (rows, 0 = random) of one Figure 5 heat map."""
+
+    tasks: tuple[int, ...]
+    versions: tuple[int, ...]
+    #: (our number, the paper's) where they differ
+    paper_numbers: tuple[tuple[int, int], ...] = ()
+
+    def name(self, number: int) -> str:
+        return str(dict(self.paper_numbers).get(number, number))
+
+    def version_name(self, version: int) -> str:
+        return "0 (random)" if version == 0 else self.name(version)
+
+
+TEN_TASKS = HeatmapGrid((1, 3, 6, 8, 10), (0, 1, 3, 6, 8, 10))
+HEATMAP_GRIDS = {
+    "fast": TEN_TASKS,
+    "slow": TEN_TASKS,
+    "linear": TEN_TASKS,
+    # Two steps has two tasks; the paper calls its second (the goal task) task 10.
+    "two_steps": HeatmapGrid((1, 2), (0, 1, 2), ((2, 10),)),
+}
+
+
+@dataclass(frozen=True)
+class HeatmapBudget:
+    """The test behind each Figure 5 cell (default: the paper's, REFERENCE.md §2)."""
+
+    steps: int = 5000
+    envs: int = 25
+    seed: int = 0
+
+
+def trial_matrix(
+    run: TrialRun, grid: HeatmapGrid, budget: HeatmapBudget
+) -> list[list[float | None]] | None:
+    """Test reward of each agent version of ``grid`` on each of its tasks, for one trial;
+    None where the trial lacks the version (or the task); None if it has none of the versions."""
+    from ballooncomp.config import load_scenario
+    from ballooncomp.train.curriculum import schedule_values, task_scenario
+    from ballooncomp.train.evaluate import load_policy, version_task_matrix
+
+    saved = set(rundir.versions(run.path))
+    loaded = {
+        version: load_policy(run.path, version) for version in grid.versions if version in saved
+    }
+    if not loaded:
+        return None
+    config = run.config()
+    final = load_scenario(config.scenario)
+    values = schedule_values(config.curriculum)
+    tasks = {
+        number: task_scenario(final, config.curriculum.parameter, values[number - 1])
+        for number in grid.tasks
+        if number <= len(values)
+    }
+    policies = {0: None, **{version: policy for version, (policy, _) in loaded.items()}}
+    num_actions = next(iter(loaded.values()))[1]["agent"]["num_actions"]
+    matrix = version_task_matrix(
+        policies,
+        tasks,
+        num_actions=num_actions,
+        steps=budget.steps,
+        envs=budget.envs,
+        seed=budget.seed,
+    )
+    reward = {
+        (version, number): float(matrix[row, column])
+        for row, version in enumerate(sorted(policies))
+        for column, number in enumerate(sorted(tasks))
+    }
+    return [[reward.get((version, number)) for number in grid.tasks] for version in grid.versions]
+
+
+def _cache_key(run: TrialRun, grid: HeatmapGrid, budget: HeatmapBudget) -> dict[str, Any]:
+    """What one trial's matrix depends on; its checkpoint files (name, size, modification time)
+    stand for its agents, so that a trial trained again is tested again."""
+    files = sorted((run.path / rundir.CHECKPOINTS).glob("version-*.pt"))
+    checkpoints = [[path.name, path.stat().st_size, path.stat().st_mtime_ns] for path in files]
+    key = {"budget": asdict(budget), "grid": asdict(grid), "checkpoints": checkpoints}
+    return json.loads(json.dumps(key))  # tuples → lists: equal to the key read back from JSON
+
+
+def mean_matrix(matrices: Sequence[list[list[float | None]]]) -> list[list[float | None]]:
+    """The cell-wise mean over trials of the cells they have (None where none has it)."""
+    stack = np.array(matrices, dtype=np.float64)  # None → NaN
+    counts = np.sum(~np.isnan(stack), axis=0)
+    sums = np.nansum(stack, axis=0)
+    mean = np.divide(sums, counts, out=np.full(sums.shape, np.nan), where=counts > 0)
+    return [[None if np.isnan(value) else float(value) for value in row] for row in mean]
+
+
+def _cached_trials(cache: Path) -> dict[str, Any]:
+    try:
+        return rundir.read_json(cache).get("trials", {})
+    except (OSError, ValueError, AttributeError):  # none yet, or damaged: test again
+        return {}
+
+
+def heatmap_matrices(
+    runs: PresetRuns,
+    budget: HeatmapBudget,
+    cache: Path,
+    note: Callable[[str], None],
+    progress: Callable[[str], None] = lambda _: None,
+) -> dict[str, dict[str, Any]]:
+    """Figure 5's data per fixed curriculum, averaged over the trials of ``runs``.
+
+    Each trial's matrix is kept in ``cache`` (figure5.json) under its experiment and trial,
+    with the budget, the grid and its checkpoints as the key: a report with the same trials and
+    budget tests nothing again; a new trial or budget tests only what changed.
+    """
+    stored = _cached_trials(cache)
+    entries: dict[str, Any] = {}
+    figure: dict[str, dict[str, Any]] = {}
+    for experiment, grid in HEATMAP_GRIDS.items():
+        per_trial = {}
+        for run in runs.trials.get(experiment, []):
+            name = f"{experiment}/trial-{run.number:02d}"
+            key = _cache_key(run, grid, budget)
+            entry = stored.get(name)
+            if entry is None or entry["key"] != key:
+                progress(f"figure 5: testing {runs.preset}/{name}")
+                entry = {"key": key, "matrix": trial_matrix(run, grid, budget)}
+            if entry["matrix"] is None:
+                note(f"figure 5: {name} has none of agent versions {grid.versions[1:]}, left out")
+                continue
+            entries[name] = entry
+            per_trial[run.number] = entry["matrix"]
+        if per_trial:
+            figure[experiment] = {
+                "trials": sorted(per_trial),
+                "tasks": list(grid.tasks),
+                "versions": list(grid.versions),
+                "task_labels": [grid.name(number) for number in grid.tasks],
+                "version_labels": [grid.version_name(version) for version in grid.versions],
+                "mean": mean_matrix(list(per_trial.values())),
+            }
+    rundir.write_json(cache, {"budget": asdict(budget), "experiments": figure, "trials": entries})
+    return figure
+
+
 # ------------------------------------------------------------ Figure 5: heat maps
 def figure5(matrices: Mapping[str, Mapping[str, Any]], budget: HeatmapBudget, path: Path) -> Path:
     """Heat maps of test reward, agent versions × tasks, per fixed curriculum, mean over trials.
 
     ``matrices``: per experiment, ``mean`` (versions × tasks, None where no trial had the
-    version), ``task_labels``, ``version_labels`` and ``trials`` (see report.heatmap_matrices).
+    version), ``task_labels``, ``version_labels`` and ``trials`` (see :func:`heatmap_matrices`).
     """
     if not matrices:
         raise MissingData("no fixed-curriculum trials with agent checkpoints")

@@ -27,7 +27,7 @@ import numpy as np
 
 def _round(value: float) -> int:
     """Half up, as scorers round (Python's round() rounds half to even)."""
-    return int(math.floor(value + 0.5))
+    return math.floor(value + 0.5)
 
 
 @dataclass(frozen=True)
@@ -90,5 +90,7 @@ def _group_a_points(results: np.ndarray, ranks: np.ndarray, field: int, better: 
             points[tied] = _round(1000 - (1000 - median_points) * fraction)
         else:  # by rank: the tied share the average of the places they take
             places = np.arange(rank, rank + len(tied))
-            points[tied] = _round(float(np.mean([_round(1000 * (field + 1 - p) / field) for p in places])))
+            points[tied] = _round(
+                float(np.mean([_round(1000 * (field + 1 - p) / field) for p in places]))
+            )
     return points

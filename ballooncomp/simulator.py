@@ -108,7 +108,9 @@ class Simulator:
             return self.start
         envs = np.arange(self.num_envs)[env_ids]
         size = (self.num_balloons, 3)
-        return np.array([rngs[env].uniform(area.low, area.high, size=size) for env in envs]).reshape(-1, *size)
+        return np.array(
+            [rngs[env].uniform(area.low, area.high, size=size) for env in envs]
+        ).reshape(-1, *size)
 
     def step(self, vertical: np.ndarray, task_action: np.ndarray | None = None) -> Outcome:
         """Advance every environment one step; ``vertical`` (E, N) are climb-action indices.

@@ -71,4 +71,9 @@ def test_ranks_are_competition_ranks(better):
 
 
 def test_normalised_points_are_a_reward_scale():
-    assert score(np.array([0.1, 0.3, 0.2, NAN]), "smaller").normalised().tolist() == [1.0, 0.5, 0.75, 0.3]
+    assert score(np.array([0.1, 0.3, 0.2, NAN]), "smaller").normalised().tolist() == [
+        1.0,
+        0.5,
+        0.75,
+        0.3,
+    ]

@@ -52,7 +52,9 @@ class BalloonParallelEnv(ParallelEnv):
         if reward not in ("task", "rank"):
             raise ValueError(f"reward must be 'task' or 'rank', got {reward!r}")
         if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode {render_mode!r} is not supported; use 'rgb_array' or None")
+            raise ValueError(
+                f"render_mode {render_mode!r} is not supported; use 'rgb_array' or None"
+            )
         self.scenario = load_scenario(scenario, **overrides)
         self.num_balloons = int(num_balloons)
         self.sim = Simulator(self.scenario, 1, self.num_balloons)
@@ -71,7 +73,9 @@ class BalloonParallelEnv(ParallelEnv):
         self._action_space = action_space(self.sim)
         self._rng: np.random.Generator | None = None
         self._vertical = np.zeros((1, self.num_balloons), dtype=np.intp)
-        self._task_action = np.zeros((1, self.num_balloons), dtype=np.intp) if self.sim.task_actions > 1 else None
+        self._task_action = (
+            np.zeros((1, self.num_balloons), dtype=np.intp) if self.sim.task_actions > 1 else None
+        )
         self._done = np.zeros(self.num_balloons, dtype=bool)
         self._constant_key: tuple = ()
         self._indexed_agents: list[str] | None = None
@@ -96,7 +100,9 @@ class BalloonParallelEnv(ParallelEnv):
         self.sim.reset(slice(None), [self._rng])
         self.agents = list(self.possible_agents)
         self._done[:] = False
-        self._paths = [[p] for p in self.sim.world.coords[:, 0].T.copy()] if self.render_mode else []
+        self._paths = (
+            [[p] for p in self.sim.world.coords[:, 0].T.copy()] if self.render_mode else []
+        )
         return self._observations(self.agents), self._infos(self.agents)
 
     def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
@@ -134,16 +140,25 @@ class BalloonParallelEnv(ParallelEnv):
     def _set_actions(self, actions: dict[str, Any]) -> None:
         try:
             if self._task_action is None:
-                chosen = np.fromiter(map(actions.__getitem__, self.agents), dtype=np.int64, count=len(self.agents))
+                chosen = np.fromiter(
+                    map(actions.__getitem__, self.agents), dtype=np.int64, count=len(self.agents)
+                )
             else:
                 chosen = np.array([actions[agent] for agent in self.agents])
         except KeyError as error:
-            raise InvalidActionError(f"no action for {error.args[0]!r}; give one per agent in env.agents") from None
+            raise InvalidActionError(
+                f"no action for {error.args[0]!r}; give one per agent in env.agents"
+            ) from None
         except (ValueError, TypeError):
             chosen = np.array([], dtype=float)  # ragged or not integers: reported below
         shape = (len(self.agents), 2) if self._task_action is not None else (len(self.agents),)
         limits = np.array([self.sim.world.num_actions, self.sim.task_actions])[: len(shape[1:]) + 1]
-        if chosen.shape != shape or chosen.dtype.kind not in "iu" or (chosen < 0).any() or (chosen >= limits).any():
+        if (
+            chosen.shape != shape
+            or chosen.dtype.kind not in "iu"
+            or (chosen < 0).any()
+            or (chosen >= limits).any()
+        ):
             raise InvalidActionError(
                 f"actions must be one per agent in env.agents, each in {self._action_space}: "
                 f"{describe_actions(self.sim)}"
@@ -162,7 +177,8 @@ class BalloonParallelEnv(ParallelEnv):
         key = tuple(id(value) for value in constant.values())
         if key != self._constant_key:
             self._constant_views = [
-                {name: value[0, i] for name, value in constant.items()} for i in range(self.num_balloons)
+                {name: value[0, i] for name, value in constant.items()}
+                for i in range(self.num_balloons)
             ]
             self._constant_key = key
             self._constant_arrays = constant  # kept alive: the key holds their ids
@@ -172,7 +188,14 @@ class BalloonParallelEnv(ParallelEnv):
             others = np.concatenate([world.coords[:, 0].T, world.alive[0][:, None]], axis=1)
             others = others.astype(np.float32)
             keep = ~np.eye(self.num_balloons, dtype=bool)
-            fresh.append(("others", others[None].repeat(self.num_balloons, 0)[keep].reshape(self.num_balloons, -1, 4)))
+            fresh.append(
+                (
+                    "others",
+                    others[None]
+                    .repeat(self.num_balloons, 0)[keep]
+                    .reshape(self.num_balloons, -1, 4),
+                )
+            )
         names = [name for name, _ in fresh]
         rows = [list(column) for _, column in fresh]  # per name, every balloon's row (views)
         constant_views = self._constant_views
@@ -228,11 +251,16 @@ class BalloonParallelEnv(ParallelEnv):
         if self._figure is None:
             world, task = self.sim.world, self.sim.task
             self._figure = FlightFigure(
-                world.wind.stations, world.station_winds()[0], task.goal_points(),
-                getattr(task.config, "radius", None), title=f"{self.scenario.name}: {task.name}",
+                world.wind.stations,
+                world.station_winds()[0],
+                task.goal_points(),
+                getattr(task.config, "radius", None),
+                title=f"{self.scenario.name}: {task.name}",
             )
         labels = list(self.possible_agents) if self.num_balloons <= 10 else None
-        return self._figure.draw([np.array(p) for p in self._paths], labels, winds=self.sim.world.station_winds()[0])
+        return self._figure.draw(
+            [np.array(p) for p in self._paths], labels, winds=self.sim.world.station_winds()[0]
+        )
 
     def close(self) -> None:
         self._figure = None

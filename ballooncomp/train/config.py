@@ -166,7 +166,13 @@ class TrainConfig(StrictModel):
 
     @model_validator(mode="after")
     def _ppo(self) -> TrainConfig:
-        self.resolved_ppo()  # validates the overrides
+        ppo = self.resolved_ppo()  # validates the overrides
+        slots = ppo.num_envs * self.balloons
+        if ppo.steps_per_iteration % slots:
+            raise FieldProblem.at(
+                ("ppo", "steps_per_iteration"),
+                f"{ppo.steps_per_iteration} is not a multiple of num_envs × balloons = {slots}",
+            )
         return self
 
     def resolved_ppo(self) -> PPOConfig:

@@ -165,9 +165,11 @@ def evaluate_run(
     seed: int = 0,
     steps: int = 5000,
     envs: int = 25,
+    balloons: int | None = None,
 ) -> dict[str, Any]:
     """Test an agent version of a run (default: the last) on the run's final scenario, that
-    scenario at another vertical speed, or another scenario."""
+    scenario at another vertical speed, or another scenario. For a multi-balloon run (or with
+    ``balloons`` > 1) also fly that many balloons together and score them as a competition."""
     from ballooncomp.config import load_scenario
     from ballooncomp.train import rundir
 
@@ -176,6 +178,86 @@ def evaluate_run(
     target = load_scenario(config["scenario"] if scenario is None else scenario)
     if vertical_speed is not None:
         target = load_scenario(target, vertical_speed=vertical_speed)
-    actor = actor_of(policy, greedy, checkpoint["agent"]["num_actions"])
+    num_actions = checkpoint["agent"]["num_actions"]
+    actor = actor_of(policy, greedy, num_actions)
     result = run_test(actor, target, steps=steps, envs=envs, seed=seed, episodes=episodes)
-    return {"version": checkpoint["task"], "scenario": target.name, "result": result}
+    report: dict[str, Any] = {
+        "version": checkpoint["task"],
+        "scenario": target.name,
+        "result": result,
+    }
+    flying = balloons or config.get("balloons", 1)
+    if flying > 1:  # a multi-balloon run: score its balloons as a competition too
+        report["competition"] = compete(
+            policy,
+            target,
+            flying,
+            episodes=episodes or 20,
+            greedy=greedy,
+            seed=seed,
+            num_actions=num_actions,
+        )
+    return report
+
+
+@dataclass(frozen=True)
+class CompetitionResult:
+    """Balloons of one policy flying together: success rate, ranks and points over episodes."""
+
+    balloons: int
+    episodes: int
+    success_rate: float
+    mean_points: float
+    median_points: float
+    rank_counts: dict[int, int]  # rank → how often (0: no result)
+    points: list[int]
+
+
+def compete(
+    policy: NumpyPolicy | None,
+    scenario: Scenario,
+    balloons: int,
+    *,
+    episodes: int = 20,
+    greedy: bool = False,
+    seed: int = 0,
+    num_actions: int = 2,
+) -> CompetitionResult:
+    """Fly ``balloons`` balloons with one policy in one world, ``episodes`` times, and score each
+    episode as a competition (see ballooncomp.scoring)."""
+    from ballooncomp.envs.parallel import BalloonParallelEnv
+
+    env = BalloonParallelEnv(scenario, num_balloons=balloons)
+    actor = actor_of(policy, greedy, num_actions)
+    rng = np.random.default_rng([seed, 3])
+    all_points: list[int] = []
+    ranks: dict[int, int] = {}
+    successes = 0
+    for episode in range(episodes):
+        observations, _ = env.reset(seed=seed + episode)
+        flights_rewards = np.zeros(balloons)
+        while env.agents:
+            agents = list(env.agents)
+            flat = flatten_observation(
+                {k: np.stack([observations[a][k] for a in agents]) for k in observations[agents[0]]}
+            )
+            actions = actor(flat, rng)
+            observations, rewards, _, _, _ = env.step(
+                dict(zip(agents, actions.tolist(), strict=True))
+            )
+            for agent, reward in rewards.items():
+                flights_rewards[env.possible_agents.index(agent)] += reward
+        scores = env.scores()
+        all_points += scores.points.tolist()
+        for rank in scores.rank.tolist():
+            ranks[rank] = ranks.get(rank, 0) + 1
+        successes += int((flights_rewards > 0).sum())
+    return CompetitionResult(
+        balloons=balloons,
+        episodes=episodes,
+        success_rate=successes / (balloons * episodes),
+        mean_points=float(np.mean(all_points)),
+        median_points=float(np.median(all_points)),
+        rank_counts=dict(sorted(ranks.items())),
+        points=all_points,
+    )

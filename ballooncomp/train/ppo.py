@@ -10,7 +10,9 @@
 4. **GAE** (:func:`gae`): bootstraps on truncation, not on termination.
 5. **Update**: epochs × shuffled minibatches; clipped surrogate for the actor, squared error for
    the critic, optional entropy bonus and advantage normalisation, gradient clipping by value
-   or norm.
+   or norm. The minibatch gradients are written out by hand (:mod:`ballooncomp.train.gradients`,
+   held to autograd's by a test): for networks this small autograd's bookkeeping costs more
+   than the arithmetic.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from ballooncomp.train.config import PPOConfig
+from ballooncomp.train.gradients import ppo_loss_and_gradients
 
 
 def flatten_observation(observation: dict[str, np.ndarray]) -> np.ndarray:
@@ -179,7 +182,8 @@ class Rollout:
     next_observations: np.ndarray
     terminated: np.ndarray
     ended: np.ndarray
-    episodes: list[tuple[float, int]] = field(default_factory=list)  # (reward, steps)
+    valid: np.ndarray  # (T, E) the slot was flying at the step's start: a real transition
+    episodes: list[tuple[float, int, int]] = field(default_factory=list)  # reward, steps, row
 
 
 class Collector:
@@ -203,32 +207,37 @@ class Collector:
             next_observations=np.empty((rows, count, size), dtype=np.float32),
             terminated=np.empty((rows, count)),
             ended=np.empty((rows, count)),
+            valid=np.ones((rows, count), dtype=bool),
         )
         for row in range(rows):
             actions = policy.act(self.observation, rng)
-            observation, reward, terminated, truncated, _ = self.envs.step(actions)
+            observation, reward, terminated, truncated, info = self.envs.step(actions)
             flat = flatten_observation(observation)
-            ended = terminated | truncated
+            # Slots that were not flying (a multi-balloon world's finished balloons, waiting for
+            # the others) are no transitions: ended, so that GAE does not run through them.
+            active = info.get("active")
+            ended = terminated | truncated if active is None else terminated | truncated | ~active
             rollout.observations[row] = self.observation
             rollout.actions[row] = actions
             rollout.rewards[row] = reward
             rollout.next_observations[row] = flat
             rollout.terminated[row] = terminated
             rollout.ended[row] = ended
+            if active is not None:
+                rollout.valid[row] = active
             self.episode_reward += reward
             self.episode_steps += 1
-            if ended.any():
-                done = np.flatnonzero(ended)
-                rollout.episodes += list(
-                    zip(
-                        self.episode_reward[done].tolist(),
-                        self.episode_steps[done].tolist(),
-                        strict=True,
-                    )
+            finished = terminated | truncated
+            if finished.any():
+                done = np.flatnonzero(finished)
+                rewards, lengths = (
+                    self.episode_reward[done].tolist(),
+                    self.episode_steps[done].tolist(),
                 )
+                rollout.episodes += [(r, n, row) for r, n in zip(rewards, lengths, strict=True)]
                 self.episode_reward[done] = 0.0
                 self.episode_steps[done] = 0
-                fresh, _ = self.envs.reset(options={"reset_mask": ended})
+                fresh, _ = self.envs.reset(options={"reset_mask": finished})
                 flat = flatten_observation(fresh)
             self.observation = flat
         return rollout
@@ -283,6 +292,7 @@ class PPO:
         )
         self.parameters = nn.Parameter(flat)
         self.parameters.grad = self.gradient
+        self._gradient_views = [(name, p.grad) for name, p in agent.named_parameters()]
         self.optimizer = make_adam(self.parameters, config.learning_rate)
 
     def _clip_gradients(self) -> None:
@@ -320,6 +330,15 @@ class PPO:
         )
         advantages_t = torch.from_numpy(advantages.reshape(-1).astype(np.float32)).to(self.device)
         returns_t = torch.from_numpy(returns.reshape(-1).astype(np.float32)).to(self.device)
+        real = rollout.valid.reshape(-1)
+        if not real.all():  # learn from real transitions only
+            keep = torch.from_numpy(np.flatnonzero(real)).to(self.device)
+            observations, actions, old_log_probs = (
+                observations[keep],
+                actions[keep],
+                old_log_probs[keep],
+            )
+            advantages_t, returns_t = advantages_t[keep], returns_t[keep]
         count = len(advantages_t)
         policy_losses, value_losses, entropies = [], [], []
         for _ in range(config.epochs):
@@ -333,26 +352,26 @@ class PPO:
                 batch_obs, batch_actions, batch_old, advantage, batch_returns = (
                     t[part] for t in epoch
                 )
-                logits, value = agent(batch_obs)
-                log_probs = -F.cross_entropy(logits, batch_actions, reduction="none")
                 if config.normalize_advantages and len(advantage) > 1:
                     advantage = (advantage - advantage.mean()) / (advantage.std() + 1e-8)
-                ratio = torch.exp(log_probs - batch_old)
-                clipped = torch.clamp(ratio, 1 - config.clip, 1 + config.clip)
-                policy_loss = -torch.min(ratio * advantage, clipped * advantage).mean()
-                value_loss = F.mse_loss(value, batch_returns)
-                loss = policy_loss + value_loss  # disjoint parameters: as two backward passes
-                if config.entropy_coef:
-                    log_probs_all = torch.log_softmax(logits, dim=-1)
-                    entropy = -(log_probs_all.exp() * log_probs_all).sum(-1).mean()
-                    loss = loss - config.entropy_coef * entropy
-                    entropies.append(entropy.detach())
-                self.gradient.zero_()  # in place: the parameters' .grad are views of it
-                loss.backward()
+                loss = ppo_loss_and_gradients(
+                    agent,
+                    batch_obs,
+                    batch_actions,
+                    batch_old,
+                    advantage,
+                    batch_returns,
+                    config.clip,
+                    config.entropy_coef,
+                )
+                for name, gradient in self._gradient_views:
+                    gradient.copy_(loss.gradients[name])  # into the flat buffer Adam steps
                 self._clip_gradients()
                 self.optimizer.step()
-                policy_losses.append(policy_loss.detach())
-                value_losses.append(value_loss.detach())
+                policy_losses.append(loss.policy_loss)
+                value_losses.append(loss.value_loss)
+                if config.entropy_coef:
+                    entropies.append(loss.entropy)
         with torch.no_grad():  # how far the update moved the policy, over all samples
             logits, _ = agent(observations)
             ratio = torch.exp(-F.cross_entropy(logits, actions, reduction="none") - old_log_probs)

@@ -22,6 +22,7 @@ import numpy as np
 import torch
 
 from ballooncomp.config import Scenario, load_scenario
+from ballooncomp.envs.batch import BalloonBatch
 from ballooncomp.envs.single import action_space
 from ballooncomp.envs.vector import BalloonVectorEnv
 from ballooncomp.errors import UserError
@@ -263,17 +264,20 @@ class Trial:
         state, task, ppo = self.state, self.state.tasks[-1], self.ppo_config
         scenario = self.scenario_for(task.value)
         if state.collector is None or state.collector_task != task.number:
-            envs = BalloonVectorEnv(ppo.num_envs, scenario, autoreset_mode="disabled")
-            state.collector = Collector(envs, derive_seed(self.config.seed, "train", task.number))
+            state.collector = Collector(
+                self._training_envs(scenario), derive_seed(self.config.seed, "train", task.number)
+            )
             state.collector_task = task.number
         rollout = state.collector.collect(self.policy, ppo.steps_per_iteration, state.rng)
         losses = self.learner.update(rollout, state.rng)
         self.policy = self.agent.numpy_policy()
+        steps = int(rollout.valid.sum())  # real transitions (a waiting balloon's are not)
         task.iterations += 1
-        task.steps += ppo.steps_per_iteration
-        state.total_steps += ppo.steps_per_iteration
+        task.steps += steps
+        state.total_steps += steps
         rows = []
-        for reward, steps in rollout.episodes:
+        start, width = state.total_steps - steps, rollout.valid.shape[1]
+        for reward, length, row in rollout.episodes:
             state.episodes += 1
             rows.append(
                 {
@@ -282,8 +286,9 @@ class Trial:
                     "iteration": task.iterations,
                     "episode": state.episodes,
                     "reward": reward,
-                    "steps": steps,
-                    "total_steps": state.total_steps,
+                    "steps": length,
+                    # Training steps when the episode ended (every environment's, so far).
+                    "total_steps": min(start + (row + 1) * width, state.total_steps),
                 }
             )
         self.train_log.append(rows)
@@ -292,7 +297,9 @@ class Trial:
         if result.reward > task.best_reward:
             task.best_reward, task.best_iteration = result.reward, task.iterations
             self._checkpoint(task, result)
-        mean_reward = float(np.mean([r for r, _ in rollout.episodes])) if rollout.episodes else 0.0
+        mean_reward = (
+            float(np.mean([r for r, _, _ in rollout.episodes])) if rollout.episodes else 0.0
+        )
         self._scalars(
             {
                 "train/episode_reward": mean_reward,
@@ -324,6 +331,14 @@ class Trial:
             state.tasks.append(TaskRecord(task.number + 1, self.values[task.number]))
         else:
             state.phase = "final"
+
+    def _training_envs(self, scenario: Scenario) -> BalloonVectorEnv | BalloonBatch:
+        """The environments to collect from: one balloon each, or ``balloons`` per world, the
+        trainer sharing one policy across all (environments × balloons are one batch)."""
+        balloons, envs = self.config.balloons, self.ppo_config.num_envs
+        if balloons == 1:
+            return BalloonVectorEnv(envs, scenario, autoreset_mode="disabled")
+        return BalloonBatch(envs, balloons, scenario)
 
     def _checkpoint(self, task: TaskRecord, result: TestResult) -> None:
         rundir.save_checkpoint(

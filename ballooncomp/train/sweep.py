@@ -132,8 +132,7 @@ def reproduce(
         )
     if resume and (root / MANIFEST).exists():
         manifest = rundir.read_json(root / MANIFEST)
-    root.mkdir(parents=True, exist_ok=True)
-    rundir.write_json(root / MANIFEST, manifest)
+    # Plan (and so validate) before writing anything: a typo must leave no manifest behind.
     jobs_list = plan(
         root,
         manifest["presets"],
@@ -142,6 +141,10 @@ def reproduce(
         manifest["seed"],
         manifest["overrides"],
     )
+    if jobs_list:
+        jobs_list[0].config()  # the overrides too
+    root.mkdir(parents=True, exist_ok=True)
+    rundir.write_json(root / MANIFEST, manifest)
     results: dict[int, dict[str, Any]] = {}
     pending = []
     for index, job in enumerate(jobs_list):

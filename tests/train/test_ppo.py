@@ -110,3 +110,42 @@ def test_collector_carries_episodes_across_iterations():
         first.next_observations[-1][~first.ended[-1].astype(bool)],
     )
     assert flatten_observation(envs.reset(seed=0)[0]).shape == (3, 67)
+
+
+@pytest.mark.parametrize("entropy_coef", [0.0, 0.05])
+@pytest.mark.parametrize("hidden", [(128, 64, 32), (16,), (8, 8)])
+def test_hand_written_gradients_equal_autograd(entropy_coef, hidden):
+    import torch.nn.functional as F
+
+    from ballooncomp.train.gradients import ppo_loss_and_gradients
+
+    torch.manual_seed(1)
+    agent = Agent(67, 3, hidden, orthogonal=True)
+    observations = torch.randn(32, 67)
+    actions = torch.randint(0, 3, (32,))
+    with torch.no_grad():
+        logits, _ = agent(observations)
+        # Old log-probabilities near the current ones, so that some ratios fall inside the
+        # clip range and some outside.
+        old = -F.cross_entropy(logits, actions, reduction="none") + 0.2 * torch.randn(32)
+    advantages, returns, clip = torch.randn(32), torch.randn(32), 0.1
+    ours = ppo_loss_and_gradients(
+        agent, observations, actions, old, advantages, returns, clip, entropy_coef
+    )
+
+    logits, values = agent(observations)
+    log_probs_all = torch.log_softmax(logits, -1)
+    ratio = torch.exp(log_probs_all.gather(1, actions[:, None]).squeeze(1) - old)
+    policy_loss = -torch.min(
+        ratio * advantages, torch.clamp(ratio, 1 - clip, 1 + clip) * advantages
+    ).mean()
+    value_loss = F.mse_loss(values, returns)
+    entropy = -(log_probs_all.exp() * log_probs_all).sum(-1).mean()
+    (policy_loss + value_loss - entropy_coef * entropy).backward()
+    assert torch.allclose(ours.policy_loss, policy_loss) and torch.allclose(
+        ours.value_loss, value_loss
+    )
+    clipped = ((ratio - 1).abs() > clip).float().mean()
+    assert 0 < clipped < 1  # both branches of the clipped objective were exercised
+    for name, parameter in agent.named_parameters():
+        assert torch.allclose(ours.gradients[name], parameter.grad, atol=1e-6), name

@@ -133,3 +133,12 @@ def test_resume_after_sigkill_ends_as_an_uninterrupted_run(tmp_path):
 def test_not_a_run_directory(tmp_path):
     with pytest.raises(rundir.RunDirectoryError, match="not a run directory"):
         load_policy(Path(tmp_path))
+
+
+def test_training_episodes_record_the_step_they_ended_at(tmp_path):
+    Trial(TrainConfig(**SHORT), tmp_path / "run").run()
+    episodes = rundir.read_jsonl(tmp_path / "run" / rundir.TRAIN)
+    totals = [e["total_steps"] for e in episodes]
+    assert totals == sorted(totals) and len(set(totals)) > len(totals) // 2
+    # Within an iteration's 250 steps, each at most its iteration's end.
+    assert all(t <= e["iteration"] * 250 + 250 * 8 for t, e in zip(totals, episodes, strict=True))
