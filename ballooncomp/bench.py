@@ -213,3 +213,77 @@ def bench_train(
         "targets": targets,
         "runs": str(root),
     }
+
+
+#: every balloon keeps flying: a calm layered wind, launched mid-air, up / hold / down at random
+SUSTAINED = {
+    "name": "calm",
+    "max_steps": 200,
+    "actions": 3,
+    "wind": {
+        "kind": "layers",
+        "altitudes": [0.0, 0.5, 1.0],
+        "direction_deg": [0, 120, 240],
+        "speed": [0.001, 0.0015, 0.001],
+    },
+    "balloon": {"start": [0.5, 0.5, 0.5], "vertical_speed": 0.005},
+    "task": {"id": "jdg", "goal": [0.4, 0.5, 0.0], "radius": 0.03},
+}
+
+
+def _parallel_rate(env: Any, seconds: float, seed: int) -> float:
+    """Agent-steps per second: each live agent's step counts once; resets included."""
+    rng = np.random.default_rng(seed)
+    actions = rng.integers(0, env.action_space(env.possible_agents[0]).n, 1_000_000).tolist()
+    env.reset(seed=seed)
+    done, cursor, start = 0, 0, time.perf_counter()
+    deadline = start + seconds
+    while True:
+        for _ in range(10):
+            if not env.agents:
+                env.reset()
+            agents = env.agents
+            count = len(agents)
+            if cursor + count > len(actions):
+                cursor = 0
+            env.step(dict(zip(agents, actions[cursor : cursor + count], strict=True)))
+            cursor += count
+            done += count
+        now = time.perf_counter()
+        if now >= deadline:
+            return done / (now - start)
+
+
+def bench_multi(
+    seconds: float = 0.5,
+    repeats: int = 5,
+    sizes: tuple[int, ...] = (8, 64, 1024),
+    seed: int = 0,
+    progress: Callable[[str], None] | None = None,
+) -> dict[str, Any]:
+    """Agent-steps per second of the PettingZoo parallel env: on the reference scenario (random
+    actions: most balloons soon leave the cube and episodes restart) and on a calm scenario where
+    every balloon keeps flying."""
+    from ballooncomp.envs.parallel import BalloonParallelEnv
+
+    say = progress or (lambda _: None)
+    rows = []
+    for workload, scenario in (("reference scenario", "paper"), ("all balloons flying", SUSTAINED)):
+        for size in sizes:
+            say(f"{workload}, N = {size}")
+            env = BalloonParallelEnv(scenario, num_balloons=size)
+            rates = [_parallel_rate(env, seconds, seed) for _ in range(repeats)]
+            rows.append(
+                {
+                    "workload": workload,
+                    "n": size,
+                    "agent_steps_per_second": statistics.median(rates),
+                }
+            )
+    best_1024 = max((r["agent_steps_per_second"] for r in rows if r["n"] == 1024), default=0.0)
+    return {
+        "seconds": seconds,
+        "repeats": repeats,
+        "rows": rows,
+        "targets": {"≥ 1,000,000 agent-steps per second at N = 1024": best_1024 >= 1_000_000},
+    }

@@ -625,5 +625,42 @@ def bench_train_command(
         json_path.write_text(json.dumps(figures, indent=2))
 
 
+@bench_app.command("multi")
+@user_errors
+def bench_multi_command(
+    seconds: Annotated[
+        float, typer.Option(min=0.01, callback=finite, help="Length of each timed run.")
+    ] = 0.5,
+    repeats: Annotated[
+        int, typer.Option(min=1, help="Timed runs per figure (the median is kept).")
+    ] = 5,
+    json_path: Annotated[
+        Path | None, typer.Option("--json", help="Also write the figures as JSON.")
+    ] = None,
+) -> None:
+    """Agent-steps per second of the multi-balloon PettingZoo env at N = 8, 64, 1024."""
+    from rich.progress import Progress
+
+    from ballooncomp.bench import bench_multi
+
+    if json_path is not None and json_path.is_dir():
+        fail(f"--json {json_path} is a directory; give a file name")
+    with Progress(transient=True, console=err) as progress:
+        job = progress.add_task("benchmark", total=None)
+        figures = bench_multi(
+            seconds, repeats, progress=lambda what: progress.update(job, description=what)
+        )
+    table = Table(title=f"agent-steps per second (median of {repeats} × {seconds:g} s)")
+    for column in ("workload", "N", "agent-steps / s"):
+        table.add_column(column, justify="right")
+    for row in figures["rows"]:
+        table.add_row(row["workload"], str(row["n"]), f"{row['agent_steps_per_second']:,.0f}")
+    console.print(table)
+    for target, met in figures["targets"].items():
+        console.print(f"{'met' if met else 'NOT met'}: {target}")
+    if json_path is not None:
+        json_path.write_text(json.dumps(figures, indent=2))
+
+
 if __name__ == "__main__":
     app()

@@ -77,3 +77,11 @@ def test_normalised_points_are_a_reward_scale():
         0.75,
         0.3,
     ]
+
+
+def test_the_worked_example_of_the_docs():
+    scores = score(np.array([0.10, 0.20, 0.20, 0.40, NAN]), "smaller")
+    assert (scores.rank.tolist(), scores.points.tolist()) == (
+        [1, 2, 2, 4, 0],
+        [1000, 600, 600, 400, 200],
+    )

@@ -435,6 +435,7 @@ class Trial:
             "solved": final_reward >= self.curriculum.threshold,
             "episodes": state.episodes,
             "wall_seconds": round(state.wall_seconds, 3),
+            "finished_at": time.time(),  # when the trial ended (reproductions time presets by it)
             "task_list": [asdict(task) for task in state.tasks],
             "goal_rewards": state.goal_rewards,
         }

@@ -20,6 +20,8 @@ def test_parallel_api(scenario, balloons):
     parallel_api_test(BalloonParallelEnv(scenario, num_balloons=balloons), num_cycles=300)
 
 
+# PettingZoo's api_test advises Box or Discrete observation spaces; ours is a Dict by design.
+@pytest.mark.filterwarnings("ignore:Observation space for each agent probably")
 @pytest.mark.parametrize("scenario", TASK_SCENARIOS)
 @pytest.mark.parametrize("balloons", [1, 2, 8])
 def test_aec_api_through_parallel_to_aec(scenario, balloons):

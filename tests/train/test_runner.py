@@ -28,7 +28,7 @@ SHORT = {
 
 
 def comparable(summary: dict) -> dict:
-    return {k: v for k, v in summary.items() if k != "wall_seconds"}
+    return {k: v for k, v in summary.items() if k not in ("wall_seconds", "finished_at")}
 
 
 def test_a_trial_writes_its_run_directory(tmp_path):

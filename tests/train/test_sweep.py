@@ -24,7 +24,7 @@ TINY = {
 
 
 def comparable(summary: dict) -> dict:
-    return {k: v for k, v in summary.items() if k != "wall_seconds"}
+    return {k: v for k, v in summary.items() if k not in ("wall_seconds", "finished_at")}
 
 
 def test_the_plan_gives_each_trial_its_seed_and_directory(tmp_path):
