@@ -2,22 +2,16 @@
 
 from __future__ import annotations
 
-import functools
-import json
-import math
-from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated, Any, NoReturn
+from typing import Annotated, Any
 
 import typer
-import yaml
-from gymnasium.error import Error as GymnasiumError
-from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
 from ballooncomp import registry
-from ballooncomp.errors import UserError
+from ballooncomp.cli_bench import bench_app
+from ballooncomp.cli_common import Settings, console, err, fail, parse_settings, user_errors
 
 app = typer.Typer(
     help="Hot-air-balloon competition tasks as reinforcement-learning problems.",
@@ -25,72 +19,7 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
     add_completion=False,
 )
-bench_app = typer.Typer(
-    help="Throughput benchmarks (measured, never asserted).", no_args_is_help=True
-)
 app.add_typer(bench_app, name="bench")
-
-console = Console()
-err = Console(stderr=True)
-
-USER_ERRORS = (
-    UserError,
-    registry.UnknownTaskError,
-    registry.TaskLoadError,
-    GymnasiumError,
-    OSError,
-)
-
-
-def fail(message: str) -> NoReturn:
-    """One clear message on stderr and exit code 2: bad input, no traceback."""
-    err.print(f"[bold red]error:[/] {escape(message)}", highlight=False, soft_wrap=True)
-    raise typer.Exit(2)
-
-
-def finite(value: float) -> float:
-    if not math.isfinite(value):
-        raise typer.BadParameter(f"{value} is not a finite number")
-    return value
-
-
-def user_errors(command: Callable[..., Any]) -> Callable[..., Any]:
-    """Turn the library's errors about bad input into :func:`fail`."""
-
-    @functools.wraps(command)
-    def wrapper(*args: Any, **kwargs: Any) -> Any:
-        try:
-            return command(*args, **kwargs)
-        except OSError as error:
-            fail(f"{error.strerror or error}: {error.filename}" if error.filename else str(error))
-        except USER_ERRORS as error:
-            fail(str(error))
-
-    return wrapper
-
-
-def parse_settings(settings: list[str]) -> dict[str, Any]:
-    """``KEY=VALUE`` pairs (values in YAML: numbers, lists, strings) into overrides."""
-    overrides: dict[str, Any] = {}
-    for setting in settings:
-        key, sep, value = setting.partition("=")
-        if not sep or not key:
-            fail(f"--set {setting!r}: write KEY=VALUE, e.g. --set task.radius=0.05")
-        try:
-            overrides[key.strip()] = yaml.safe_load(value)
-        except yaml.YAMLError:
-            fail(f"--set {setting!r}: the value is not valid YAML")
-    return overrides
-
-
-Settings = Annotated[
-    list[str],
-    typer.Option(
-        "--set",
-        help="Override a scenario field, KEY=VALUE (dotted path or alias), e.g. "
-        "--set vertical_speed=0.25 --set task.radius=0.05. Repeatable.",
-    ),
-]
 
 
 @app.command("tasks")
@@ -515,151 +444,6 @@ def report_command(
                 progress=lambda what: status.update(escape(what)),
             )
     console.print(escape(report.summary()), highlight=False)
-
-
-@bench_app.command("env")
-@user_errors
-def bench_env_command(
-    seconds: Annotated[
-        float, typer.Option(min=0.01, callback=finite, help="Length of each timed run.")
-    ] = 0.5,
-    repeats: Annotated[
-        int, typer.Option(min=1, help="Timed runs per figure (the median is kept).")
-    ] = 7,
-    json_path: Annotated[
-        Path | None, typer.Option("--json", help="Also write the figures as JSON.")
-    ] = None,
-) -> None:
-    """Steps per second of the single and vector envs, against CartPole-v1 in the same run."""
-    from rich.progress import Progress
-
-    from ballooncomp.bench import bench_env
-
-    if json_path is not None and json_path.is_dir():
-        fail(f"--json {json_path} is a directory; give a file name")
-    with Progress(transient=True, console=err) as progress:
-        job = progress.add_task("benchmark", total=None)
-        figures = bench_env(
-            seconds, repeats, progress=lambda what: progress.update(job, description=what)
-        )
-    table = Table(
-        title=f"steps per second (median of {repeats} × {seconds:g} s), peer {figures['peer']}"
-    )
-    for column in ("what", "N", "ballooncomp", figures["peer"], "ratio"):
-        table.add_column(column, justify="right")
-    for row in figures["rows"]:
-        table.add_row(
-            row["what"],
-            str(row["n"]),
-            f"{row['ours']:,.0f}",
-            f"{row['peer']:,.0f}",
-            f"{row['ratio']:.2f}×",
-        )
-    console.print(table)
-    for label, size in figures["bytes_per_balloon"].items():
-        console.print(f"world state, {label}: {size:.1f} bytes per balloon")
-    for target, met in figures["targets"].items():
-        console.print(f"{'met' if met else 'NOT met'}: {target}")
-    if json_path is not None:
-        json_path.write_text(json.dumps(figures, indent=2))
-
-
-@bench_app.command("train")
-@user_errors
-def bench_train_command(
-    seeds: Annotated[int, typer.Option(min=1, help="Trials per preset (seeds 0, 1, ...).")] = 5,
-    preset: Annotated[
-        list[str] | None, typer.Option(help="Preset(s) to measure (default: paper and fast).")
-    ] = None,
-    curriculum: Annotated[str, typer.Option(help="The curriculum of every trial.")] = "fast",
-    jobs: Annotated[int, typer.Option(min=1, help="Trials side by side, one core each.")] = 1,
-    out: Annotated[
-        Path | None,
-        typer.Option(help="Keep the run directories here (default: a temporary folder)."),
-    ] = None,
-    json_path: Annotated[
-        Path | None, typer.Option("--json", help="Also write the figures as JSON.")
-    ] = None,
-) -> None:
-    """Median wall time, training steps and final test rewards of fast-curriculum trials."""
-    from rich.progress import Progress
-
-    from ballooncomp.bench import bench_train
-    from ballooncomp.train.config import PRESETS
-
-    presets = tuple(preset or ("paper", "fast"))
-    for name in presets:
-        if name not in PRESETS:
-            fail(f"--preset {name!r} is unknown; use {' or '.join(PRESETS)}")
-    if json_path is not None and json_path.is_dir():
-        fail(f"--json {json_path} is a directory; give a file name")
-    with Progress(transient=True, console=err) as progress:
-        job = progress.add_task("training", total=seeds * len(presets))
-        figures = bench_train(
-            seeds,
-            presets,
-            curriculum,
-            out,
-            jobs,
-            progress=lambda line: (
-                progress.console.print(line, highlight=False),
-                progress.advance(job),
-            ),
-        )
-    table = Table(title=f"{curriculum} curriculum, {seeds} seeds per preset (medians)")
-    for column in ("preset", "wall s", "training steps", "test reward", "greedy reward", "solved"):
-        table.add_column(column, justify="right")
-    for name, row in figures["medians"].items():
-        table.add_row(
-            name,
-            f"{row['wall_seconds']:.1f}",
-            f"{row['training_steps']:,.0f}",
-            f"{row['test_reward']:.3f}",
-            f"{row['greedy_reward']:.3f}",
-            f"{row['solved']}/{seeds}",
-        )
-    console.print(table)
-    for target, met in figures["targets"].items():
-        console.print(f"{'met' if met else 'NOT met'}: {target}")
-    if json_path is not None:
-        json_path.write_text(json.dumps(figures, indent=2))
-
-
-@bench_app.command("multi")
-@user_errors
-def bench_multi_command(
-    seconds: Annotated[
-        float, typer.Option(min=0.01, callback=finite, help="Length of each timed run.")
-    ] = 0.5,
-    repeats: Annotated[
-        int, typer.Option(min=1, help="Timed runs per figure (the median is kept).")
-    ] = 5,
-    json_path: Annotated[
-        Path | None, typer.Option("--json", help="Also write the figures as JSON.")
-    ] = None,
-) -> None:
-    """Agent-steps per second of the multi-balloon PettingZoo env at N = 8, 64, 1024."""
-    from rich.progress import Progress
-
-    from ballooncomp.bench import bench_multi
-
-    if json_path is not None and json_path.is_dir():
-        fail(f"--json {json_path} is a directory; give a file name")
-    with Progress(transient=True, console=err) as progress:
-        job = progress.add_task("benchmark", total=None)
-        figures = bench_multi(
-            seconds, repeats, progress=lambda what: progress.update(job, description=what)
-        )
-    table = Table(title=f"agent-steps per second (median of {repeats} × {seconds:g} s)")
-    for column in ("workload", "N", "agent-steps / s"):
-        table.add_column(column, justify="right")
-    for row in figures["rows"]:
-        table.add_row(row["workload"], str(row["n"]), f"{row['agent_steps_per_second']:,.0f}")
-    console.print(table)
-    for target, met in figures["targets"].items():
-        console.print(f"{'met' if met else 'NOT met'}: {target}")
-    if json_path is not None:
-        json_path.write_text(json.dumps(figures, indent=2))
 
 
 if __name__ == "__main__":

@@ -116,17 +116,11 @@ def flight_video(flight: Flight, scenario: Scenario, path: str | Path, fps: int 
             raise UserError(
                 "MP4 output needs the [video] extra: pip install -e '.[video]'"
             ) from None
-    from ballooncomp.envs.render import FlightFigure
+    from ballooncomp.envs.render import figure_of
     from ballooncomp.simulator import Simulator
 
     sim = Simulator(scenario)
-    figure = FlightFigure(
-        sim.world.wind.stations,
-        sim.world.station_winds()[0],
-        sim.task.goal_points(),
-        getattr(sim.task.config, "radius", None),
-        title=f"{scenario.name}: {sim.task.name}",
-    )
+    figure = figure_of(sim)
     frames = [figure.draw([flight.positions[: step + 1]]) for step in range(len(flight.positions))]
     clip = ImageSequenceClip(frames, fps=fps)
     path = Path(path)

@@ -82,20 +82,12 @@ def draw_flights(
     flights: Sequence[Flight], path: str | Path, labels: Sequence[str] | None = None
 ) -> Path:
     """The paper's three-panel figure of one or more flights of the same scenario, as PNG."""
-    from ballooncomp.envs.render import FlightFigure
+    from ballooncomp.envs.render import figure_of
     from ballooncomp.simulator import Simulator
 
     scenario = flights[0].scenario
     sim = Simulator(scenario)
-    task = sim.task
-    figure = FlightFigure(
-        sim.world.wind.stations,
-        sim.world.station_winds()[0],
-        task.goal_points(),
-        getattr(task.config, "radius", None),
-        title=f"{scenario.name}: {task.name}",
-        dpi=110,
-    )
+    figure = figure_of(sim, dpi=110)
     figure.draw([flight.positions for flight in flights], labels)
     path = figure_path(path)
     figure.save(str(path))

@@ -246,17 +246,10 @@ class BalloonParallelEnv(ParallelEnv):
     def render(self) -> np.ndarray | None:
         if self.render_mode is None:
             return None
-        from ballooncomp.envs.render import FlightFigure
+        from ballooncomp.envs.render import figure_of
 
         if self._figure is None:
-            world, task = self.sim.world, self.sim.task
-            self._figure = FlightFigure(
-                world.wind.stations,
-                world.station_winds()[0],
-                task.goal_points(),
-                getattr(task.config, "radius", None),
-                title=f"{self.scenario.name}: {task.name}",
-            )
+            self._figure = figure_of(self.sim)
         labels = list(self.possible_agents) if self.num_balloons <= 10 else None
         return self._figure.draw(
             [np.array(p) for p in self._paths], labels, winds=self.sim.world.station_winds()[0]

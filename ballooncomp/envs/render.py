@@ -8,6 +8,7 @@ each station's wind as an arrow in the map views. Matplotlib is imported here, n
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -165,6 +166,19 @@ class FlightFigure:
 
     def save(self, path: str) -> None:
         self.figure.savefig(path, dpi=120)
+
+
+def figure_of(sim: Any, dpi: int = 80) -> FlightFigure:
+    """The three-panel figure of a simulator's scenario: its stations, winds and goals."""
+    world, task = sim.world, sim.task
+    return FlightFigure(
+        world.wind.stations,
+        world.station_winds()[0],
+        task.goal_points(),
+        getattr(task.config, "radius", None),
+        title=f"{sim.scenario.name}: {task.name}",
+        dpi=dpi,
+    )
 
 
 class HumanWindow:

@@ -210,16 +210,9 @@ class BalloonEnv(gym.Env):
 
     def _frame(self) -> np.ndarray:
         if self._figure is None:
-            from ballooncomp.envs.render import FlightFigure
+            from ballooncomp.envs.render import figure_of
 
-            world, task = self.sim.world, self.sim.task
-            self._figure = FlightFigure(
-                world.wind.stations,
-                world.station_winds()[0],
-                task.goal_points(),
-                getattr(task.config, "radius", None),
-                title=f"{self.scenario.name}: {task.name}",
-            )
+            self._figure = figure_of(self.sim)
         path = np.array(self._trajectory) if self._trajectory else self.sim.world.positions[0]
         return self._figure.draw([path], winds=self.sim.world.station_winds()[0])
 

@@ -229,17 +229,10 @@ class BalloonVectorEnv(VectorEnv):
         """One frame per environment (rgb_array), each the three-panel flight picture."""
         if self.render_mode is None:
             return None
-        from ballooncomp.envs.render import FlightFigure
+        from ballooncomp.envs.render import figure_of
 
         if self._figure is None:
-            world, task = self.sim.world, self.sim.task
-            self._figure = FlightFigure(
-                world.wind.stations,
-                world.station_winds()[0],
-                task.goal_points(),
-                getattr(task.config, "radius", None),
-                title=self.scenario.name,
-            )
+            self._figure = figure_of(self.sim)
         winds = self.sim.world.station_winds()
         return tuple(
             self._figure.draw([np.array(path)], winds=winds[env])

@@ -1,0 +1,137 @@
+"""`ballooncomp bench`: throughput benchmarks, measured and printed, never asserted."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+from rich.table import Table
+
+from ballooncomp.cli_common import console, err, fail, finite, user_errors
+
+bench_app = typer.Typer(
+    help="Throughput benchmarks (measured, never asserted).", no_args_is_help=True
+)
+
+Seconds = Annotated[
+    float, typer.Option(min=0.01, callback=finite, help="Length of each timed run.")
+]
+Repeats = Annotated[int, typer.Option(min=1, help="Timed runs per figure (the median is kept).")]
+JsonPath = Annotated[Path | None, typer.Option("--json", help="Also write the figures as JSON.")]
+
+
+def measure(
+    run: Callable[[Callable[[str], None]], dict[str, Any]], json_path: Path | None
+) -> dict[str, Any]:
+    """Run a benchmark behind a progress line; ``run`` takes a callback for what it measures."""
+    from rich.progress import Progress
+
+    if json_path is not None and json_path.is_dir():
+        fail(f"--json {json_path} is a directory; give a file name")
+    with Progress(transient=True, console=err) as progress:
+        job = progress.add_task("benchmark", total=None)
+        return run(lambda what: progress.update(job, description=what))
+
+
+def finish(table: Table, figures: dict[str, Any], json_path: Path | None) -> None:
+    """Print the table and the targets, and write the JSON when asked."""
+    console.print(table)
+    for target, met in figures["targets"].items():
+        console.print(f"{'met' if met else 'NOT met'}: {target}")
+    if json_path is not None:
+        json_path.write_text(json.dumps(figures, indent=2))
+
+
+@bench_app.command("env")
+@user_errors
+def bench_env_command(
+    seconds: Seconds = 0.5, repeats: Repeats = 7, json_path: JsonPath = None
+) -> None:
+    """Steps per second of the single and vector envs, against CartPole-v1 in the same run."""
+    from ballooncomp.bench import bench_env
+
+    figures = measure(lambda say: bench_env(seconds, repeats, progress=say), json_path)
+    table = Table(
+        title=f"steps per second (median of {repeats} × {seconds:g} s), peer {figures['peer']}"
+    )
+    for column in ("what", "N", "ballooncomp", figures["peer"], "ratio"):
+        table.add_column(column, justify="right")
+    for row in figures["rows"]:
+        table.add_row(
+            row["what"],
+            str(row["n"]),
+            f"{row['ours']:,.0f}",
+            f"{row['peer']:,.0f}",
+            f"{row['ratio']:.2f}×",
+        )
+    for label, size in figures["bytes_per_balloon"].items():
+        table.caption = (
+            table.caption or ""
+        ) + f"world state, {label}: {size:.1f} bytes per balloon\n"
+    finish(table, figures, json_path)
+
+
+@bench_app.command("train")
+@user_errors
+def bench_train_command(
+    seeds: Annotated[int, typer.Option(min=1, help="Trials per preset (seeds 0, 1, ...).")] = 5,
+    preset: Annotated[
+        list[str] | None, typer.Option(help="Preset(s) to measure (default: paper and fast).")
+    ] = None,
+    curriculum: Annotated[str, typer.Option(help="The curriculum of every trial.")] = "fast",
+    jobs: Annotated[int, typer.Option(min=1, help="Trials side by side, one core each.")] = 1,
+    out: Annotated[
+        Path | None,
+        typer.Option(help="Keep the run directories here (default: a temporary folder)."),
+    ] = None,
+    json_path: JsonPath = None,
+) -> None:
+    """Median wall time, training steps and final test rewards of fast-curriculum trials."""
+    from ballooncomp.bench import bench_train
+    from ballooncomp.train.config import PRESETS
+
+    presets = tuple(preset or ("paper", "fast"))
+    for name in presets:
+        if name not in PRESETS:
+            fail(f"--preset {name!r} is unknown; use {' or '.join(PRESETS)}")
+    figures = measure(
+        lambda say: bench_train(seeds, presets, curriculum, out, jobs, progress=say), json_path
+    )
+    table = Table(title=f"{curriculum} curriculum, {seeds} seeds per preset (medians)")
+    for column in ("preset", "wall s", "training steps", "test reward", "greedy reward", "solved"):
+        table.add_column(column, justify="right")
+    for name, row in figures["medians"].items():
+        table.add_row(
+            name,
+            f"{row['wall_seconds']:.1f}",
+            f"{row['training_steps']:,.0f}",
+            f"{row['test_reward']:.3f}",
+            f"{row['greedy_reward']:.3f}",
+            f"{row['solved']}/{seeds}",
+        )
+    for row in figures["rows"]:
+        console.print(
+            f"{row['preset']} seed {row['seed']}: {row['training_steps']:,} steps, {row['wall_seconds']:.1f} s",
+            highlight=False,
+        )
+    finish(table, figures, json_path)
+
+
+@bench_app.command("multi")
+@user_errors
+def bench_multi_command(
+    seconds: Seconds = 0.5, repeats: Repeats = 5, json_path: JsonPath = None
+) -> None:
+    """Agent-steps per second of the multi-balloon PettingZoo env at N = 8, 64, 1024."""
+    from ballooncomp.bench import bench_multi
+
+    figures = measure(lambda say: bench_multi(seconds, repeats, progress=say), json_path)
+    table = Table(title=f"agent-steps per second (median of {repeats} × {seconds:g} s)")
+    for column in ("workload", "N", "agent-steps / s"):
+        table.add_column(column, justify="right")
+    for row in figures["rows"]:
+        table.add_row(row["workload"], str(row["n"]), f"{row['agent_steps_per_second']:,.0f}")
+    finish(table, figures, json_path)

@@ -1,0 +1,79 @@
+"""What every command of the `ballooncomp` command line shares: consoles, errors, options."""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Callable
+from typing import Annotated, Any, NoReturn
+
+import typer
+import yaml
+from gymnasium.error import Error as GymnasiumError
+from rich.console import Console
+from rich.markup import escape
+
+from ballooncomp import registry
+from ballooncomp.errors import UserError
+
+console = Console()
+err = Console(stderr=True)
+
+USER_ERRORS = (
+    UserError,
+    registry.UnknownTaskError,
+    registry.TaskLoadError,
+    GymnasiumError,
+    OSError,
+)
+
+
+def fail(message: str) -> NoReturn:
+    """One clear message on stderr and exit code 2: bad input, no traceback."""
+    err.print(f"[bold red]error:[/] {escape(message)}", highlight=False, soft_wrap=True)
+    raise typer.Exit(2)
+
+
+def finite(value: float) -> float:
+    if not math.isfinite(value):
+        raise typer.BadParameter(f"{value} is not a finite number")
+    return value
+
+
+def user_errors(command: Callable[..., Any]) -> Callable[..., Any]:
+    """Turn the library's errors about bad input into :func:`fail`."""
+
+    @functools.wraps(command)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return command(*args, **kwargs)
+        except OSError as error:
+            fail(f"{error.strerror or error}: {error.filename}" if error.filename else str(error))
+        except USER_ERRORS as error:
+            fail(str(error))
+
+    return wrapper
+
+
+def parse_settings(settings: list[str]) -> dict[str, Any]:
+    """``KEY=VALUE`` pairs (values in YAML: numbers, lists, strings) into overrides."""
+    overrides: dict[str, Any] = {}
+    for setting in settings:
+        key, sep, value = setting.partition("=")
+        if not sep or not key:
+            fail(f"--set {setting!r}: write KEY=VALUE, e.g. --set task.radius=0.05")
+        try:
+            overrides[key.strip()] = yaml.safe_load(value)
+        except yaml.YAMLError:
+            fail(f"--set {setting!r}: the value is not valid YAML")
+    return overrides
+
+
+Settings = Annotated[
+    list[str],
+    typer.Option(
+        "--set",
+        help="Override a scenario field, KEY=VALUE (dotted path or alias), e.g. "
+        "--set vertical_speed=0.25 --set task.radius=0.05. Repeatable.",
+    ),
+]
