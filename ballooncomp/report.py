@@ -373,6 +373,7 @@ def write_report(
             report.notes.append(f"{preset}: no trial among {list(figure_trials or [])}; no figures")
             continue
         _figures(chosen, folder, budget, attempts, report, progress)
+        _write(folder / "claims.md", claims_report(runs, rows[preset], folder), report)
     if len(rows) > 1:
         _write(report.out / "table1.md", comparison_markdown(rows), report)
         _write(
@@ -420,6 +421,23 @@ def _figures(
             (folder / f"{name}.png").unlink(missing_ok=True)  # not an earlier report's
 
 
+def claims_report(runs: PresetRuns, rows: Sequence[Any], folder: Path) -> str:
+    """claims.md: each claim of REFERENCE.md §3 with our numbers and a verdict."""
+    from ballooncomp import claims as checks
+
+    cache = folder / "figure5.json"
+    heatmaps = rundir.read_json(cache)["experiments"] if cache.exists() else {}
+    steps = {row.experiment: row.spreads["training_steps"].mean for row in rows}
+    found = checks.table_claims(rows, PAPER_TABLE1)
+    found += [c for c in [checks.from_scratch_claim(runs.trials.get("from_scratch", []))] if c]
+    found += checks.forgetting_claims(heatmaps)
+    for experiment in ("slow", "two_steps"):
+        claim = checks.collapse_claim(experiment, runs.trials.get(experiment, []))
+        found += [claim] if claim else []
+    found += checks.adaptive_claims(runs.trials.get("adaptive", []), steps)
+    return checks.claims_markdown(found, runs.preset)
+
+
 def index_markdown(reproduction: Reproduction, report: Report) -> str:
     """report.md: every table and figure of the report, linked, with the notes."""
     lines = [f"# Reproduction report: {reproduction.root}", ""]
@@ -429,7 +447,9 @@ def index_markdown(reproduction: Reproduction, report: Report) -> str:
         lines += ["", "Presets side by side: [table1.md](table1.md), [table1.csv](table1.csv)."]
     for preset in reproduction.presets:
         lines += ["", f"## {preset} preset", ""]
-        lines.append(f"[Table 1]({preset}/table1.md) ([CSV]({preset}/table1.csv))")
+        lines.append(
+            f"[Table 1]({preset}/table1.md) ([CSV]({preset}/table1.csv)), [the claims]({preset}/claims.md)"
+        )
         for number in range(1, 7):
             path = report.out / preset / f"figure{number}.png"
             if path in written:

@@ -196,14 +196,14 @@ class BalloonParallelEnv(ParallelEnv):
                     .reshape(self.num_balloons, -1, 4),
                 )
             )
-        names = [name for name, _ in fresh]
-        rows = [list(column) for _, column in fresh]  # per name, every balloon's row (views)
+        # Per name, every balloon's row as a view: made in C, then picked per agent.
+        fresh_rows = [(name, list(column)) for name, column in fresh]
         constant_views = self._constant_views
         out = {}
         for agent, index in zip(agents, self._indices(agents), strict=True):
             values = constant_views[index].copy()
-            for name, column in zip(names, rows, strict=True):
-                values[name] = column[index]
+            for name, rows in fresh_rows:
+                values[name] = rows[index]
             out[agent] = values
         return out
 
