@@ -22,10 +22,16 @@ def task_list(*values, steps=1000):
 
 def test_a_collapse_at_the_last_task_is_reproduced():
     # Two tasks of 1000 steps; good rewards before the switch, none after.
-    episodes = [{"total_steps": s, "reward": 1.0 if s <= 1000 else 0.0} for s in range(10, 2001, 10)]
+    episodes = [
+        {"total_steps": s, "reward": 1.0 if s <= 1000 else 0.0} for s in range(10, 2001, 10)
+    ]
     run = FakeRun({"task_list": task_list(0.25, 0.025), "final_test_reward": 0.0}, episodes)
     claim = claims.collapse_claim("two_steps", [run])
-    assert claim.verdict == claims.REPRODUCED and "1.000" in claim.evidence and "0.000" in claim.evidence
+    assert (
+        claim.verdict == claims.REPRODUCED
+        and "1.000" in claim.evidence
+        and "0.000" in claim.evidence
+    )
 
 
 def test_adaptive_claims_count_speeds_tasks_and_the_step_ranking():
@@ -33,7 +39,13 @@ def test_adaptive_claims_count_speeds_tasks_and_the_step_ranking():
         FakeRun({"task_list": task_list(0.25, 0.08, 0.04, 0.025), "tasks": 4}, []),
         FakeRun({"task_list": task_list(0.25, 0.12, 0.05, 0.03, 0.025), "tasks": 5}, []),
     ]
-    steps = {"fast": 140_000, "linear": 200_000, "adaptive": 170_000, "slow": 120_000, "from_scratch": 999_999}
+    steps = {
+        "fast": 140_000,
+        "linear": 200_000,
+        "adaptive": 170_000,
+        "slow": 120_000,
+        "from_scratch": 999_999,
+    }
     first, second, third = claims.adaptive_claims(runs, steps)
     assert first.verdict == claims.PARTLY  # one of two trials below 0.1
     assert second.verdict == claims.REPRODUCED  # at most 5 tasks, mean 4.5
@@ -41,9 +53,22 @@ def test_adaptive_claims_count_speeds_tasks_and_the_step_ranking():
 
 
 def test_forgetting_claims_read_the_heat_map():
-    heatmaps = {"fast": {"tasks": [1, 3, 6, 8, 10], "versions": [0, 1, 3, 6, 8, 10],
-                         "mean": [[0] * 5, [0.9, 0, 0, 0, 0], [0.8, 0.8, 0, 0, 0], [0.8, 0.8, 0.8, 0.6, 0.65],
-                                  [0.8, 0.8, 0.8, 0.8, 0.75], [0.8, 0.78, 0.8, 0.79, 0.8]]}}
+    heatmaps = {
+        "fast": {
+            "tasks": [1, 3, 6, 8, 10],
+            "versions": [0, 1, 3, 6, 8, 10],
+            "mean": [
+                [0] * 5,
+                [0.9, 0, 0, 0, 0],
+                [0.8, 0.8, 0, 0, 0],
+                [0.8, 0.8, 0.8, 0.6, 0.65],
+                [0.8, 0.8, 0.8, 0.8, 0.75],
+                [0.8, 0.78, 0.8, 0.79, 0.8],
+            ],
+        }
+    }
     no_forgetting, early_versions = claims.forgetting_claims(heatmaps)
     assert no_forgetting.verdict == claims.REPRODUCED
-    assert early_versions.verdict == claims.REPRODUCED and "version 6 0.65" in early_versions.evidence
+    assert (
+        early_versions.verdict == claims.REPRODUCED and "version 6 0.65" in early_versions.evidence
+    )

@@ -2,8 +2,9 @@
 
 The paper tests for 5000 steps in one fresh environment with the stochastic policy and reports
 the mean reward of the episodes completed in those steps (a success rate for JDG). Here the same
-5000 steps are spread over ``envs`` fresh environments side by side (25 × 200 by default, so that
-every environment can finish even a full-length episode); the statistic is the same.
+5000 steps are spread over ``envs`` fresh environments side by side (25 by default). Their episodes
+are read in an order that does not depend on episode length, so the statistic is the one
+environment's statistic, without favouring short episodes.
 """
 
 from __future__ import annotations
@@ -58,7 +59,10 @@ def run_test(
 ) -> TestResult:
     """Test ``actor`` on ``scenario``: ``steps`` steps in all, or until ``episodes`` episodes end.
 
-    With ``episodes`` the first that many completed episodes count, however many steps that takes.
+    Episodes from the ``envs`` side-by-side environments are put in round-robin order (episode
+    ``j`` of environment ``i`` at position ``j * envs + i``), an order that does not depend on how
+    long they are, and read like one environment's run: the episodes that end within ``steps``
+    steps count. With ``episodes``, the first that many count, however many steps that takes.
     """
     envs = min(envs, steps) if episodes is None else min(envs, episodes)
     vector = BalloonVectorEnv(envs, scenario, autoreset_mode="disabled")
@@ -66,39 +70,50 @@ def run_test(
     flat = flatten_observation(observation)
     rng = np.random.default_rng([seed, 1])
     reward_sum, length = np.zeros(envs), np.zeros(envs, dtype=np.int64)
-    finished_rewards: list[float] = []
-    finished_lengths: list[int] = []
-    rows = steps // envs if episodes is None else None
-    row = 0
-    while (rows is None and len(finished_rewards) < episodes) or (rows is not None and row < rows):
+    ended_episodes: list[list[tuple[float, int]]] = [[] for _ in range(envs)]
+    counted: list[tuple[float, int]] = []
+    steps_used = 0  # steps of the counted episodes, in round-robin order
+    while True:
         observation, reward, terminated, truncated, _ = vector.step(actor(flat, rng))
         reward_sum += reward
         length += 1
         ended = terminated | truncated
         flat = flatten_observation(observation)
         if ended.any():
-            done = np.flatnonzero(ended)
-            finished_rewards += reward_sum[done].tolist()
-            finished_lengths += length[done].tolist()
-            reward_sum[done], length[done] = 0.0, 0
+            for env in np.flatnonzero(ended):
+                ended_episodes[env].append((float(reward_sum[env]), int(length[env])))
+            reward_sum[ended], length[ended] = 0.0, 0
             observation, _ = vector.reset(options={"reset_mask": ended})
             flat = flatten_observation(observation)
-        row += 1
-    if episodes is not None:
-        finished_rewards, finished_lengths = (
-            finished_rewards[:episodes],
-            finished_lengths[:episodes],
-        )
-    if not finished_rewards:
+        # advance through the round-robin order as far as episodes have ended
+        while True:
+            env, index = len(counted) % envs, len(counted) // envs
+            if episodes is not None and len(counted) == episodes:
+                return _summary(counted)
+            if index >= len(ended_episodes[env]):
+                break
+            episode = ended_episodes[env][index]
+            if episodes is None and steps_used + episode[1] > steps:
+                return _summary(counted)
+            counted.append(episode)
+            steps_used += episode[1]
+        # the next episode in order is still running: stop once it can no longer end in time
+        if episodes is None and steps_used + length[env] > steps:
+            return _summary(counted)
+
+
+def _summary(episodes: list[tuple[float, int]]) -> TestResult:
+    if not episodes:
         return TestResult(0.0, 0, 0.0, 0, 0, 0)
-    lengths = np.array(finished_lengths)
+    rewards = np.array([reward for reward, _ in episodes])
+    lengths = np.array([length for _, length in episodes])
     return TestResult(
-        reward=float(np.mean(finished_rewards)),
-        episodes=len(finished_rewards),
+        reward=float(rewards.mean()),
+        episodes=len(episodes),
         mean_length=float(lengths.mean()),
         min_length=int(lengths.min()),
         max_length=int(lengths.max()),
-        successes=int(np.sum(np.array(finished_rewards) > 0)),
+        successes=int(np.sum(rewards > 0)),
     )
 
 

@@ -357,7 +357,7 @@ class Trial:
     def _goal(self) -> None:
         """Adaptive: test on the goal task after training; stop or sample the next task."""
         state, task = self.state, self.state.tasks[-1]
-        result = self._test(self.goal_value, "goal", state.sampling_iteration)
+        result = self._test(self.goal_value, "goal", state.sampling_iteration, protocol=True)
         state.goal_rewards.append(
             {
                 "sampling_iteration": state.sampling_iteration,
@@ -394,7 +394,7 @@ class Trial:
         current = state.tasks[-1].value
         candidates = schedules.draw_candidates(settings, current, state.rng)
         rewards = [
-            self._test(c, "sample", state.sampling_iteration, i).reward
+            self._test(c, "sample", state.sampling_iteration, i, protocol=True).reward
             for i, c in enumerate(candidates)
         ]
         chosen = candidates[schedules.choose_candidate(candidates, rewards, settings)]
@@ -422,6 +422,10 @@ class Trial:
     def _summary(self) -> dict[str, Any]:
         state = self.state
         final_reward = state.final["test_reward"]
+        if self.adaptive and state.goal_rewards:
+            # REFERENCE §3: adaptive runs report the goal-task test after the last sampling
+            # iteration; the fresh retest of the same agent stays in the summary beside it.
+            final_reward = state.goal_rewards[-1]["goal_reward"]
         return {
             "trial": self.config.trial,
             "seed": self.config.seed,
@@ -431,6 +435,7 @@ class Trial:
             "training_steps": state.total_steps,
             "tasks": len(state.tasks),
             "final_test_reward": final_reward,
+            "final_retest_reward": state.final["test_reward"],
             "final_greedy_reward": state.final["greedy_reward"],
             "solved": final_reward >= self.curriculum.threshold,
             "episodes": state.episodes,

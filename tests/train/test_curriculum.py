@@ -124,6 +124,7 @@ def test_adaptive_curriculum_follows_algorithm_3(tmp_path: Path, monkeypatch):
                     "value": value,
                     "reward": reward,
                     "sampling_iteration": self.state.sampling_iteration,
+                    "protocol": protocol,
                 }
             ]
         )
@@ -152,4 +153,9 @@ def test_adaptive_curriculum_follows_algorithm_3(tmp_path: Path, monkeypatch):
     last_goal_test = [t for t in tests if t["kind"] == "goal"][-1]
     assert last_goal_test["reward"] >= 0.75 or tasks[-1]["value"] == 0.025
     final = [t for t in tests if t["kind"] == "final"]
-    assert summary["final_test_reward"] == final[0]["reward"]  # the agent after the last training
+    # REFERENCE §3: the reported reward is the goal test after the last sampling iteration; the
+    # retest of the agent after the last training is kept beside it
+    assert summary["final_test_reward"] == last_goal_test["reward"]
+    assert summary["final_retest_reward"] == final[0]["reward"]
+    # goal and candidate tests are always the paper's test, whatever the configured test is
+    assert all(t["protocol"] for t in tests if t["kind"] in ("goal", "sample"))

@@ -52,14 +52,20 @@ def test_a_short_multi_balloon_training_run(tmp_path: Path):
     assert summary["training_steps"] <= 400 * summary["task_list"][0]["iterations"]
     episodes = rundir.read_jsonl(tmp_path / "run" / rundir.TRAIN)
     assert any(e["reward"] > 0 for e in episodes)  # some balloon found the goal
-    result = CliRunner().invoke(app, ["eval", str(tmp_path / "run"), "--episodes", "3"], env={"COLUMNS": "200"})
+    result = CliRunner().invoke(
+        app, ["eval", str(tmp_path / "run"), "--episodes", "3"], env={"COLUMNS": "200"}
+    )
     assert result.exit_code == 0, result.output
     assert "4 balloons together, 3 episodes" in result.output and "points mean" in result.output
 
 
 def test_the_multi_balloon_example_prints_a_ranking(tmp_path: Path):
     example = Path(__file__).parents[2] / "examples" / "multi_balloon.py"
-    result = subprocess.run([sys.executable, str(example), "--out", str(tmp_path / "m.png")],
-                            capture_output=True, text=True, check=True)
+    result = subprocess.run(
+        [sys.executable, str(example), "--out", str(tmp_path / "m.png")],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     assert "balloon_0" in result.stdout and "points" in result.stdout
     assert (tmp_path / "m.png").stat().st_size > 10_000
