@@ -32,8 +32,10 @@ class BalloonParallelEnv(ParallelEnv):
     ``agents`` (with ``reward="rank"`` it stays, frozen, until the episode ends, to receive its
     points). The episode ends when every balloon is done, or at ``max_steps`` (truncation).
 
-    When it ends, every agent's info holds ``result`` (None: no result), ``rank`` and ``points``,
-    and ``ranking``: the whole field's.
+    An agent that leaves early finds its ``result`` (None: no result) in the info of its last
+    step. When the episode ends, every agent still in ``agents`` finds ``result``, ``rank``,
+    ``points`` and ``ranking`` (the whole field's, early leavers included) in its info; the same
+    ranking stays in :attr:`final_ranking` until the next reset.
     """
 
     metadata = {"render_modes": ["rgb_array"], "name": "ballooncomp_parallel_v0", "render_fps": 10}
@@ -83,6 +85,8 @@ class BalloonParallelEnv(ParallelEnv):
         self._constant_views: list[dict[str, np.ndarray]] = []
         self._paths: list[list[np.ndarray]] = []
         self._figure = None
+        #: the whole field's ranking once the episode has ended (None before)
+        self.final_ranking: dict[str, dict[str, Any]] | None = None
 
     # The same space objects every call, as PettingZoo expects.
     def observation_space(self, agent: str) -> spaces.Space:
@@ -100,6 +104,7 @@ class BalloonParallelEnv(ParallelEnv):
         self.sim.reset(slice(None), [self._rng])
         self.agents = list(self.possible_agents)
         self._done[:] = False
+        self.final_ranking = None
         self._paths = (
             [[p] for p in self.sim.world.coords[:, 0].T.copy()] if self.render_mode else []
         )
@@ -127,9 +132,15 @@ class BalloonParallelEnv(ParallelEnv):
         observations = self._observations(agents)
         infos = self._infos(agents)
         if over:
-            ranking = self.ranking()
+            self.final_ranking = ranking = self.ranking()
             for agent in agents:
                 infos[agent].update(ranking[agent], ranking=ranking)
+        elif terminated[indices].any():
+            # Leaving now, they will not see the final infos: their result is settled, so say it.
+            results = self.sim.task.results(self.sim.world)[0]
+            for agent, index in zip(agents, indices, strict=True):
+                if terminated[index]:
+                    infos[agent]["result"] = _result(results[index])
         if self.render_mode:
             for number, path in enumerate(self._paths):
                 path.append(self.sim.world.coords[:, 0, number].copy())
@@ -139,12 +150,8 @@ class BalloonParallelEnv(ParallelEnv):
 
     def _set_actions(self, actions: dict[str, Any]) -> None:
         try:
-            if self._task_action is None:
-                chosen = np.fromiter(
-                    map(actions.__getitem__, self.agents), dtype=np.int64, count=len(self.agents)
-                )
-            else:
-                chosen = np.array([actions[agent] for agent in self.agents])
+            # No cast to int here: a float action would be truncated instead of reported.
+            chosen = np.asarray([actions[agent] for agent in self.agents])
         except KeyError as error:
             raise InvalidActionError(
                 f"no action for {error.args[0]!r}; give one per agent in env.agents"
@@ -235,7 +242,7 @@ class BalloonParallelEnv(ParallelEnv):
         scores = self.scores()
         return {
             agent: {
-                "result": None if np.isnan(results[i]) else float(results[i]),
+                "result": _result(results[i]),
                 "rank": int(scores.rank[i]),
                 "points": int(scores.points[i]),
             }
@@ -257,3 +264,7 @@ class BalloonParallelEnv(ParallelEnv):
 
     def close(self) -> None:
         self._figure = None
+
+
+def _result(value: float) -> float | None:
+    return None if np.isnan(value) else float(value)

@@ -226,7 +226,8 @@ class Collector:
             if active is not None:
                 rollout.valid[row] = active
             self.episode_reward += reward
-            self.episode_steps += 1
+            # a waiting slot's steps belong to no episode (not to its next one either)
+            self.episode_steps += 1 if active is None else active
             finished = terminated | truncated
             if finished.any():
                 done = np.flatnonzero(finished)

@@ -207,6 +207,8 @@ class Trial:
         state.torch_rng = torch.get_rng_state()
         state.offsets = {"train": self.train_log.size(), "test": self.test_log.size()}
         rundir.save_state(self.out / rundir.STATE, state)
+        if self.writer is not None:
+            self.writer.flush()  # what the saved state has logged is on disk before it moves on
 
     def _tensorboard(self, step: int):
         if self.tensorboard_dir is None:
@@ -217,8 +219,9 @@ class Trial:
             raise RuntimeError(
                 "--tensorboard needs the [tensorboard] extra: pip install -e '.[tensorboard]'"
             ) from error
-        # purge_step drops events logged after the last saved state of an interrupted run.
-        return SummaryWriter(str(self.tensorboard_dir), purge_step=step or None)
+        # purge_step drops events logged after the last saved state of an interrupted run: the
+        # saved state's own (at its step) are flushed and stay, anything later is replayed.
+        return SummaryWriter(str(self.tensorboard_dir), purge_step=step + 1 if step else None)
 
     def _scalars(self, values: dict[str, float]) -> None:
         if self.writer is not None:

@@ -111,6 +111,34 @@ def test_final_infos_rank_the_field():
     assert ranking["balloon_0"]["rank"] == ranking["balloon_2"]["rank"] == 1  # a tie
     assert ranking["balloon_0"]["points"] == 1000
     assert infos["balloon_2"]["points"] == 1000
+    assert env.final_ranking == ranking
+    env.reset(seed=0)
+    assert env.final_ranking is None
+
+
+def test_early_leavers_get_their_result_and_a_place_in_the_final_ranking():
+    env = BalloonParallelEnv("paper", num_balloons=4, vertical_speed=0.25)
+    rng = np.random.default_rng(0)
+    results_seen = 0
+    for seed in range(20):
+        env.reset(seed=seed)
+        early = {}
+        while env.agents:
+            _, _, terminations, _, infos = env.step({a: int(rng.integers(2)) for a in env.agents})
+            if env.agents:  # not the last step: whoever terminated now leaves before the end
+                early |= {a: infos[a]["result"] for a, done in terminations.items() if done}
+        for agent, result in early.items():
+            assert env.final_ranking[agent]["result"] == result
+            results_seen += result is not None
+    assert results_seen >= 1  # a balloon that landed early, with its distance to the goal
+
+
+@pytest.mark.parametrize("bad", [0.7, 1.0, "1", None])
+def test_actions_that_are_not_integers_are_refused(bad):
+    env = BalloonParallelEnv("paper", num_balloons=2)
+    env.reset(seed=0)
+    with pytest.raises(InvalidActionError, match="one per agent"):
+        env.step({"balloon_0": bad, "balloon_1": 1})
 
 
 def test_rank_rewards_pay_the_normalised_points_at_the_end():

@@ -7,12 +7,15 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import torch
 from typer.testing import CliRunner
 
+import ballooncomp
 from ballooncomp.cli import app
 from ballooncomp.envs.batch import BalloonBatch
 from ballooncomp.train import rundir
 from ballooncomp.train.config import TrainConfig
+from ballooncomp.train.ppo import Agent, Collector
 from ballooncomp.train.runner import Trial
 
 
@@ -35,6 +38,19 @@ def test_finished_balloons_wait_for_their_world():
     assert batch.sim.world.steps.tolist() == [0, 5]
     _, _, _, _, info = batch.step(np.ones(6, dtype=int))
     assert info["active"].all()
+
+
+def test_episode_lengths_count_only_flying_steps():
+    # The episodes' lengths, with the running ones' steps so far, add up to the real transitions:
+    # the steps a finished balloon spends waiting for its world belong to no episode.
+    torch.manual_seed(0)
+    batch = BalloonBatch(2, 3, ballooncomp.load_scenario("paper", vertical_speed=0.25))
+    collector = Collector(batch, seed=0)
+    policy = Agent(collector.observation.shape[1], 2, (8,), orthogonal=False).numpy_policy()
+    rollout = collector.collect(policy, 6 * 40, np.random.default_rng(0))
+    assert not rollout.valid.all()  # some balloons did wait
+    lengths = sum(length for _, length, _ in rollout.episodes)
+    assert rollout.valid.sum() == lengths + collector.episode_steps.sum()
 
 
 def test_a_short_multi_balloon_training_run(tmp_path: Path):

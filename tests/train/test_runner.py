@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import os
 import signal
@@ -105,12 +106,17 @@ def test_resume_after_sigkill_ends_as_an_uninterrupted_run(tmp_path):
         json.dumps({**SHORT, "curriculum": {**SHORT["curriculum"], "threshold": 2.0}})
     )
     command = [sys.executable, "-m", "ballooncomp", "train", str(config_file), "--quiet"]
+    tensorboard = importlib.util.find_spec("tensorboard") is not None
+
+    def logging_to(run: Path) -> list[str]:
+        return ["--out", str(run), *(["--tensorboard", str(run) + "-tb"] if tensorboard else [])]
+
     reference = tmp_path / "reference"
-    subprocess.run([*command, "--out", str(reference)], check=True, capture_output=True)
+    subprocess.run([*command, *logging_to(reference)], check=True, capture_output=True)
 
     killed = tmp_path / "killed"
     process = subprocess.Popen(
-        [*command, "--out", str(killed)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+        [*command, *logging_to(killed)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
     )
     deadline = time.time() + 120
     while time.time() < deadline:  # kill in the middle: after a few tests, before the end
@@ -121,13 +127,26 @@ def test_resume_after_sigkill_ends_as_an_uninterrupted_run(tmp_path):
     os.kill(process.pid, signal.SIGKILL)
     process.wait()
     assert not (killed / rundir.SUMMARY).exists(), "the trial ended before it could be killed"
-    subprocess.run([*command, "--out", str(killed), "--resume"], check=True, capture_output=True)
+    subprocess.run([*command, *logging_to(killed), "--resume"], check=True, capture_output=True)
     assert comparable(rundir.read_json(killed / rundir.SUMMARY)) == comparable(
         rundir.read_json(reference / rundir.SUMMARY)
     )
     for name in (rundir.TRAIN, rundir.TEST):
         assert (killed / name).read_text() == (reference / name).read_text()
     assert rundir.versions(killed) == rundir.versions(reference)
+    if tensorboard:  # the scalars too: none lost, none twice
+        assert scalars(str(killed) + "-tb") == scalars(str(reference) + "-tb")
+
+
+def scalars(logs: str) -> dict[str, list[tuple[int, float]]]:
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    events = EventAccumulator(logs)
+    events.Reload()
+    return {
+        tag: [(event.step, event.value) for event in events.Scalars(tag)]
+        for tag in ("test/reward", "curriculum/task", "train/episodes")
+    }
 
 
 def test_not_a_run_directory(tmp_path):
