@@ -13,7 +13,10 @@ ones continue from their last saved state, and none is lost.
 
 from __future__ import annotations
 
+import multiprocessing
+import multiprocessing.connection
 import os
+import threading
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
@@ -166,6 +169,20 @@ def reproduce(
     return [results[index] for index in range(len(jobs_list))]
 
 
+def _exit_with_parent() -> None:
+    """Pool initializer: a worker ends when the reproduction's own process dies, even by SIGKILL,
+    rather than finish its trial unseen and linger (its trial resumes from its saved state)."""
+    parent = multiprocessing.parent_process()
+    if parent is None:
+        return
+
+    def watch() -> None:
+        multiprocessing.connection.wait([parent.sentinel])
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True, name="exit-with-parent").start()
+
+
 def _run_local(
     jobs: list[TrialJob],
     pending: list[int],
@@ -174,7 +191,7 @@ def _run_local(
     counts: dict,
     report: Progress,
 ) -> None:
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    with ProcessPoolExecutor(max_workers=workers, initializer=_exit_with_parent) as pool:
         queue = list(pending)
         running: dict = {}
         while queue or running:

@@ -7,6 +7,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -47,6 +48,20 @@ def test_ray_gives_the_same_summaries_as_the_local_pool(tmp_path):
     assert [comparable(s) for s in local] == [comparable(s) for s in remote]
 
 
+def processes_writing_to(out: Path) -> list[int]:
+    """Live processes with ``out`` on their command line (Linux's /proc; none elsewhere)."""
+    found = []
+    for entry in Path("/proc").glob("[0-9]*"):
+        try:
+            command = (entry / "cmdline").read_bytes()
+            state = (entry / "stat").read_text().rsplit(")", 1)[1].split()[0]
+        except OSError:
+            continue
+        if str(out).encode() in command and state != "Z":
+            found.append(int(entry.name))
+    return found
+
+
 def test_an_interrupted_reproduction_resumes_and_loses_no_finished_trial(tmp_path):
     out = tmp_path / "reproduction"
     command = [
@@ -74,6 +89,11 @@ def test_an_interrupted_reproduction_resumes_and_loses_no_finished_trial(tmp_pat
     os.kill(process.pid, signal.SIGKILL)
     process.wait()
     assert first.exists()
+    # its pool worker does not outlive it (no trial running on, unseen)
+    deadline = time.time() + 10
+    while processes_writing_to(out) and time.time() < deadline:
+        time.sleep(0.05)
+    assert not processes_writing_to(out)
     kept = first.read_text(), first.stat().st_mtime_ns
     subprocess.run([*command, "--resume"], check=True, capture_output=True)
     assert (first.read_text(), first.stat().st_mtime_ns) == kept  # not run again
