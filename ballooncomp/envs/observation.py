@@ -66,6 +66,7 @@ class Observer:
             self._stations, (*self._shape, *self._stations.shape)
         )
         self._winds_source: np.ndarray | None = None
+        self._speed_launch: int | None = None
 
     def __setstate__(self, state: dict) -> None:
         # Unpickled (a resumed run): broadcast views came back as copies; make them views again.
@@ -74,6 +75,7 @@ class Observer:
             self._stations, (*self._shape, *self._stations.shape)
         )
         self._winds_source = None
+        self._speed_launch = None
 
     def _station_winds(self) -> np.ndarray:
         """(E, S, 2) float32, recomputed only when the world's wind tables changed."""
@@ -89,8 +91,9 @@ class Observer:
     def batch(self) -> dict[str, np.ndarray]:
         """Every balloon's observation, each entry (E, N, *shape) float32.
 
-        ``position`` and ``vertical_speed`` are fresh arrays; the other entries are read-only
-        views that stay valid until the values change (cheap for large batches).
+        ``position`` (and any task state) is a fresh array; the other entries are read-only
+        arrays, replaced (never changed in place) when their values change: cheap for large
+        batches, and an observation kept from an earlier step keeps its values.
         """
         world = self.sim.world
         values = {"position": world.coords.transpose(1, 2, 0).astype(np.float32)}
@@ -103,7 +106,11 @@ class Observer:
         self._station_winds()
         values["station_positions"] = self._stations_batch
         values["station_winds"] = self._winds_batch
-        values["vertical_speed"] = world.vertical_speed.astype(np.float32)[..., None]
+        if world.launches != self._speed_launch:  # the speed changes only at a launch
+            speed = world.vertical_speed.astype(np.float32)[..., None]
+            speed.flags.writeable = False
+            self._speed, self._speed_launch = speed, world.launches
+        values["vertical_speed"] = self._speed
         return values
 
     def one(self, env: int = 0, balloon: int = 0) -> dict[str, np.ndarray]:

@@ -82,6 +82,7 @@ class BalloonParallelEnv(ParallelEnv):
         self._constant_key: tuple = ()
         self._indexed_agents: list[str] | None = None
         self._agent_indices: list[int] = []
+        self._agent_array = np.zeros(0, dtype=np.intp)
         self._constant_views: list[dict[str, np.ndarray]] = []
         self._paths: list[list[np.ndarray]] = []
         self._figure = None
@@ -108,7 +109,7 @@ class BalloonParallelEnv(ParallelEnv):
         self._paths = (
             [[p] for p in self.sim.world.coords[:, 0].T.copy()] if self.render_mode else []
         )
-        return self._observations(self.agents), self._infos(self.agents)
+        return self._observations_and_infos(self.agents)
 
     def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
         if not self.agents:
@@ -116,7 +117,8 @@ class BalloonParallelEnv(ParallelEnv):
         self._set_actions(actions)
         reward, terminated, truncated, _, _ = self.sim.step(self._vertical, self._task_action)
         reward, terminated, truncated = reward[0], terminated[0], truncated[0]
-        acting = self._indices(self.agents)
+        self._indices(self.agents)
+        acting = self._agent_array  # numpy indexing by an array, not by a list it must convert
         self._done |= terminated
         over = bool(self._done.all() or truncated[acting].any())
         if self.reward_mode == "rank":
@@ -125,27 +127,27 @@ class BalloonParallelEnv(ParallelEnv):
             terminated = np.full(self.num_balloons, over) & ~truncated
         agents = self.agents
         indices = acting
+        ending, cut = terminated[indices], truncated[indices]
         rewards = dict(zip(agents, reward[indices].tolist(), strict=True))
-        terminations = dict(zip(agents, terminated[indices].tolist(), strict=True))
-        ends = (truncated[indices] | (over & ~terminated[indices])).tolist()
-        truncations = dict(zip(agents, ends, strict=True))
-        observations = self._observations(agents)
-        infos = self._infos(agents)
+        terminations = dict(zip(agents, ending.tolist(), strict=True))
+        truncations = dict(zip(agents, (cut | (over & ~ending)).tolist(), strict=True))
+        observations, infos = self._observations_and_infos(agents)
         if over:
             self.final_ranking = ranking = self.ranking()
             for agent in agents:
                 infos[agent].update(ranking[agent], ranking=ranking)
-        elif terminated[indices].any():
+        elif ending.any():
             # Leaving now, they will not see the final infos: their result is settled, so say it.
             results = self.sim.task.results(self.sim.world)[0]
-            for agent, index in zip(agents, indices, strict=True):
+            for agent, index in zip(agents, self._indices(agents), strict=True):
                 if terminated[index]:
                     infos[agent]["result"] = _result(results[index])
         if self.render_mode:
             for number, path in enumerate(self._paths):
                 path.append(self.sim.world.coords[:, 0, number].copy())
-        gone = terminated[indices] | truncated[indices] | over
-        self.agents = [a for a, done in zip(agents, gone.tolist(), strict=True) if not done]
+        gone = ending | cut | over
+        if gone.any():
+            self.agents = [a for a, done in zip(agents, gone.tolist(), strict=True) if not done]
         return observations, rewards, terminations, truncations, infos
 
     def _set_actions(self, actions: dict[str, Any]) -> None:
@@ -170,28 +172,40 @@ class BalloonParallelEnv(ParallelEnv):
                 f"actions must be one per agent in env.agents, each in {self._action_space}: "
                 f"{describe_actions(self.sim)}"
             )
-        indices = self._indices(self.agents)
+        self._indices(self.agents)
+        indices = self._agent_array
         if self._task_action is None:
             self._vertical[0, indices] = chosen
         else:
             self._vertical[0, indices], self._task_action[0, indices] = chosen[:, 0], chosen[:, 1]
 
-    def _observations(self, agents: list[str]) -> dict[str, dict[str, np.ndarray]]:
-        """Per agent: views into this step's fresh batch arrays, and into the read-only constant
-        ones (station positions, static winds, fixed goals), kept per agent between steps."""
+    def _observations_and_infos(
+        self, agents: list[str]
+    ) -> tuple[dict[str, dict[str, np.ndarray]], dict[str, dict[str, Any]]]:
+        """Per agent, its observation and info.
+
+        Observations are views: into this step's fresh batch arrays (the position), and into the
+        read-only constant ones (stations, static winds, fixed goals, the vertical speed), whose
+        per-agent dicts are kept between steps and copied. One loop over the agents builds both;
+        it is what the environment's speed at large N comes down to.
+        """
         batch = self.observer.batch()
         constant = {name: value for name, value in batch.items() if not value.flags.writeable}
         key = tuple(id(value) for value in constant.values())
         if key != self._constant_key:
+            # Templates list every key in the space's order, fresh ones as placeholders.
             self._constant_views = [
-                {name: value[0, i] for name, value in constant.items()}
+                {
+                    name: value[0, i] if name in constant else None
+                    for name, value in (*batch.items(), *self._others_placeholder())
+                }
                 for i in range(self.num_balloons)
             ]
             self._constant_key = key
             self._constant_arrays = constant  # kept alive: the key holds their ids
         fresh = [(name, value[0]) for name, value in batch.items() if value.flags.writeable]
+        world = self.sim.world
         if self.observe_others:
-            world = self.sim.world
             others = np.concatenate([world.coords[:, 0].T, world.alive[0][:, None]], axis=1)
             others = others.astype(np.float32)
             keep = ~np.eye(self.num_balloons, dtype=bool)
@@ -203,32 +217,39 @@ class BalloonParallelEnv(ParallelEnv):
                     .reshape(self.num_balloons, -1, 4),
                 )
             )
-        # Per name, every balloon's row as a view: made in C, then picked per agent.
-        fresh_rows = [(name, list(column)) for name, column in fresh]
-        constant_views = self._constant_views
-        out = {}
-        for agent, index in zip(agents, self._indices(agents), strict=True):
-            values = constant_views[index].copy()
-            for name, rows in fresh_rows:
+        # Every balloon's row as a view, made in C (list of an array), then picked per agent.
+        positions = list(world.coords[:, 0].T.copy())  # float64, for the infos
+        step = int(world.steps[0])
+        templates = self._constant_views
+        observations, infos = {}, {}
+        indices = self._indices(agents)
+        if len(fresh) == 1:  # the common case: only the position is new
+            name, rows = fresh[0][0], list(fresh[0][1])
+            for agent, index in zip(agents, indices, strict=True):
+                values = templates[index].copy()
                 values[name] = rows[index]
-            out[agent] = values
-        return out
+                observations[agent] = values
+                infos[agent] = {"position": positions[index], "step": step}
+        else:
+            fresh_rows = [(name, list(column)) for name, column in fresh]
+            for agent, index in zip(agents, indices, strict=True):
+                values = templates[index].copy()
+                for name, rows in fresh_rows:
+                    values[name] = rows[index]
+                observations[agent] = values
+                infos[agent] = {"position": positions[index], "step": step}
+        return observations, infos
+
+    def _others_placeholder(self) -> tuple[tuple[str, None], ...]:
+        return (("others", None),) if self.observe_others else ()
 
     def _indices(self, agents: list[str]) -> list[int]:
         """Balloon indices of ``agents`` (cached: the list changes only when agents leave)."""
         if agents is not self._indexed_agents:
             self._indexed_agents = agents
             self._agent_indices = [self._index[agent] for agent in agents]
+            self._agent_array = np.array(self._agent_indices, dtype=np.intp)
         return self._agent_indices
-
-    def _infos(self, agents: list[str]) -> dict[str, dict[str, Any]]:
-        world = self.sim.world
-        rows = list(world.coords[:, 0].T.copy())  # one fresh (N, 3) array; each info a row of it
-        step = int(world.steps[0])
-        return {
-            agent: {"position": rows[index], "step": step}
-            for agent, index in zip(agents, self._indices(agents), strict=True)
-        }
 
     # --------------------------------------------------------------- scoring
     def scores(self) -> Scores:

@@ -74,6 +74,9 @@ class World:
         self.alive = np.zeros(shape, dtype=bool)
         self.left_cube = np.zeros(shape, dtype=bool)  # left the cube this episode
         self.steps = np.zeros(self.num_envs, dtype=np.int64)
+        # Counts resets: values that change only at a launch (the vertical speed) can be cached
+        # by observers until it moves.
+        self.launches = 0
         self._climb = CLIMB[actions]
         self._climb_list = self._climb.tolist()
         self._low, self._high = -self.bounds_tolerance, 1.0 + self.bounds_tolerance
@@ -172,6 +175,7 @@ class World:
         self.coords[:, env_ids] = start
         self.start_coords[:, env_ids] = start
         self.vertical_speed[env_ids] = vertical_speed
+        self.launches += 1
         self.alive[env_ids] = True
         self.left_cube[env_ids] = False
         self.steps[env_ids] = 0
