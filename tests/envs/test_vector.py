@@ -174,6 +174,17 @@ def test_constant_observation_entries_are_read_only_views():
     assert second["position"][0, 2] == pytest.approx(0.025)
 
 
+def test_the_cached_vertical_speed_follows_every_launch():
+    envs = BalloonVectorEnv(3, vertical_speed=0.25)
+    obs, _ = envs.reset(seed=0)
+    assert not obs["vertical_speed"].flags.writeable
+    world = envs.sim.world
+    world.reset(np.array([1]), world.coords[:, 1, 0].copy(), 0.125)  # relaunch env 1 slower
+    relaunched, *_ = envs.step(np.ones(3, dtype=int))
+    assert relaunched["vertical_speed"][:, 0].tolist() == [0.25, 0.125, 0.25]
+    assert obs["vertical_speed"][:, 0].tolist() == [0.25, 0.25, 0.25]  # the old one kept
+
+
 def test_results_and_float64_positions():
     envs = BalloonVectorEnv(2, vertical_speed=0.25)
     envs.reset(seed=0)
