@@ -128,7 +128,7 @@ def train_command(
     ] = None,
     tensorboard: Annotated[
         Path | None,
-        typer.Option(help="Also log TensorBoard scalars here (needs the [tensorboard] extra)."),
+        typer.Option(help="Also log TensorBoard scalars here (needs the \\[tensorboard] extra)."),
     ] = None,
     quiet: Annotated[bool, typer.Option("--quiet", help="No progress bar.")] = False,
     settings: Annotated[
@@ -286,7 +286,7 @@ def render_command(
         Path,
         typer.Option(
             "--out",
-            help="PNG (x–z flights, as the paper's Figure 4) or MP4 (a flight in three panels, [video] extra).",
+            help="PNG (x–z flights, as the paper's Figure 4) or MP4 (a flight in three panels, \\[video] extra).",
         ),
     ] = Path("flights.png"),
     attempts: Annotated[
@@ -320,7 +320,7 @@ def reproduce_command(
         int | None, typer.Option(min=1, help="Trials side by side (default: the number of cores).")
     ] = None,
     backend: Annotated[
-        str, typer.Option(help="local (a process pool) or ray (the [ray] extra).")
+        str, typer.Option(help="local (a process pool) or ray (the \\[ray] extra).")
     ] = "local",
     address: Annotated[
         str | None,

@@ -84,3 +84,14 @@ def test_help_describes_every_command():
     assert result.exit_code == 0
     for command in ("tasks", "fly", "bench"):
         assert command in result.output
+
+
+@pytest.mark.parametrize(
+    ("command", "extra"),
+    [("reproduce", "[ray] extra"), ("train", "[tensorboard] extra"), ("render", "[video] extra")],
+)
+def test_help_names_the_extras(command, extra):
+    # rich reads "[ray]" as markup and drops it unless escaped
+    result = run(command, "--help")
+    assert result.exit_code == 0
+    assert extra in result.output
