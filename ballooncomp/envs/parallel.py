@@ -83,6 +83,7 @@ class BalloonParallelEnv(ParallelEnv):
         self._indexed_agents: list[str] | None = None
         self._agent_indices: list[int] = []
         self._agent_array = np.zeros(0, dtype=np.intp)
+        self._others: np.ndarray | None = None
         self._constant_views: list[dict[str, np.ndarray]] = []
         self._paths: list[list[np.ndarray]] = []
         self._figure = None
@@ -139,9 +140,8 @@ class BalloonParallelEnv(ParallelEnv):
         elif ending.any():
             # Leaving now, they will not see the final infos: their result is settled, so say it.
             results = self.sim.task.results(self.sim.world)[0]
-            for agent, index in zip(agents, self._indices(agents), strict=True):
-                if terminated[index]:
-                    infos[agent]["result"] = _result(results[index])
+            for position in np.flatnonzero(ending).tolist():
+                infos[agents[position]]["result"] = _result(results[indices[position]])
         if self.render_mode:
             for number, path in enumerate(self._paths):
                 path.append(self.sim.world.coords[:, 0, number].copy())
@@ -203,42 +203,46 @@ class BalloonParallelEnv(ParallelEnv):
             ]
             self._constant_key = key
             self._constant_arrays = constant  # kept alive: the key holds their ids
-        fresh = [(name, value[0]) for name, value in batch.items() if value.flags.writeable]
+        # Only the live agents' rows: after most balloons have landed, a step costs what the
+        # few still flying need.
+        indices = self._indices(agents)
+        live = self._agent_array
+        fresh = [(name, value[0][live]) for name, value in batch.items() if value.flags.writeable]
         world = self.sim.world
         if self.observe_others:
             others = np.concatenate([world.coords[:, 0].T, world.alive[0][:, None]], axis=1)
-            others = others.astype(np.float32)
-            keep = ~np.eye(self.num_balloons, dtype=bool)
-            fresh.append(
-                (
-                    "others",
-                    others[None]
-                    .repeat(self.num_balloons, 0)[keep]
-                    .reshape(self.num_balloons, -1, 4),
-                )
-            )
-        # Every balloon's row as a view, made in C (list of an array), then picked per agent.
-        positions = list(world.coords[:, 0].T.copy())  # float64, for the infos
+            fresh.append(("others", others.astype(np.float32)[self._others_index()[live]]))
+        positions = list(world.coords[:, 0][:, live].T.copy())  # float64, for the infos
         step = int(world.steps[0])
         templates = self._constant_views
         observations, infos = {}, {}
-        indices = self._indices(agents)
+        # Rows become views in C (list of an array); the loop only puts them together.
         if len(fresh) == 1:  # the common case: only the position is new
             name, rows = fresh[0][0], list(fresh[0][1])
-            for agent, index in zip(agents, indices, strict=True):
+            for agent, index, row, position in zip(agents, indices, rows, positions, strict=True):
                 values = templates[index].copy()
-                values[name] = rows[index]
+                values[name] = row
                 observations[agent] = values
-                infos[agent] = {"position": positions[index], "step": step}
+                infos[agent] = {"position": position, "step": step}
         else:
-            fresh_rows = [(name, list(column)) for name, column in fresh]
-            for agent, index in zip(agents, indices, strict=True):
+            names = [name for name, _ in fresh]
+            per_agent = zip(*(list(column) for _, column in fresh), strict=True)
+            for agent, index, rows, position in zip(
+                agents, indices, per_agent, positions, strict=True
+            ):
                 values = templates[index].copy()
-                for name, rows in fresh_rows:
-                    values[name] = rows[index]
+                values.update(zip(names, rows, strict=True))
                 observations[agent] = values
-                infos[agent] = {"position": positions[index], "step": step}
+                infos[agent] = {"position": position, "step": step}
         return observations, infos
+
+    def _others_index(self) -> np.ndarray:
+        """(N, N − 1): row i lists every balloon but i, in order (made once, when first asked)."""
+        if self._others is None:
+            n = self.num_balloons
+            columns = np.arange(n - 1)[None, :]
+            self._others = columns + (columns >= np.arange(n)[:, None])
+        return self._others
 
     def _others_placeholder(self) -> tuple[tuple[str, None], ...]:
         return (("others", None),) if self.observe_others else ()
