@@ -67,7 +67,6 @@ class Observer:
         )
         self._winds_source: np.ndarray | None = None
         self._speed_launch: int | None = None
-        self._speed: np.ndarray | None = None
 
     def __setstate__(self, state: dict) -> None:
         # Unpickled (a resumed run): broadcast views came back as copies; make them views again.
@@ -76,7 +75,7 @@ class Observer:
             self._stations, (*self._shape, *self._stations.shape)
         )
         self._winds_source = None
-        self._speed_launch, self._speed = None, None
+        self._speed_launch = None
 
     def _station_winds(self) -> np.ndarray:
         """(E, S, 2) float32, recomputed only when the world's wind tables changed."""
@@ -109,10 +108,8 @@ class Observer:
         values["station_winds"] = self._winds_batch
         if world.launches != self._speed_launch:  # the speed changes only at a launch
             speed = world.vertical_speed.astype(np.float32)[..., None]
-            if self._speed is None or not np.array_equal(speed, self._speed):
-                speed.flags.writeable = False
-                self._speed = speed  # a new array: the same values keep the same one
-            self._speed_launch = world.launches
+            speed.flags.writeable = False
+            self._speed, self._speed_launch = speed, world.launches
         values["vertical_speed"] = self._speed
         return values
 

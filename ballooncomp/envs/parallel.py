@@ -79,12 +79,12 @@ class BalloonParallelEnv(ParallelEnv):
             np.zeros((1, self.num_balloons), dtype=np.intp) if self.sim.task_actions > 1 else None
         )
         self._done = np.zeros(self.num_balloons, dtype=bool)
-        self._constant_key: tuple = ()
         self._indexed_agents: list[str] | None = None
         self._agent_indices: list[int] = []
         self._agent_array = np.zeros(0, dtype=np.intp)
         self._others: np.ndarray | None = None
-        self._constant_views: list[dict[str, np.ndarray]] = []
+        self._templates: list[dict[str, np.ndarray | None]] = []  # per balloon, constant views
+        self._constant_ids: dict[str, int] = {}
         self._paths: list[list[np.ndarray]] = []
         self._figure = None
         #: the whole field's ranking once the episode has ended (None before)
@@ -191,18 +191,17 @@ class BalloonParallelEnv(ParallelEnv):
         """
         batch = self.observer.batch()
         constant = {name: value for name, value in batch.items() if not value.flags.writeable}
-        key = tuple(id(value) for value in constant.values())
-        if key != self._constant_key:
-            # Templates list every key in the space's order, fresh ones as placeholders.
-            self._constant_views = [
-                {
-                    name: value[0, i] if name in constant else None
-                    for name, value in (*batch.items(), *self._others_placeholder())
-                }
-                for i in range(self.num_balloons)
-            ]
-            self._constant_key = key
-            self._constant_arrays = constant  # kept alive: the key holds their ids
+        if not self._templates:  # every key in the space's order; fresh ones filled per step
+            names = [*batch, *(["others"] if self.observe_others else [])]
+            self._templates = [dict.fromkeys(names) for _ in range(self.num_balloons)]
+        for name, value in constant.items():
+            if self._constant_ids.get(name) != id(value):  # new values (a launch, a new wind)
+                for template, view in zip(self._templates, value[0], strict=True):
+                    template[name] = view
+                self._constant_ids[name] = id(value)
+        # Kept alive, so that no other array can take their ids while they are compared with.
+        self._constant_arrays = constant
+        self._constant_ids = {name: self._constant_ids[name] for name in constant}
         # Only the live agents' rows: after most balloons have landed, a step costs what the
         # few still flying need.
         indices = self._indices(agents)
@@ -214,7 +213,7 @@ class BalloonParallelEnv(ParallelEnv):
             fresh.append(("others", others.astype(np.float32)[self._others_index()[live]]))
         positions = list(world.coords[:, 0][:, live].T.copy())  # float64, for the infos
         step = int(world.steps[0])
-        templates = self._constant_views
+        templates = self._templates
         observations, infos = {}, {}
         # Rows become views in C (list of an array); the loop only puts them together.
         if len(fresh) == 1:  # the common case: only the position is new
@@ -243,9 +242,6 @@ class BalloonParallelEnv(ParallelEnv):
             columns = np.arange(n - 1)[None, :]
             self._others = columns + (columns >= np.arange(n)[:, None])
         return self._others
-
-    def _others_placeholder(self) -> tuple[tuple[str, None], ...]:
-        return (("others", None),) if self.observe_others else ()
 
     def _indices(self, agents: list[str]) -> list[int]:
         """Balloon indices of ``agents`` (cached: the list changes only when agents leave)."""

@@ -181,3 +181,17 @@ def test_make_parallel():
     env = ballooncomp.make_parallel("ballooncomp/HWZ-v0", num_balloons=3, vertical_speed=0.25)
     assert env.num_balloons == 3 and env.scenario.task.id == "hwz"
     assert ballooncomp.make_parallel("paper").num_balloons == 8
+
+
+def test_observed_winds_follow_a_changing_wind():
+    # The constant entries are cached per agent; a schedule replaces the winds every step.
+    env = BalloonParallelEnv("examples/scenarios/changing.json", num_balloons=3)
+    env.reset(seed=0)
+    seen = []
+    for step in range(40):
+        observations, *_ = env.step({agent: 1 - step % 2 for agent in env.agents})  # hover
+        expected = env.sim.world.station_winds()[0].astype(np.float32)
+        for observation in observations.values():
+            np.testing.assert_array_equal(observation["station_winds"], expected)
+        seen.append(expected)
+    assert not np.array_equal(seen[0], seen[-1])  # the wind did change
