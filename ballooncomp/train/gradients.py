@@ -24,7 +24,7 @@ import torch
 class MinibatchLoss(NamedTuple):
     policy_loss: torch.Tensor
     value_loss: torch.Tensor
-    entropy: torch.Tensor
+    entropy: torch.Tensor | None  # only when the loss weighs it
     gradients: dict[str, torch.Tensor]  # parameter name → gradient, shaped as the parameter
 
 
@@ -38,8 +38,14 @@ def ppo_loss_and_gradients(
     returns: torch.Tensor,
     clip: float,
     entropy_coef: float = 0.0,
+    out: dict[str, torch.Tensor] | None = None,
 ) -> MinibatchLoss:
-    """The minibatch's losses and d(loss)/d(parameter) for every parameter of ``agent``."""
+    """The minibatch's losses and d(loss)/d(parameter) for every parameter of ``agent``.
+
+    With ``out`` (parameter name → a tensor shaped as the parameter, e.g. views of the flat
+    buffer the optimizer steps) the gradients are written there instead of into new tensors.
+    The entropy is computed only when ``entropy_coef`` weighs it (else it is ``None``).
+    """
     count = len(observations)
     weights = [w.detach() for w in agent.weights_]
     biases = [b.detach() for b in agent.biases]
@@ -61,7 +67,6 @@ def ppo_loss_and_gradients(
     clipped = torch.clamp(ratio, 1 - clip, 1 + clip) * advantages
     policy_loss = -torch.minimum(unclipped, clipped).mean()
     value_loss = torch.square(values - returns).mean()
-    entropy = -(probabilities * log_probs_all).sum(-1).mean()
 
     # d(policy loss)/d log π(a|s): −r A / B where the unclipped term is the minimum, else 0
     # (where both are equal the clip is inactive and the derivative is the same).
@@ -69,22 +74,30 @@ def ppo_loss_and_gradients(
     # d log π(a|s) / d logits = one-hot(a) − π; the entropy adds (c / B) π (log π + H).
     d_logits = -probabilities * d_log_prob[:, None]
     d_logits.scatter_add_(1, actions[:, None], d_log_prob[:, None])
+    entropy = None
     if entropy_coef:
         per_sample = -(probabilities * log_probs_all).sum(-1, keepdim=True)
+        entropy = per_sample.mean()
         d_logits += (entropy_coef / count) * probabilities * (log_probs_all + per_sample)
     d_values = (2.0 / count) * (values - returns)
 
+    slot = (out or {}).get  # where each gradient goes (None: into a new tensor)
     gradients = {
-        "actor_head.weight": d_logits.t() @ hidden[0],
-        "actor_head.bias": d_logits.sum(0),
-        "critic_head.weight": d_values[None, :] @ hidden[1],
-        "critic_head.bias": d_values.sum(0, keepdim=True),
+        "actor_head.weight": torch.mm(d_logits.t(), hidden[0], out=slot("actor_head.weight")),
+        "actor_head.bias": torch.sum(d_logits, 0, out=slot("actor_head.bias")),
+        "critic_head.weight": torch.mm(
+            d_values[None, :], hidden[1], out=slot("critic_head.weight")
+        ),
+        "critic_head.bias": torch.sum(d_values, 0, keepdim=True, out=slot("critic_head.bias")),
     }
     d_hidden = torch.stack([d_logits @ actor_weight, d_values[:, None] @ critic_weight])
     for layer in range(len(weights) - 1, -1, -1):
-        d_hidden = d_hidden * (layer_inputs[layer + 1] > 0)  # through the ReLU
-        gradients[f"weights_.{layer}"] = torch.bmm(layer_inputs[layer].transpose(1, 2), d_hidden)
-        gradients[f"biases.{layer}"] = d_hidden.sum(1, keepdim=True)
+        # Through the ReLU: the gradient where its output was positive (autograd's own op).
+        d_hidden = torch.ops.aten.threshold_backward(d_hidden, layer_inputs[layer + 1], 0)
+        weight_key, bias_key = f"weights_.{layer}", f"biases.{layer}"
+        inputs = layer_inputs[layer].transpose(1, 2)
+        gradients[weight_key] = torch.bmm(inputs, d_hidden, out=slot(weight_key))
+        gradients[bias_key] = torch.sum(d_hidden, 1, keepdim=True, out=slot(bias_key))
         if layer:
             d_hidden = torch.bmm(d_hidden, weights[layer].transpose(1, 2))
     return MinibatchLoss(policy_loss, value_loss, entropy, gradients)

@@ -293,7 +293,7 @@ class PPO:
         )
         self.parameters = nn.Parameter(flat)
         self.parameters.grad = self.gradient
-        self._gradient_views = [(name, p.grad) for name, p in agent.named_parameters()]
+        self._gradient_views = {name: p.grad for name, p in agent.named_parameters()}
         self.optimizer = make_adam(self.parameters, config.learning_rate)
 
     def _clip_gradients(self) -> None:
@@ -364,9 +364,8 @@ class PPO:
                     batch_returns,
                     config.clip,
                     config.entropy_coef,
+                    out=self._gradient_views,  # straight into the flat buffer Adam steps
                 )
-                for name, gradient in self._gradient_views:
-                    gradient.copy_(loss.gradients[name])  # into the flat buffer Adam steps
                 self._clip_gradients()
                 self.optimizer.step()
                 policy_losses.append(loss.policy_loss)

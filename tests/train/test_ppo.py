@@ -149,3 +149,15 @@ def test_hand_written_gradients_equal_autograd(entropy_coef, hidden):
     assert 0 < clipped < 1  # both branches of the clipped objective were exercised
     for name, parameter in agent.named_parameters():
         assert torch.allclose(ours.gradients[name], parameter.grad, atol=1e-6), name
+    assert (ours.entropy is None) == (entropy_coef == 0)
+    if entropy_coef:
+        assert torch.allclose(ours.entropy, entropy)
+
+    # Into given tensors (the optimizer's flat buffer): the same values, in those tensors.
+    slots = {name: torch.full_like(p, float("nan")) for name, p in agent.named_parameters()}
+    into = ppo_loss_and_gradients(
+        agent, observations, actions, old, advantages, returns, clip, entropy_coef, out=slots
+    )
+    for name, slot in slots.items():
+        assert into.gradients[name] is slot
+        assert torch.equal(slot, ours.gradients[name]), name
