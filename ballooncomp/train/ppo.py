@@ -25,6 +25,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 from torch import nn
+from torch.optim.adam import adam
 
 from ballooncomp.train.config import PPOConfig
 from ballooncomp.train.gradients import ppo_loss_and_gradients
@@ -263,6 +264,44 @@ def make_adam(parameters: nn.Parameter, learning_rate: float) -> torch.optim.Ada
         return torch.optim.Adam([parameters], lr=learning_rate)
 
 
+@torch.no_grad()
+def adam_step(optimizer: torch.optim.Adam) -> None:
+    """One step of ``optimizer``, which holds one parameter, through torch's functional Adam.
+
+    The same kernel with the same arguments as ``optimizer.step()``, without the method's
+    per-call bookkeeping (hooks, profiling, state set-up): for one tensor of 38,000 floats that
+    bookkeeping costs more than the kernel (here a step took 134 µs that way, 77 µs this way,
+    in the update's loop). The optimizer keeps the state, so it saves and loads as usual.
+    """
+    group = optimizer.param_groups[0]
+    (parameter,) = group["params"]
+    state = optimizer.state.get(parameter)
+    if not state:  # the first step sets the state up
+        optimizer.step()
+        return
+    beta1, beta2 = group["betas"]
+    adam(
+        [parameter],
+        [parameter.grad],
+        [state["exp_avg"]],
+        [state["exp_avg_sq"]],
+        [],
+        [state["step"]],
+        foreach=group["foreach"],
+        fused=group["fused"],
+        capturable=group["capturable"],
+        differentiable=group["differentiable"],
+        decoupled_weight_decay=group.get("decoupled_weight_decay", False),
+        amsgrad=group["amsgrad"],
+        beta1=beta1,
+        beta2=beta2,
+        lr=group["lr"],
+        weight_decay=group["weight_decay"],
+        eps=group["eps"],
+        maximize=group["maximize"],
+    )
+
+
 class PPO:
     """The learner: an agent, its optimizer, and the update.
 
@@ -367,7 +406,7 @@ class PPO:
                     out=self._gradient_views,  # straight into the flat buffer Adam steps
                 )
                 self._clip_gradients()
-                self.optimizer.step()
+                adam_step(self.optimizer)
                 policy_losses.append(loss.policy_loss)
                 value_losses.append(loss.value_loss)
                 if config.entropy_coef:

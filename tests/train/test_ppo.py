@@ -161,3 +161,23 @@ def test_hand_written_gradients_equal_autograd(entropy_coef, hidden):
     for name, slot in slots.items():
         assert into.gradients[name] is slot
         assert torch.equal(slot, ours.gradients[name]), name
+
+
+def test_adam_step_equals_the_optimizers_own_step():
+    import copy
+
+    from ballooncomp.train.ppo import adam_step, make_adam
+
+    torch.manual_seed(0)
+    ours, theirs = (torch.nn.Parameter(torch.randn(1000)) for _ in range(2))
+    theirs.data.copy_(ours.data)
+    ours_adam, their_adam = make_adam(ours, 1e-3), make_adam(theirs, 1e-3)
+    for step in range(5):
+        gradient = torch.randn(1000)
+        ours.grad, theirs.grad = gradient.clone(), gradient.clone()
+        adam_step(ours_adam)
+        their_adam.step()
+        assert torch.equal(ours, theirs), step
+        if step == 2:  # a resumed optimizer: its state loaded from a copy (as from a file)
+            ours_adam.load_state_dict(copy.deepcopy(their_adam.state_dict()))
+    assert float(ours_adam.state[ours]["step"]) == 5
