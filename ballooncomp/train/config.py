@@ -58,11 +58,12 @@ class PPOConfig(StrictModel):
 PRESETS: dict[str, dict[str, Any]] = {
     # REFERENCE.md §2, exactly.
     "paper": {},
-    # Our tuning. The paper's protocol with a 4× learning rate was the most sample-efficient of
-    # the variants we measured on the fast curriculum (3 seeds each: more environments, larger
-    # minibatches, advantage normalisation, orthogonal init and entropy bonuses all needed more
-    # samples here; see docs/performance.md).
-    "fast": {"learning_rate": 1e-3},
+    # Our tuning: the paper's protocol with a 4× learning rate and GAE λ 0.95, the most
+    # sample-efficient of the variants we measured on the fast curriculum (more environments,
+    # larger minibatches, advantage normalisation, orthogonal init, entropy bonuses, other
+    # learning rates, γ, λ and clip ranges all needed more samples or failed more often here;
+    # see docs/performance.md).
+    "fast": {"learning_rate": 1e-3, "gae_lambda": 0.95},
 }
 
 
