@@ -1,8 +1,10 @@
-"""Throughput benchmarks, measured against Gymnasium's CartPole-v1 in the same process.
+"""Benchmarks: environment throughput, training trials, and the multi-balloon env.
 
-Each figure is the median of several timed runs of ``seconds`` each, ours and the peer
-interleaved so that both see the same machine state. Random actions, drawn up front, episode
-resets included.
+:func:`bench_env` measures against Gymnasium's CartPole-v1 in the same process; each figure is
+the median of several timed runs of ``seconds`` each, ours and the peer interleaved so that both
+see the same machine state. :func:`bench_multi` times the PettingZoo env the same way, without a
+peer. Random actions, drawn up front, episode resets included. :func:`bench_train` runs whole
+training trials and reports their medians.
 """
 
 from __future__ import annotations
@@ -138,25 +140,6 @@ def bench_env(
     }
 
 
-def _train_one(job: tuple[str, str, int, str]) -> dict[str, Any]:
-    """One benchmark trial (in a worker process: one core)."""
-    from ballooncomp.train.config import TrainConfig
-    from ballooncomp.train.runner import Trial
-
-    preset, curriculum, seed, out = job
-    config = TrainConfig(preset=preset, curriculum={"schedule": curriculum}, seed=seed, trial=seed)
-    summary = Trial(config, Path(out)).run()
-    return {
-        "preset": preset,
-        "seed": seed,
-        "wall_seconds": summary["wall_seconds"],
-        "training_steps": summary["training_steps"],
-        "test_reward": summary["final_test_reward"],
-        "greedy_reward": summary["final_greedy_reward"],
-        "solved": summary["solved"],
-    }
-
-
 def bench_train(
     seeds: int = 5,
     presets: tuple[str, ...] = ("paper", "fast"),
@@ -165,28 +148,42 @@ def bench_train(
     jobs: int = 1,
     progress: Callable[[str], None] | None = None,
 ) -> dict[str, Any]:
-    """Fast-curriculum trials per preset: medians of wall time, steps and final test rewards.
+    """Trials of ``curriculum`` per preset: medians of wall time, steps and final test rewards.
 
-    Each trial runs on one core (``jobs`` trials side by side); ``wall_seconds`` is the trial's
-    own training time, from its summary.
+    The trials are a reproduction (:func:`ballooncomp.train.sweep.reproduce`) of one experiment
+    with ``seeds`` trials per preset, seeds 0, 1, ...: each runs on one core, ``jobs`` side by
+    side, and ``wall_seconds`` is the trial's own training time, from its summary. The run
+    directories stay in ``out`` (default: a new temporary folder).
     """
     import tempfile
-    from concurrent.futures import ProcessPoolExecutor
+
+    from ballooncomp.train.sweep import reproduce
 
     say = progress or (lambda _: None)
     root = Path(out) if out is not None else Path(tempfile.mkdtemp(prefix="ballooncomp-bench-"))
-    work = [
-        (preset, curriculum, seed, str(root / f"{preset}-{seed}"))
-        for preset in presets
-        for seed in range(seeds)
+    summaries = reproduce(
+        root,
+        presets=presets,
+        experiments=[curriculum],
+        trials=seeds,
+        jobs=jobs,
+        progress=lambda counts: say(
+            f"{curriculum} trials: {counts['done']} of {counts['total']} done, "
+            f"{counts['running']} running"
+        ),
+    )
+    rows = [
+        {
+            "preset": summary["preset"],
+            "seed": summary["seed"],
+            "wall_seconds": summary["wall_seconds"],
+            "training_steps": summary["training_steps"],
+            "test_reward": summary["final_test_reward"],
+            "greedy_reward": summary["final_greedy_reward"],
+            "solved": summary["solved"],
+        }
+        for summary in summaries
     ]
-    rows: list[dict[str, Any]] = []
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        for row in pool.map(_train_one, work):
-            rows.append(row)
-            say(
-                f"{row['preset']} seed {row['seed']}: {row['training_steps']:,} steps, {row['wall_seconds']:.1f} s"
-            )
     medians = {}
     for preset in presets:
         mine = [r for r in rows if r["preset"] == preset]

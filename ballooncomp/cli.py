@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -140,6 +141,7 @@ def train_command(
     ] = [],  # noqa: B006
 ) -> None:
     """Train one trial: PPO on a curriculum of tasks, written to a run directory."""
+    from ballooncomp.train import rundir
     from ballooncomp.train.config import load_train_config
     from ballooncomp.train.runner import Trial, check_device
 
@@ -152,8 +154,8 @@ def train_command(
         "balloons": balloons,
         **parse_settings(settings),
     }
-    if resume and (out / "config.yaml").exists():
-        loaded = load_train_config(out / "config.yaml")
+    if resume and (out / rundir.CONFIG).exists():
+        loaded = load_train_config(out / rundir.CONFIG)
     else:
         loaded = load_train_config(config, **overrides)
     check_device(loaded.device)
@@ -343,19 +345,21 @@ def reproduce_command(
     chosen = [name.strip() for name in experiments.split(",") if name.strip()]
     overrides = parse_settings(settings)
     started = time.perf_counter()
+    run = functools.partial(
+        reproduce,
+        out,
+        presets=tuple(preset or ("paper",)),
+        experiments=chosen,
+        trials=trials,
+        seed=seed,
+        jobs=jobs,
+        backend=backend,
+        address=address,
+        resume=resume,
+        overrides=overrides,
+    )
     if quiet:
-        summaries = reproduce(
-            out,
-            presets=tuple(preset or ("paper",)),
-            experiments=chosen,
-            trials=trials,
-            seed=seed,
-            jobs=jobs,
-            backend=backend,
-            address=address,
-            resume=resume,
-            overrides=overrides,
-        )
+        summaries = run()
     else:
         from rich.progress import (
             BarColumn,
@@ -384,19 +388,7 @@ def reproduce_command(
                     detail=f"{counts['running']} running, {counts['left']} left",
                 )
 
-            summaries = reproduce(
-                out,
-                presets=tuple(preset or ("paper",)),
-                experiments=chosen,
-                trials=trials,
-                seed=seed,
-                jobs=jobs,
-                backend=backend,
-                address=address,
-                resume=resume,
-                overrides=overrides,
-                progress=show,
-            )
+            summaries = run(progress=show)
     console.print(
         f"{len(summaries)} trials in {out} ({time.perf_counter() - started:.0f} s); "
         f"write the report with: ballooncomp report {out}",
@@ -432,17 +424,14 @@ def report_command(
     from ballooncomp.report import HeatmapBudget, write_report
 
     budget = HeatmapBudget(steps=test_steps, envs=test_envs)
+    run = functools.partial(
+        write_report, reproduction, out, figure_trials=trials_for_figures, budget=budget
+    )
     if quiet:
-        report = write_report(reproduction, out, figure_trials=trials_for_figures, budget=budget)
+        report = run()
     else:
         with err.status("report") as status:
-            report = write_report(
-                reproduction,
-                out,
-                figure_trials=trials_for_figures,
-                budget=budget,
-                progress=lambda what: status.update(escape(what)),
-            )
+            report = run(progress=lambda what: status.update(escape(what)))
     console.print(escape(report.summary()), highlight=False)
 
 

@@ -89,14 +89,10 @@ def bench_train_command(
     ] = None,
     json_path: JsonPath = None,
 ) -> None:
-    """Median wall time, training steps and final test rewards of fast-curriculum trials."""
+    """Median wall time, training steps and final test rewards of training trials per preset."""
     from ballooncomp.bench import bench_train
-    from ballooncomp.train.config import PRESETS
 
     presets = tuple(preset or ("paper", "fast"))
-    for name in presets:
-        if name not in PRESETS:
-            fail(f"--preset {name!r} is unknown; use {' or '.join(PRESETS)}")
     figures = measure(
         lambda say: bench_train(seeds, presets, curriculum, out, jobs, progress=say), json_path
     )

@@ -24,8 +24,7 @@ USER_ERRORS = (
     registry.UnknownTaskError,
     registry.TaskLoadError,
     GymnasiumError,
-    OSError,
-)
+)  # OSError too: see user_errors
 
 
 def fail(message: str) -> NoReturn:

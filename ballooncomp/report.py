@@ -18,7 +18,7 @@ import csv
 import io
 import json
 import statistics
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -372,8 +372,8 @@ def write_report(
         if not chosen.trials:
             report.notes.append(f"{preset}: no trial among {list(figure_trials or [])}; no figures")
             continue
-        _figures(chosen, folder, budget, attempts, report, progress)
-        _write(folder / "claims.md", claims_report(runs, rows[preset], folder), report)
+        heatmaps = _figures(chosen, folder, budget, attempts, report, progress)
+        _write(folder / "claims.md", claims_report(runs, rows[preset], heatmaps), report)
     if len(rows) > 1:
         _write(report.out / "table1.md", comparison_markdown(rows), report)
         _write(
@@ -392,14 +392,18 @@ def _figures(
     attempts: int,
     report: Report,
     progress: Callable[[str], None],
-) -> None:
-    """Draw every figure of one preset; a figure whose data is missing becomes a note."""
+) -> dict[str, dict[str, Any]]:
+    """Draw every figure of one preset; a figure whose data is missing becomes a note.
+
+    Returns Figure 5's matrices (empty when they could not be computed), for the claims.
+    """
+    matrices: dict[str, dict[str, Any]] = {}
 
     def note(text: str) -> None:
         report.notes.append(f"{runs.preset}: {text}")
 
     def heatmaps(path: Path) -> Path:
-        matrices = heatmap_matrices(runs, budget, folder / "figure5.json", note, progress)
+        matrices.update(heatmap_matrices(runs, budget, folder / "figure5.json", note, progress))
         report.files.append(folder / "figure5.json")
         return figures.figure5(matrices, budget, path)
 
@@ -419,14 +423,18 @@ def _figures(
         except (MissingData, UserError, OSError) as error:
             note(f"{name.replace('figure', 'figure ')} left out: {error}")
             (folder / f"{name}.png").unlink(missing_ok=True)  # not an earlier report's
+    return matrices
 
 
-def claims_report(runs: PresetRuns, rows: Sequence[Any], folder: Path) -> str:
-    """claims.md: each claim of REFERENCE.md §3 with our numbers and a verdict."""
+def claims_report(
+    runs: PresetRuns, rows: Sequence[Any], heatmaps: Mapping[str, Mapping[str, Any]]
+) -> str:
+    """claims.md: each claim of REFERENCE.md §3 with our numbers and a verdict.
+
+    ``heatmaps``: Figure 5's matrices of this report (see :func:`heatmap_matrices`).
+    """
     from ballooncomp import claims as checks
 
-    cache = folder / "figure5.json"
-    heatmaps = rundir.read_json(cache)["experiments"] if cache.exists() else {}
     steps = {row.experiment: row.spreads["training_steps"].mean for row in rows}
     found = checks.table_claims(rows, PAPER_TABLE1)
     found += [c for c in [checks.from_scratch_claim(runs.trials.get("from_scratch", []))] if c]
@@ -447,9 +455,10 @@ def index_markdown(reproduction: Reproduction, report: Report) -> str:
         lines += ["", "Presets side by side: [table1.md](table1.md), [table1.csv](table1.csv)."]
     for preset in reproduction.presets:
         lines += ["", f"## {preset} preset", ""]
-        lines.append(
-            f"[Table 1]({preset}/table1.md) ([CSV]({preset}/table1.csv)), [the claims]({preset}/claims.md)"
-        )
+        links = f"[Table 1]({preset}/table1.md) ([CSV]({preset}/table1.csv))"
+        if (report.out / preset / "claims.md") in written:
+            links += f", [the claims]({preset}/claims.md)"
+        lines.append(links)
         for number in range(1, 7):
             path = report.out / preset / f"figure{number}.png"
             if path in written:

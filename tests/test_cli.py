@@ -59,6 +59,8 @@ def test_fly_random_policy(tmp_path):
         (("fly", "--seed", "-1"), "Invalid value for '--seed'"),
         (("bench", "env", "--repeats", "0"), "Invalid value for '--repeats'"),
         (("bench", "env", "--seconds", "nan"), "--seconds"),
+        (("bench", "train", "--preset", "slow"), "unknown preset 'slow'; use paper, fast"),
+        (("bench", "train", "--curriculum", "nope"), "unknown experiment 'nope'"),
         (
             ("fly", "--set", "wind_randomization.rotation_deg=5"),
             "planning needs a deterministic wind",

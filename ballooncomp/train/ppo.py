@@ -409,7 +409,7 @@ class PPO:
                 adam_step(self.optimizer)
                 policy_losses.append(loss.policy_loss)
                 value_losses.append(loss.value_loss)
-                if config.entropy_coef:
+                if loss.entropy is not None:  # computed when the loss weighs it
                     entropies.append(loss.entropy)
         with torch.no_grad():  # how far the update moved the policy, over all samples
             logits, _ = agent(observations)

@@ -16,6 +16,7 @@ back to the length recorded with the last saved state.
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import pickle
@@ -105,15 +106,9 @@ class JsonLines:
 
 def save_checkpoint(path: Path, payload: dict[str, Any]) -> None:
     """An agent version: torch state dicts and plain data (loads with ``weights_only=True``)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    os.close(handle)
-    try:
-        torch.save(payload, temporary)
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
+    buffer = io.BytesIO()
+    torch.save(payload, buffer)
+    atomic_write(path, buffer.getvalue())
 
 
 def load_checkpoint(path: Path) -> dict[str, Any]:
