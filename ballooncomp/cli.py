@@ -143,7 +143,7 @@ def train_command(
     """Train one trial: PPO on a curriculum of tasks, written to a run directory."""
     from ballooncomp.train import rundir
     from ballooncomp.train.config import load_train_config
-    from ballooncomp.train.runner import Trial, check_device
+    from ballooncomp.train.runner import Trial
 
     overrides = {
         "curriculum.schedule": curriculum,
@@ -158,7 +158,6 @@ def train_command(
         loaded = load_train_config(out / rundir.CONFIG)
     else:
         loaded = load_train_config(config, **overrides)
-    check_device(loaded.device)
     trial = Trial(loaded, out, tensorboard=tensorboard)
     summary = run_with_progress(trial, resume, quiet)
     print_summary(loaded, summary, out)

@@ -16,7 +16,7 @@ from gymnasium.utils import seeding
 
 from ballooncomp.config import Scenario, load_scenario
 from ballooncomp.envs.observation import Observer
-from ballooncomp.envs.single import InvalidActionError
+from ballooncomp.envs.single import InvalidActionError, describe_actions
 from ballooncomp.simulator import Simulator
 
 
@@ -71,6 +71,13 @@ class BalloonBatch:
         if actions.shape != (self.num_envs,) or actions.dtype.kind not in "iu":
             raise InvalidActionError(
                 f"actions must be integers of shape ({self.num_envs},), got {actions.dtype} {actions.shape}"
+            )
+        outside = (actions < 0) | (actions >= self.sim.world.num_actions)
+        if outside.any():  # the world would wrap a negative action round, not refuse it
+            slot = int(np.flatnonzero(outside)[0])
+            raise InvalidActionError(
+                f"actions[{slot}] = {actions[slot]} is outside the action space; each action is "
+                f"{describe_actions(self.sim)}"
             )
         active = ~self._waiting.reshape(-1)
         outcome = self.sim.step(actions.reshape(self.num_worlds, self.num_balloons))

@@ -91,6 +91,17 @@ def check_device(device: str) -> None:
         )
 
 
+def _summary_writer() -> type:
+    """TensorBoard's SummaryWriter, or a clear error without the optional extra."""
+    try:
+        from torch.utils.tensorboard import SummaryWriter
+    except ImportError:
+        raise UserError(
+            "--tensorboard needs the [tensorboard] extra: pip install -e '.[tensorboard]'"
+        ) from None
+    return SummaryWriter
+
+
 class RunExistsError(UserError):
     """The output directory already holds a run."""
 
@@ -136,6 +147,10 @@ class Trial:
     # --------------------------------------------------------------- run
     def run(self, resume: bool = False) -> dict[str, Any]:
         """Run (or resume) the trial; returns the summary also written to summary.json."""
+        # What this machine lacks is bad input: said before anything is written.
+        check_device(self.config.device)
+        if self.tensorboard_dir is not None:
+            _summary_writer()
         self.out.mkdir(parents=True, exist_ok=True)
         summary_path, state_path = self.out / rundir.SUMMARY, self.out / rundir.STATE
         if resume and summary_path.exists():
@@ -213,15 +228,10 @@ class Trial:
     def _tensorboard(self, step: int):
         if self.tensorboard_dir is None:
             return None
-        try:
-            from torch.utils.tensorboard import SummaryWriter
-        except ImportError as error:  # tensorboard is an optional extra
-            raise RuntimeError(
-                "--tensorboard needs the [tensorboard] extra: pip install -e '.[tensorboard]'"
-            ) from error
+        writer = _summary_writer()
         # purge_step drops events logged after the last saved state of an interrupted run: the
         # saved state's own (at its step) are flushed and stay, anything later is replayed.
-        return SummaryWriter(str(self.tensorboard_dir), purge_step=step + 1 if step else None)
+        return writer(str(self.tensorboard_dir), purge_step=step + 1 if step else None)
 
     def _scalars(self, values: dict[str, float]) -> None:
         if self.writer is not None:

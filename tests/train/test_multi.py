@@ -7,12 +7,14 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 import torch
 from typer.testing import CliRunner
 
 import ballooncomp
 from ballooncomp.cli import app
 from ballooncomp.envs.batch import BalloonBatch
+from ballooncomp.envs.single import InvalidActionError
 from ballooncomp.train import rundir
 from ballooncomp.train.config import TrainConfig
 from ballooncomp.train.ppo import Agent, Collector
@@ -38,6 +40,18 @@ def test_finished_balloons_wait_for_their_world():
     assert batch.sim.world.steps.tolist() == [0, 5]
     _, _, _, _, info = batch.step(np.ones(6, dtype=int))
     assert info["active"].all()
+
+
+@pytest.mark.parametrize("bad", [-1, 2])
+def test_actions_outside_the_space_are_refused(bad):
+    batch = BalloonBatch(2, 3, "paper")
+    batch.reset(seed=0)
+    before = batch.sim.world.coords.copy()
+    actions = np.zeros(6, dtype=np.int64)
+    actions[4] = bad
+    with pytest.raises(InvalidActionError, match=rf"actions\[4\] = {bad} is outside"):
+        batch.step(actions)
+    assert np.array_equal(batch.sim.world.coords, before)  # nothing moved
 
 
 def test_episode_lengths_count_only_flying_steps():

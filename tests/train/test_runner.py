@@ -161,3 +161,17 @@ def test_training_episodes_record_the_step_they_ended_at(tmp_path):
     assert totals == sorted(totals) and len(set(totals)) > len(totals) // 2
     # Within an iteration's 250 steps, each at most its iteration's end.
     assert all(t <= e["iteration"] * 250 + 250 * 8 for t, e in zip(totals, episodes, strict=True))
+
+
+def test_what_the_machine_lacks_is_refused_before_anything_is_written(tmp_path, monkeypatch):
+    from ballooncomp.errors import UserError
+
+    monkeypatch.setattr("torch.cuda.is_available", lambda: False)
+    with pytest.raises(UserError, match="no CUDA device"):
+        Trial(TrainConfig(**SHORT, device="cuda"), tmp_path / "gpu").run()
+    assert not (tmp_path / "gpu").exists()
+
+    monkeypatch.setitem(sys.modules, "torch.utils.tensorboard", None)  # the extra is missing
+    with pytest.raises(UserError, match=r"needs the \[tensorboard\] extra"):
+        Trial(TrainConfig(**SHORT), tmp_path / "tb", tensorboard=tmp_path / "logs").run()
+    assert not (tmp_path / "tb").exists()  # so the same command works once it is installed
