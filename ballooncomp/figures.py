@@ -1,6 +1,7 @@
 """Figures of trained agents: flights on the x–z plane (the paper's Figure 4) and videos.
 
-Matplotlib (and moviepy for videos) are imported here only.
+Matplotlib (and moviepy for videos) are imported inside the functions that draw, so that
+importing this module does not load them.
 """
 
 from __future__ import annotations

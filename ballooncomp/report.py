@@ -6,6 +6,7 @@ wrote, and writes, for each preset present, into ``OUT/<preset>/`` (``OUT`` = ``
     table1.md, table1.csv     Table 1: our mean over trials, its spread, the paper's number beside
     figure1.png … figure6.png the paper's figures (see ballooncomp.report_figures)
     figure5.json              the agent-version × task test rewards, also a cache (the costly part)
+    claims.md                 each claim of REFERENCE.md §3 with our numbers and a verdict
 
 With several presets, ``OUT/table1.md`` and ``OUT/table1.csv`` set them side by side; ``OUT/report.md``
 gathers everything with the notes. Missing data (an experiment not run, a trial unfinished, no

@@ -56,8 +56,9 @@ class BalloonVectorEnv(VectorEnv):
 
     ``info["position"]`` is (E, 3) float64; :meth:`results` gives the competition results.
     Observation entries that do not change between steps (station positions, static winds,
-    the task's fixed goals) are read-only broadcast views, shared between steps: copy them
-    before writing into them. The others are fresh arrays every step.
+    the task's fixed goals, and the vertical speeds, which change only at a launch) are
+    read-only arrays shared between steps: copy them before writing into them. The others are
+    fresh arrays every step.
     """
 
     metadata = {
