@@ -154,10 +154,10 @@ def train_command(
         "balloons": balloons,
         **parse_settings(settings),
     }
-    if resume and (out / rundir.CONFIG).exists():
-        loaded = load_train_config(out / rundir.CONFIG)
-    else:
-        loaded = load_train_config(config, **overrides)
+    # Resuming without a config file starts from the run's own (the trial refuses changes).
+    stored = out / rundir.CONFIG
+    source = stored if resume and config is None and stored.exists() else config
+    loaded = load_train_config(source, **overrides)
     trial = Trial(loaded, out, tensorboard=tensorboard)
     summary = run_with_progress(trial, resume, quiet)
     print_summary(loaded, summary, out)
@@ -308,15 +308,23 @@ def reproduce_command(
     out: Annotated[
         Path, typer.Option(help="The reproduction directory (one run directory per trial).")
     ] = Path("runs/reproduction"),
-    trials: Annotated[int, typer.Option(min=1, help="Trials per experiment.")] = 10,
+    # Unset options are None: --resume takes them from the reproduction, and refuses changes.
+    trials: Annotated[
+        int | None, typer.Option(min=1, help="Trials per experiment (default 10).")
+    ] = None,
     experiments: Annotated[
-        str, typer.Option(help="Comma-separated curricula.")
-    ] = "fast,slow,linear,two_steps,from_scratch,adaptive",
+        str | None,
+        typer.Option(
+            help="Comma-separated curricula (default: fast,slow,linear,two_steps,from_scratch,adaptive)."
+        ),
+    ] = None,
     preset: Annotated[
         list[str] | None,
         typer.Option(help="PPO preset(s): paper, fast (repeatable; default paper)."),
     ] = None,
-    seed: Annotated[int, typer.Option(min=0, help="Trial NN uses seed + NN.")] = 0,
+    seed: Annotated[
+        int | None, typer.Option(min=0, help="Trial NN uses seed + NN (default 0).")
+    ] = None,
     jobs: Annotated[
         int | None, typer.Option(min=1, help="Trials side by side (default: the number of cores).")
     ] = None,
@@ -341,13 +349,14 @@ def reproduce_command(
 
     from ballooncomp.train.sweep import reproduce
 
-    chosen = [name.strip() for name in experiments.split(",") if name.strip()]
-    overrides = parse_settings(settings)
+    chosen = (
+        None if experiments is None else [n.strip() for n in experiments.split(",") if n.strip()]
+    )
     started = time.perf_counter()
     run = functools.partial(
         reproduce,
         out,
-        presets=tuple(preset or ("paper",)),
+        presets=tuple(preset) if preset else None,
         experiments=chosen,
         trials=trials,
         seed=seed,
@@ -355,7 +364,7 @@ def reproduce_command(
         backend=backend,
         address=address,
         resume=resume,
-        overrides=overrides,
+        overrides=parse_settings(settings) or None,
     )
     if quiet:
         summaries = run()

@@ -188,6 +188,13 @@ class TrainConfig(StrictModel):
                 [(("ppo", *path), message) for path, message in problems(error, PPOConfig)]
             ) from None
 
+    def as_run(self) -> dict[str, Any]:
+        """The configuration as run: the scenario in full and the PPO fields after the preset."""
+        data = self.model_dump(mode="json")
+        data["scenario"] = load_scenario(self.scenario).to_dict()
+        data["ppo"] = self.resolved_ppo().model_dump(mode="json")
+        return data
+
 
 def load_train_config(
     source: str | Path | Mapping[str, Any] | None = None, **overrides: Any
@@ -223,3 +230,22 @@ def load_train_config(
         return TrainConfig.model_validate(data)
     except ValidationError as error:
         raise ConfigError(explain(error, TrainConfig), label) from None
+
+
+def config_changes(kept: Mapping[str, Any], asked: Mapping[str, Any]) -> list[str]:
+    """Each field in which two configurations as run (``TrainConfig.as_run``) differ, as a line."""
+    old, new = _flatten(kept), _flatten(asked)
+    return [
+        f"{key}: the run has {old.get(key)!r}, this asks for {new.get(key)!r}"
+        for key in sorted(old.keys() | new.keys())
+        if old.get(key) != new.get(key)
+    ]
+
+
+def _flatten(data: Any, prefix: str = "") -> dict[str, Any]:
+    if not isinstance(data, Mapping):
+        return {prefix: data}
+    flat: dict[str, Any] = {}
+    for key, value in data.items():
+        flat.update(_flatten(value, f"{prefix}.{key}" if prefix else str(key)))
+    return flat

@@ -28,7 +28,7 @@ from ballooncomp.envs.vector import BalloonVectorEnv
 from ballooncomp.errors import UserError
 from ballooncomp.train import curriculum as schedules
 from ballooncomp.train import rundir
-from ballooncomp.train.config import TestConfig, TrainConfig
+from ballooncomp.train.config import TestConfig, TrainConfig, config_changes
 from ballooncomp.train.evaluate import TestResult, actor_of, run_test
 from ballooncomp.train.ppo import PPO, Agent, Collector, flatten_observation
 
@@ -131,13 +131,6 @@ class Trial:
     def scenario_for(self, value: Any) -> Scenario:
         return schedules.task_scenario(self.final_scenario, self.curriculum.parameter, value)
 
-    def resolved(self) -> dict[str, Any]:
-        """The configuration as run: the scenario in full and the PPO fields after the preset."""
-        data = self.config.model_dump(mode="json")
-        data["scenario"] = self.final_scenario.to_dict()
-        data["ppo"] = self.ppo_config.model_dump(mode="json")
-        return data
-
     def _fresh_state(self) -> TrialState:
         first = self.curriculum.adaptive.start if self.adaptive else self.values[0]
         return TrialState(
@@ -153,6 +146,8 @@ class Trial:
             _summary_writer()
         self.out.mkdir(parents=True, exist_ok=True)
         summary_path, state_path = self.out / rundir.SUMMARY, self.out / rundir.STATE
+        if resume and (self.out / rundir.CONFIG).exists():
+            self._require_same_config()
         if resume and summary_path.exists():
             return rundir.read_json(summary_path)
         if not resume and ((self.out / rundir.CONFIG).exists() or summary_path.exists()):
@@ -169,6 +164,15 @@ class Trial:
         finally:
             torch.set_num_threads(threads)
             torch.set_flush_denormal(False)
+
+    def _require_same_config(self) -> None:
+        """A resumed run must end as the uninterrupted one would, so its settings stay as stored."""
+        changed = config_changes(rundir.read_yaml(self.out / rundir.CONFIG), self.config.as_run())
+        if changed:
+            raise RunExistsError(
+                f"{self.out} holds a run made with other settings ({'; '.join(changed)}); "
+                "--resume continues a run as it was made: drop what differs or choose another --out"
+            )
 
     def _run(self, resuming: bool) -> dict[str, Any]:
         self.train_log = rundir.JsonLines(self.out / rundir.TRAIN)
@@ -187,7 +191,7 @@ class Trial:
             self.learner.optimizer.load_state_dict(state.optimizer)
             torch.set_rng_state(state.torch_rng)
         else:
-            rundir.write_yaml(self.out / rundir.CONFIG, self.resolved())
+            rundir.write_yaml(self.out / rundir.CONFIG, self.config.as_run())
             self.train_log.truncate(0)
             self.test_log.truncate(0)
             state = self._fresh_state()

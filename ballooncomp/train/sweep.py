@@ -13,6 +13,7 @@ ones continue from their last saved state, and none is lost.
 
 from __future__ import annotations
 
+import copy
 import multiprocessing
 import multiprocessing.connection
 import os
@@ -104,10 +105,10 @@ Progress = Callable[[dict[str, int]], None]
 def reproduce(
     root: Path,
     *,
-    presets: Sequence[str] = ("paper",),
-    experiments: Sequence[str] = EXPERIMENTS,
-    trials: int = 10,
-    seed: int = 0,
+    presets: Sequence[str] | None = None,
+    experiments: Sequence[str] | None = None,
+    trials: int | None = None,
+    seed: int | None = None,
     jobs: int | None = None,
     backend: str = "local",
     address: str | None = None,
@@ -117,24 +118,27 @@ def reproduce(
 ) -> list[dict[str, Any]]:
     """Run every trial of the reproduction; the summaries, in plan order.
 
+    ``presets``, ``experiments``, ``trials``, ``seed`` and ``overrides`` left as None take the
+    reproduction's own values when resuming, else the defaults (paper preset, every experiment,
+    10 trials, seed 0, no overrides); given ones must match a resumed reproduction's.
     ``jobs``: trials side by side (default: the number of cores), each on one core.
     ``backend``: ``local`` (a process pool) or ``ray`` (Ray tasks; ``address`` of a cluster, or a
     local Ray instance when None). Both give identical summaries for the same seeds.
     """
     root = Path(root)
-    manifest = {
-        "presets": list(presets),
-        "experiments": list(experiments),
+    asked = {
+        "presets": None if presets is None else list(presets),
+        "experiments": None if experiments is None else list(experiments),
         "trials": trials,
         "seed": seed,
-        "overrides": overrides or {},
+        "overrides": overrides,
     }
     if (root / MANIFEST).exists() and not resume:
         raise UserError(
             f"{root} already holds a reproduction; pass --resume to continue it or choose another --out"
         )
-    if resume and (root / MANIFEST).exists():
-        manifest = rundir.read_json(root / MANIFEST)
+    stored = rundir.read_json(root / MANIFEST) if resume and (root / MANIFEST).exists() else None
+    manifest = _manifest(asked, stored, root)
     # Plan (and so validate) before writing anything: a typo must leave no manifest behind.
     jobs_list = plan(
         root,
@@ -167,6 +171,36 @@ def reproduce(
     else:
         raise UserError(f"unknown backend {backend!r}; use local or ray")
     return [results[index] for index in range(len(jobs_list))]
+
+
+DEFAULTS = {
+    "presets": ["paper"],
+    "experiments": list(EXPERIMENTS),
+    "trials": 10,
+    "seed": 0,
+    "overrides": {},
+}
+
+
+def _manifest(asked: dict[str, Any], stored: dict[str, Any] | None, root: Path) -> dict[str, Any]:
+    """What the reproduction runs: the stored manifest when resuming (it must not change: each
+    trial resumes as it was planned), else what was asked, with the defaults for the rest."""
+    if stored is None:
+        return {
+            key: copy.deepcopy(DEFAULTS[key]) if value is None else value
+            for key, value in asked.items()
+        }
+    changed = [
+        f"{key}: it has {stored.get(key)!r}, this asks for {value!r}"
+        for key, value in asked.items()
+        if value is not None and value != stored.get(key)
+    ]
+    if changed:
+        raise UserError(
+            f"{root} holds a reproduction made with other settings ({'; '.join(changed)}); "
+            "--resume continues it as it was made: drop what differs or choose another --out"
+        )
+    return stored
 
 
 def _exit_with_parent() -> None:

@@ -156,3 +156,34 @@ def test_an_existing_run_needs_resume(trained):
     out, _ = trained
     result = run("train", "--out", out, "--quiet")
     assert result.exit_code == 2 and "--resume" in result.output
+
+
+def test_resume_with_the_same_options_continues_the_run(trained):
+    out, _ = trained
+    result = run(
+        "train",
+        "--curriculum",
+        "two_steps",
+        "--seed",
+        "1",
+        "--out",
+        out,
+        "--resume",
+        "--quiet",
+        *TINY,
+    )
+    assert result.exit_code == 0, result.output
+    assert "two_steps curriculum, paper preset, seed 1" in result.output
+
+
+def test_resume_refuses_options_the_run_was_not_made_with(trained):
+    out, _ = trained
+    before = (out / rundir.CONFIG).read_bytes()
+    result = run(
+        "train", "--out", out, "--resume", "--seed", "2", "--set", "ppo.learning_rate=0.001"
+    )
+    assert result.exit_code == 2 and "Traceback" not in result.output
+    assert "seed: the run has 1, this asks for 2" in result.output
+    assert "ppo.learning_rate: the run has 0.00025, this asks for 0.001" in result.output
+    assert "choose another --out" in result.output
+    assert (out / rundir.CONFIG).read_bytes() == before

@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from ballooncomp.train import rundir
-from ballooncomp.train.config import TrainConfig
+from ballooncomp.train.config import TrainConfig, load_train_config
 from ballooncomp.train.evaluate import evaluate_run, load_policy
 from ballooncomp.train.runner import RunExistsError, Trial
 
@@ -175,3 +175,21 @@ def test_what_the_machine_lacks_is_refused_before_anything_is_written(tmp_path, 
     with pytest.raises(UserError, match=r"needs the \[tensorboard\] extra"):
         Trial(TrainConfig(**SHORT), tmp_path / "tb", tensorboard=tmp_path / "logs").run()
     assert not (tmp_path / "tb").exists()  # so the same command works once it is installed
+
+
+def test_a_run_resumes_only_with_its_own_settings(tmp_path):
+    one_task = {
+        **SHORT,
+        "curriculum": {**SHORT["curriculum"], "values": [0.25], "max_iterations": 1},
+    }
+    out = tmp_path / "run"
+    summary = Trial(TrainConfig(**one_task), out).run()
+    # The stored config, loaded again, is the same run; the preset's own value is no change.
+    same = load_train_config(out / rundir.CONFIG)
+    assert Trial(same, out).run(resume=True) == summary
+    assert Trial(TrainConfig(**one_task, balloons=1), out).run(resume=True) == summary
+    other = {**one_task, "ppo": {**one_task["ppo"], "learning_rate": 0.001}}
+    with pytest.raises(
+        RunExistsError, match="ppo.learning_rate: the run has 0.00025, this asks for 0.001"
+    ):
+        Trial(TrainConfig(**other), out).run(resume=True)

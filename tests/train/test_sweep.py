@@ -13,7 +13,7 @@ import pytest
 
 from ballooncomp.errors import UserError
 from ballooncomp.train import rundir
-from ballooncomp.train.sweep import plan, reproduce
+from ballooncomp.train.sweep import MANIFEST, plan, reproduce
 
 TINY = {
     "ppo.steps_per_iteration": 200,
@@ -117,3 +117,35 @@ def test_an_existing_reproduction_needs_resume(tmp_path):
     reproduce(tmp_path / "r", experiments=["from_scratch"], trials=1, jobs=1, overrides=TINY)
     with pytest.raises(UserError, match="--resume"):
         reproduce(tmp_path / "r", experiments=["from_scratch"], trials=1, jobs=1, overrides=TINY)
+
+
+def test_resume_takes_the_reproductions_settings_and_refuses_others(tmp_path):
+    root = tmp_path / "r"
+    first = reproduce(root, experiments=["from_scratch"], trials=1, jobs=1, overrides=TINY)
+    manifest = (root / MANIFEST).read_bytes()
+    # Nothing given: the reproduction's own settings, not the defaults (10 trials of six curricula).
+    assert reproduce(root, resume=True, jobs=1) == first
+    with pytest.raises(UserError) as error:
+        reproduce(root, resume=True, seed=5, trials=2, jobs=1)
+    message = str(error.value)
+    assert "seed: it has 0, this asks for 5" in message and "trials: it has 1" in message
+    assert "choose another --out" in message
+    assert (root / MANIFEST).read_bytes() == manifest
+    assert not (root / "paper" / "from_scratch" / "trial-01").exists()
+
+
+def test_the_reproduce_command_resumes_with_the_stored_settings(tmp_path):
+    from typer.testing import CliRunner
+
+    from ballooncomp.cli import app
+
+    root = tmp_path / "r"
+    reproduce(root, experiments=["from_scratch"], trials=1, jobs=1, overrides=TINY)
+    cli = CliRunner()
+    resumed = cli.invoke(app, ["reproduce", "--out", str(root), "--resume", "--quiet"])
+    assert resumed.exit_code == 0 and "1 trials in" in resumed.output, resumed.output
+    refused = cli.invoke(
+        app, ["reproduce", "--out", str(root), "--resume", "--quiet", "--preset", "fast"]
+    )
+    assert refused.exit_code == 2 and "Traceback" not in refused.output
+    assert "presets: it has ['paper'], this asks for ['fast']" in refused.output
