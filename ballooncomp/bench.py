@@ -69,8 +69,8 @@ def _paired(
 
 
 def bench_env(
-    seconds: float = 1.0,
-    repeats: int = 3,
+    seconds: float = 0.5,
+    repeats: int = 7,
     sizes: tuple[int, ...] = VECTOR_SIZES,
     seed: int = 0,
     progress: Callable[[str], None] | None = None,

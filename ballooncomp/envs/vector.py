@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numbers
 from pathlib import Path
 from typing import Any
 
@@ -33,8 +34,8 @@ _MODES = {
 def _seeds(seed: int | list[int | None] | None, count: int) -> list[int | None]:
     if seed is None:
         return [None] * count
-    if isinstance(seed, int):
-        return [seed + i for i in range(count)]
+    if isinstance(seed, numbers.Integral):  # numpy integers too, as drawn from a Generator
+        return [int(seed) + i for i in range(count)]
     seeds = list(seed)
     if len(seeds) != count:
         raise ValueError(f"got {len(seeds)} seeds for {count} environments; give one each")

@@ -80,6 +80,14 @@ def test_reseeding_some_environments_keeps_the_others_generators():
         np.testing.assert_array_equal(obs_native["station_winds"], obs_singles["station_winds"])
 
 
+def test_a_numpy_integer_seed_seeds_like_a_python_int():
+    native = BalloonVectorEnv(3, randomised())
+    by_numpy, _ = native.reset(seed=np.random.default_rng(0).integers(100, dtype=np.int64))
+    by_int, _ = native.reset(seed=int(np.random.default_rng(0).integers(100, dtype=np.int64)))
+    np.testing.assert_array_equal(by_numpy["station_winds"], by_int["station_winds"])
+    assert not np.array_equal(by_int["station_winds"][0], by_int["station_winds"][1])
+
+
 def test_reset_mask_must_be_a_bool_array_after_a_first_reset():
     envs = BalloonVectorEnv(2)
     with pytest.raises(ResetNeeded, match="first full reset"):
