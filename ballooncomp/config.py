@@ -416,6 +416,26 @@ def set_path(data: dict[str, Any], dotted: str, value: Any) -> None:
     node[keys[-1]] = value
 
 
+def changed_fields(old: Mapping[str, Any], new: Mapping[str, Any]) -> list[tuple[str, Any, Any]]:
+    """(dotted path, old value, new value) for each leaf in which two nested mappings differ;
+    a leaf missing on one side counts as None there."""
+    flat_old, flat_new = _leaves(old), _leaves(new)
+    return [
+        (key, flat_old.get(key), flat_new.get(key))
+        for key in sorted(flat_old.keys() | flat_new.keys())
+        if flat_old.get(key) != flat_new.get(key)
+    ]
+
+
+def _leaves(data: Any, prefix: str = "") -> dict[str, Any]:
+    if not isinstance(data, Mapping):
+        return {prefix: data}
+    leaves: dict[str, Any] = {}
+    for key, value in data.items():
+        leaves.update(_leaves(value, f"{prefix}.{key}" if prefix else str(key)))
+    return leaves
+
+
 def apply_overrides(data: Mapping[str, Any], overrides: Mapping[str, Any]) -> dict[str, Any]:
     """A deep copy of ``data`` with ``overrides`` (aliases or dotted paths) applied."""
     result = json.loads(json.dumps(data, default=_jsonable))

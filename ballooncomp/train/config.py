@@ -11,7 +11,7 @@ from typing import Any, Literal
 
 from pydantic import Field, ValidationError, field_validator, model_validator
 
-from ballooncomp.config import StrictModel, load_scenario
+from ballooncomp.config import StrictModel, changed_fields, load_scenario
 from ballooncomp.errors import ConfigError, FieldProblem, explain
 
 
@@ -234,18 +234,7 @@ def load_train_config(
 
 def config_changes(kept: Mapping[str, Any], asked: Mapping[str, Any]) -> list[str]:
     """Each field in which two configurations as run (``TrainConfig.as_run``) differ, as a line."""
-    old, new = _flatten(kept), _flatten(asked)
     return [
-        f"{key}: the run has {old.get(key)!r}, this asks for {new.get(key)!r}"
-        for key in sorted(old.keys() | new.keys())
-        if old.get(key) != new.get(key)
+        f"{key}: the run has {old!r}, this asks for {new!r}"
+        for key, old, new in changed_fields(kept, asked)
     ]
-
-
-def _flatten(data: Any, prefix: str = "") -> dict[str, Any]:
-    if not isinstance(data, Mapping):
-        return {prefix: data}
-    flat: dict[str, Any] = {}
-    for key, value in data.items():
-        flat.update(_flatten(value, f"{prefix}.{key}" if prefix else str(key)))
-    return flat

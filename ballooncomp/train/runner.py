@@ -146,11 +146,12 @@ class Trial:
             _summary_writer()
         self.out.mkdir(parents=True, exist_ok=True)
         summary_path, state_path = self.out / rundir.SUMMARY, self.out / rundir.STATE
-        if resume and (self.out / rundir.CONFIG).exists():
+        made = (self.out / rundir.CONFIG).exists()
+        if resume and made:
             self._require_same_config()
         if resume and summary_path.exists():
             return rundir.read_json(summary_path)
-        if not resume and ((self.out / rundir.CONFIG).exists() or summary_path.exists()):
+        if not resume and (made or summary_path.exists()):
             raise RunExistsError(
                 f"{self.out} already holds a run; pass --resume to continue it or choose another --out"
             )

@@ -24,12 +24,21 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from ballooncomp.config import changed_fields
 from ballooncomp.errors import UserError
 from ballooncomp.train import rundir
 from ballooncomp.train.config import CURRICULA, PRESETS, TrainConfig
 
 EXPERIMENTS = CURRICULA  # fast, slow, linear, two_steps, from_scratch, adaptive
 MANIFEST = "reproduction.json"
+# What a new reproduction runs where nothing else is asked (the manifest's fields).
+DEFAULTS = {
+    "presets": ["paper"],
+    "experiments": list(EXPERIMENTS),
+    "trials": 10,
+    "seed": 0,
+    "overrides": {},
+}
 
 
 @dataclass(frozen=True)
@@ -173,15 +182,6 @@ def reproduce(
     return [results[index] for index in range(len(jobs_list))]
 
 
-DEFAULTS = {
-    "presets": ["paper"],
-    "experiments": list(EXPERIMENTS),
-    "trials": 10,
-    "seed": 0,
-    "overrides": {},
-}
-
-
 def _manifest(asked: dict[str, Any], stored: dict[str, Any] | None, root: Path) -> dict[str, Any]:
     """What the reproduction runs: the stored manifest when resuming (it must not change: each
     trial resumes as it was planned), else what was asked, with the defaults for the rest."""
@@ -190,10 +190,10 @@ def _manifest(asked: dict[str, Any], stored: dict[str, Any] | None, root: Path) 
             key: copy.deepcopy(DEFAULTS[key]) if value is None else value
             for key, value in asked.items()
         }
+    given = {key: value for key, value in asked.items() if value is not None}
     changed = [
-        f"{key}: it has {stored.get(key)!r}, this asks for {value!r}"
-        for key, value in asked.items()
-        if value is not None and value != stored.get(key)
+        f"{key}: it has {old!r}, this asks for {new!r}"
+        for key, old, new in changed_fields({key: stored.get(key) for key in given}, given)
     ]
     if changed:
         raise UserError(
