@@ -16,9 +16,9 @@ from typing import Any
 
 import gymnasium
 
-from ballooncomp.config import Scenario, load_scenario
-from ballooncomp.errors import ConfigError
-from ballooncomp.registry import get_task, register_task, task_ids
+from ballooncomp.core.errors import ConfigError
+from ballooncomp.scenario import Scenario, load_scenario
+from ballooncomp.task.registry import get_task, register_task, task_ids
 
 __version__ = "0.1.0"
 

@@ -16,10 +16,10 @@ from typing import Any
 
 import numpy as np
 
-from ballooncomp import registry, scenarios
-from ballooncomp.config import Scenario, load_scenario
-from ballooncomp.simulator import Simulator
-from ballooncomp.task import Task, TaskConfig
+from ballooncomp.envs.simulator import Simulator
+from ballooncomp.scenario import Scenario, load_scenario
+from ballooncomp.scenario import builtin as scenarios
+from ballooncomp.task import Task, TaskConfig, registry
 
 
 def _require(condition: bool, message: str) -> None:

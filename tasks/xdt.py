@@ -11,7 +11,7 @@ from ballooncomp.task import ObservationKey, Task, TaskConfig, TaskStep, distanc
 from ballooncomp.world import World
 
 if TYPE_CHECKING:
-    from ballooncomp.config import Scenario
+    from ballooncomp.scenario import Scenario
 
 
 class MaximumDistanceTimeConfig(TaskConfig):

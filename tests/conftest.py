@@ -18,7 +18,7 @@ def paper() -> ballooncomp.Scenario:
 @pytest.fixture
 def isolated_registry(monkeypatch):
     """Tasks registered in the test are forgotten afterwards."""
-    from ballooncomp import registry
+    from ballooncomp.task import registry
 
     registry.task_ids()  # scan the entry points first
     monkeypatch.setattr(registry, "_entries", dict(registry._entries))

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ballooncomp import claims
+from ballooncomp.report import claims
 
 
 @dataclass

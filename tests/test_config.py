@@ -10,7 +10,7 @@ import yaml
 
 import ballooncomp
 from ballooncomp import ConfigError, load_scenario
-from ballooncomp.scenarios import builtin
+from ballooncomp.scenario.builtin import builtin
 
 EXAMPLES = Path(__file__).parent.parent / "examples" / "scenarios"
 
@@ -152,7 +152,7 @@ def test_round_trip_through_plain_data(paper):
 def test_bad_input_names_the_field_and_the_value(change, expected):
     key, value = next(iter(change.items()))
     data = builtin("paper")
-    ballooncomp.config.set_path(data, key, value)
+    ballooncomp.scenario.overrides.set_path(data, key, value)
     assert expected in problems(data)
 
 
@@ -249,7 +249,7 @@ def test_missing_files_and_unknown_names():
 
 def test_every_documented_field_is_in_docs():
     """docs/scenarios.md stays true to the pydantic models: every field is documented."""
-    from ballooncomp import config
+    from ballooncomp.scenario import models as config
 
     text = (Path(__file__).parent.parent / "docs" / "scenarios.md").read_text()
     models = [

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import ballooncomp
-from ballooncomp.planning import shortest_flight
+from ballooncomp.pilots.planner import shortest_flight
 
 
 def shortest_by_enumeration(vertical_speed: float, longest: int) -> int | None:
@@ -76,7 +76,7 @@ def test_the_final_task_flight_follows_the_papers_pattern():
 
 
 def test_planning_refuses_randomised_wind():
-    data = ballooncomp.scenarios.builtin("paper")
+    data = ballooncomp.scenario.builtin.builtin("paper")
     data["wind_randomization"] = {"rotation_deg": 5}
     with pytest.raises(ValueError, match="deterministic wind"):
         shortest_flight(ballooncomp.load_scenario(data))

@@ -9,8 +9,8 @@ import warnings
 import pytest
 
 import ballooncomp
-from ballooncomp import registry
-from ballooncomp.registry import TaskLoadError, UnknownTaskError
+from ballooncomp.task import registry
+from ballooncomp.task.registry import TaskLoadError, UnknownTaskError
 
 
 @pytest.fixture
@@ -83,7 +83,7 @@ def test_a_broken_plugin_is_named_and_does_not_break_the_others(clean_registry):
 
 def test_a_broken_plugin_in_a_scenario_is_a_config_error(clean_registry):
     registry.register_task("broken", "no_such_module:Task", source="broken-plugin 0.1")
-    data = ballooncomp.scenarios.builtin("paper")
+    data = ballooncomp.scenario.builtin.builtin("paper")
     data["task"] = {"id": "broken"}
     with pytest.raises(ballooncomp.ConfigError, match="task plug-in 'broken'.*failed to load"):
         ballooncomp.load_scenario(data)

@@ -10,10 +10,11 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from ballooncomp import report_figures
 from ballooncomp.cli import app
-from ballooncomp.errors import UserError
-from ballooncomp.report import (
+from ballooncomp.core.errors import UserError
+from ballooncomp.report import figures as report_figures
+from ballooncomp.report.figures import episode_steps, label, moving_average, task_switches
+from ballooncomp.report.reproduction import (
     HeatmapBudget,
     find_runs,
     table_csv,
@@ -21,7 +22,6 @@ from ballooncomp.report import (
     table_rows,
     write_report,
 )
-from ballooncomp.report_figures import episode_steps, label, moving_average, task_switches
 from ballooncomp.train import rundir
 from ballooncomp.train.sweep import EXPERIMENTS, reproduce
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ballooncomp.scoring import rank_results, score
+from ballooncomp.task.scoring import rank_results, score
 
 NAN = float("nan")
 

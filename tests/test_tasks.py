@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import ballooncomp
-from ballooncomp.scenarios import builtin
-from ballooncomp.simulator import Simulator
+from ballooncomp.envs.simulator import Simulator
+from ballooncomp.scenario.builtin import builtin
 from ballooncomp.task import Task
 from ballooncomp.testing import check_task
 

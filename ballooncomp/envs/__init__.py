@@ -1,1 +1,1 @@
-"""The front ends: thin views of one :class:`~ballooncomp.simulator.Simulator`."""
+"""The front ends: thin views of one :class:`~ballooncomp.envs.simulator.Simulator`."""

@@ -14,10 +14,10 @@ from typing import Any
 import numpy as np
 from gymnasium.utils import seeding
 
-from ballooncomp.config import Scenario, load_scenario
 from ballooncomp.envs.observation import Observer
+from ballooncomp.envs.simulator import Simulator
 from ballooncomp.envs.single import InvalidActionError, describe_actions
-from ballooncomp.simulator import Simulator
+from ballooncomp.scenario import Scenario, load_scenario
 
 
 class BalloonBatch:

@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 from gymnasium import spaces
 
-from ballooncomp.simulator import Simulator
+from ballooncomp.envs.simulator import Simulator
 from ballooncomp.task import ObservationKey
 
 # Positions can be seen at most one step outside the cube, and a step is at most 1 long (wind

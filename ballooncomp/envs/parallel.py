@@ -10,11 +10,11 @@ from gymnasium import spaces
 from gymnasium.utils import seeding
 from pettingzoo import ParallelEnv
 
-from ballooncomp.config import Scenario, load_scenario
 from ballooncomp.envs.observation import POSITION_BOUNDS, Observer, balloon_space
+from ballooncomp.envs.simulator import Simulator
 from ballooncomp.envs.single import InvalidActionError, action_space, describe_actions
-from ballooncomp.scoring import Scores, score
-from ballooncomp.simulator import Simulator
+from ballooncomp.scenario import Scenario, load_scenario
+from ballooncomp.task.scoring import Scores, score
 
 
 class BalloonParallelEnv(ParallelEnv):
@@ -27,7 +27,7 @@ class BalloonParallelEnv(ParallelEnv):
     altitudes they are not flying.
 
     Rewards: each agent's own from the task (``reward="task"``); or, with ``reward="rank"``, the
-    competition's normalised points (winner 1, see :mod:`ballooncomp.scoring`) at the end of the
+    competition's normalised points (winner 1, see :mod:`ballooncomp.task.scoring`) at the end of the
     episode, 0 before. An agent whose balloon lands, reaches its goal or leaves the cube leaves
     ``agents`` (with ``reward="rank"`` it stays, frozen, until the episode ends, to receive its
     points). The episode ends when every balloon is done, or at ``max_steps`` (truncation).

@@ -11,9 +11,9 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.error import InvalidAction, ResetNeeded
 
-from ballooncomp.config import Scenario, load_scenario
 from ballooncomp.envs.observation import Observer, balloon_space
-from ballooncomp.simulator import Simulator
+from ballooncomp.envs.simulator import Simulator
+from ballooncomp.scenario import Scenario, load_scenario
 
 _ACTION_NAMES = {2: "0 (descend) or 1 (ascend)", 3: "0 (descend), 1 (hold) or 2 (ascend)"}
 
@@ -98,7 +98,7 @@ class BalloonEnv(gym.Env):
 
     ## Arguments
     ``BalloonEnv(scenario="paper", render_mode=None, **overrides)``: ``scenario`` is a built-in
-    name, a YAML/TOML/JSON path, a mapping or a :class:`~ballooncomp.config.Scenario`;
+    name, a YAML/TOML/JSON path, a mapping or a :class:`~ballooncomp.scenario.Scenario`;
     ``overrides`` set scenario fields, e.g. ``vertical_speed=0.25`` or ``**{"task.radius": 0.05}``.
 
     ## Version History

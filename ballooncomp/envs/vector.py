@@ -12,10 +12,10 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from ballooncomp.config import Scenario, load_scenario
 from ballooncomp.envs.observation import Observer, balloon_space
+from ballooncomp.envs.simulator import Simulator
 from ballooncomp.envs.single import InvalidActionError, action_space, describe_actions
-from ballooncomp.simulator import Simulator
+from ballooncomp.scenario import Scenario, load_scenario
 
 # The unsigned integer type of each signed one (same size): a view, not a copy.
 _UNSIGNED = {

@@ -11,8 +11,10 @@ from typing import Any, Literal
 
 from pydantic import Field, ValidationError, field_validator, model_validator
 
-from ballooncomp.config import StrictModel, changed_fields, load_scenario
-from ballooncomp.errors import ConfigError, FieldProblem, explain
+from ballooncomp.core.errors import ConfigError, FieldProblem, explain
+from ballooncomp.core.schema import StrictModel
+from ballooncomp.scenario import load_scenario
+from ballooncomp.scenario.overrides import changed_fields
 
 
 class PPOConfig(StrictModel):
@@ -179,7 +181,7 @@ class TrainConfig(StrictModel):
     def resolved_ppo(self) -> PPOConfig:
         from pydantic import ValidationError
 
-        from ballooncomp.errors import problems
+        from ballooncomp.core.errors import problems
 
         try:
             return PPOConfig.model_validate({**PRESETS[self.preset], **self.ppo})
@@ -204,7 +206,8 @@ def load_train_config(
     ``overrides`` set fields by dotted path (``curriculum.schedule``, ``ppo.learning_rate``);
     ``None`` values are ignored (unset command-line flags). Problems raise ConfigError.
     """
-    from ballooncomp.config import apply_overrides, read_config_file
+    from ballooncomp.core.files import read_config_file
+    from ballooncomp.scenario.overrides import apply_overrides
 
     if source is None:
         data, label = {}, "the training options"

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from ballooncomp.config import Scenario, load_scenario
+from ballooncomp.scenario import Scenario, load_scenario
 from ballooncomp.train.config import AdaptiveConfig, CurriculumConfig
 
 START, GOAL, TASKS = 0.25, 0.025, 10

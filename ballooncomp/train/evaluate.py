@@ -16,8 +16,8 @@ from typing import Any
 
 import numpy as np
 
-from ballooncomp.config import Scenario
 from ballooncomp.envs.vector import BalloonVectorEnv
+from ballooncomp.scenario import Scenario
 from ballooncomp.train.ppo import NumpyPolicy, flatten_observation
 
 #: a policy for testing: flat observations (E, D) and a generator → actions (E,)
@@ -185,7 +185,7 @@ def evaluate_run(
     """Test an agent version of a run (default: the last) on the run's final scenario, that
     scenario at another vertical speed, or another scenario. For a multi-balloon run (or with
     ``balloons`` > 1) also fly that many balloons together and score them as a competition."""
-    from ballooncomp.config import load_scenario
+    from ballooncomp.scenario import load_scenario
     from ballooncomp.train import rundir
 
     policy, checkpoint = load_policy(run, version)
@@ -239,7 +239,7 @@ def compete(
     num_actions: int = 2,
 ) -> CompetitionResult:
     """Fly ``balloons`` balloons with one policy in one world, ``episodes`` times, and score each
-    episode as a competition (see ballooncomp.scoring)."""
+    episode as a competition (see ballooncomp.task.scoring)."""
     from ballooncomp.envs.parallel import BalloonParallelEnv
 
     env = BalloonParallelEnv(scenario, num_balloons=balloons)

@@ -27,7 +27,7 @@ from typing import Any
 import torch
 import yaml
 
-from ballooncomp.errors import UserError
+from ballooncomp.core.errors import UserError
 
 CONFIG, TRAIN, TEST, SUMMARY, STATE = (
     "config.yaml",

@@ -21,11 +21,11 @@ from typing import Any
 import numpy as np
 import torch
 
-from ballooncomp.config import Scenario, load_scenario
+from ballooncomp.core.errors import UserError
 from ballooncomp.envs.batch import BalloonBatch
 from ballooncomp.envs.single import action_space
 from ballooncomp.envs.vector import BalloonVectorEnv
-from ballooncomp.errors import UserError
+from ballooncomp.scenario import Scenario, load_scenario
 from ballooncomp.train import curriculum as schedules
 from ballooncomp.train import rundir
 from ballooncomp.train.config import TestConfig, TrainConfig, config_changes

@@ -24,8 +24,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ballooncomp.config import changed_fields
-from ballooncomp.errors import UserError
+from ballooncomp.core.errors import UserError
+from ballooncomp.scenario.overrides import changed_fields
 from ballooncomp.train import rundir
 from ballooncomp.train.config import CURRICULA, PRESETS, TrainConfig
 

@@ -159,7 +159,7 @@ def test_rank_rewards_pay_the_normalised_points_at_the_end():
 
 
 def test_launch_area_spreads_the_balloons():
-    data = ballooncomp.scenarios.builtin("paper")
+    data = ballooncomp.scenario.builtin.builtin("paper")
     data["balloon"]["launch_area"] = {"low": [0.3, 0.3, 0.0], "high": [0.7, 0.7, 0.2]}
     env = BalloonParallelEnv(data, num_balloons=6)
     _, infos = env.reset(seed=1)

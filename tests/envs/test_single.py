@@ -159,7 +159,7 @@ def test_record_video_writes_a_file(tmp_path):
 
 
 def test_same_seed_same_episode_with_randomised_wind():
-    data = ballooncomp.scenarios.builtin("paper")
+    data = ballooncomp.scenario.builtin.builtin("paper")
     data["wind_randomization"] = {"rotation_deg": 30, "speed_scale": [0.5, 1.5], "noise": 0.005}
     env = ballooncomp.make(data)
     first = env.reset(seed=3)[0]["station_winds"]
@@ -172,7 +172,7 @@ def test_the_wind_can_be_replaced_mid_episode():
     env = ballooncomp.make("paper", actions=3).unwrapped
     env.reset(seed=0)
     env.step(1)  # hold on the ground: the bottom wind, +0.01
-    calm = ballooncomp.scenarios.builtin("paper")["wind"]
+    calm = ballooncomp.scenario.builtin.builtin("paper")["wind"]
     calm["speed"] = [[[0.02, 0.05, 0.05]] * 2] * 2
     env.set_wind(calm)
     obs, *_, info = env.step(1)

@@ -11,7 +11,7 @@ from gymnasium.vector import AutoresetMode
 import ballooncomp
 from ballooncomp.envs.single import InvalidActionError
 from ballooncomp.envs.vector import BalloonVectorEnv
-from ballooncomp.scenarios import builtin
+from ballooncomp.scenario.builtin import builtin
 
 
 def randomised() -> dict:

@@ -164,7 +164,7 @@ def test_training_episodes_record_the_step_they_ended_at(tmp_path):
 
 
 def test_what_the_machine_lacks_is_refused_before_anything_is_written(tmp_path, monkeypatch):
-    from ballooncomp.errors import UserError
+    from ballooncomp.core.errors import UserError
 
     monkeypatch.setattr("torch.cuda.is_available", lambda: False)
     with pytest.raises(UserError, match="no CUDA device"):

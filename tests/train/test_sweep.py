@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from ballooncomp.errors import UserError
+from ballooncomp.core.errors import UserError
 from ballooncomp.train import rundir
 from ballooncomp.train.sweep import MANIFEST, plan, reproduce
 

@@ -10,13 +10,13 @@ import pytest
 from ballooncomp_marker_drop import MarkerDrop
 
 import ballooncomp
-from ballooncomp import scenarios
-from ballooncomp.config import load_scenario
-from ballooncomp.simulator import Simulator
+from ballooncomp.envs.simulator import Simulator
+from ballooncomp.scenario import builtin as scenarios
+from ballooncomp.scenario import load_scenario
 from ballooncomp.testing import check_task
 
 GOAL = (0.4, 0.5, 0.0)
-# The paper's shortest JDG flight at vertical speed 0.25 (ballooncomp.planning.shortest_flight):
+# The paper's shortest JDG flight at vertical speed 0.25 (ballooncomp.pilots.planner.shortest_flight):
 # up through the bottom layer's west wind into the east wind aloft, then down onto the goal.
 PLAN = [1, 1, 1, 0, 0, 0]
 NOTHING, DROP = 0, 1

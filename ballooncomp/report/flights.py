@@ -12,9 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ballooncomp.config import Scenario
+from ballooncomp.core.errors import UserError
 from ballooncomp.envs.vector import BalloonVectorEnv
-from ballooncomp.errors import UserError
+from ballooncomp.scenario import Scenario
 from ballooncomp.train.evaluate import Actor
 from ballooncomp.train.ppo import flatten_observation
 
@@ -62,7 +62,7 @@ def xz_panels(
     """One x–z panel per flight, with the goals and the station winds: the paper's Figure 4."""
     from matplotlib.figure import Figure
 
-    from ballooncomp.simulator import Simulator
+    from ballooncomp.envs.simulator import Simulator
 
     count = len(flights)
     figure = Figure(figsize=(3.2 * count, 3.4), dpi=110, layout="constrained")
@@ -118,7 +118,7 @@ def flight_video(flight: Flight, scenario: Scenario, path: str | Path, fps: int 
                 "MP4 output needs the [video] extra: pip install -e '.[video]'"
             ) from None
     from ballooncomp.envs.render import figure_of
-    from ballooncomp.simulator import Simulator
+    from ballooncomp.envs.simulator import Simulator
 
     sim = Simulator(scenario)
     figure = figure_of(sim)
@@ -138,8 +138,8 @@ def render_run(
     seed: int = 0,
 ) -> Path:
     """Fly agent versions of a run on their own tasks and draw them (PNG) or film one (MP4)."""
-    from ballooncomp.config import load_scenario
-    from ballooncomp.flights import figure_path
+    from ballooncomp.pilots.flights import figure_path
+    from ballooncomp.scenario import load_scenario
     from ballooncomp.train import rundir
     from ballooncomp.train.evaluate import actor_of, load_policy
 

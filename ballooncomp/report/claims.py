@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from ballooncomp.report_figures import moving_average, task_switches
+from ballooncomp.report.figures import moving_average, task_switches
 
 REPRODUCED, PARTLY, NOT = "reproduced", "partly", "not reproduced"
 

@@ -19,7 +19,7 @@ import gymnasium
 import numpy as np
 
 import ballooncomp
-from ballooncomp.config import load_scenario
+from ballooncomp.scenario import load_scenario
 from ballooncomp.world import World
 
 PEER = "CartPole-v1"

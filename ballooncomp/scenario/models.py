@@ -8,14 +8,10 @@ line per problem naming the field, the bad value and what to do; nothing starts.
 from __future__ import annotations
 
 import itertools
-import json
-import tomllib
 from collections.abc import Mapping
-from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
-import yaml
 from pydantic import (
     BaseModel,
     ConfigDict,
@@ -25,18 +21,11 @@ from pydantic import (
     model_validator,
 )
 
-from ballooncomp import registry
-from ballooncomp.errors import ConfigError, FieldProblem, explain, problems
-from ballooncomp.task import Point, TaskConfig, Unit
+from ballooncomp.core.errors import FieldProblem, problems
+from ballooncomp.core.schema import StrictModel
+from ballooncomp.task import Point, TaskConfig, Unit, registry
 from ballooncomp.world import GridWind, LayerWind, StationWind, WindField, WindSchedule
 from ballooncomp.world.schedule import WindRandomization
-
-
-class StrictModel(BaseModel):
-    """Unknown keys, NaN and infinities are errors; validated configs are immutable."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
-
 
 Speed = Annotated[float, Field(ge=0.0, le=1.0)]
 Convention = Literal["math", "meteorological"]
@@ -358,144 +347,3 @@ class Scenario(StrictModel):
     def to_dict(self) -> dict[str, Any]:
         """Plain data (JSON-safe) that :func:`load_scenario` turns back into this scenario."""
         return self.model_dump(mode="json", exclude_none=True)
-
-
-# --------------------------------------------------------------------------- loading
-
-#: short keyword overrides → dotted paths into a scenario
-ALIASES = {
-    "vertical_speed": "balloon.vertical_speed",
-    "start": "balloon.start",
-    "goal": "task.goal",
-    "goals": "task.goals",
-    "radius": "task.radius",
-    "time_limit": "task.time_limit",
-}
-
-
-def read_config_file(path: Path) -> Any:
-    """Parse a YAML, TOML or JSON file; syntax errors become a one-line ConfigError."""
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ConfigError([f"file not found: {path}"]) from None
-    except UnicodeDecodeError:
-        raise ConfigError(
-            [f"{path} is not a text file (not UTF-8); give a YAML, TOML or JSON scenario"]
-        ) from None
-    except OSError as error:
-        raise ConfigError([f"cannot read {path}: {error.strerror}"]) from None
-    suffix = path.suffix.lower()
-    try:
-        if suffix in (".yaml", ".yml"):
-            return yaml.safe_load(text)
-        if suffix == ".toml":
-            return tomllib.loads(text)
-        if suffix == ".json":
-            return json.loads(text)
-    except (yaml.YAMLError, tomllib.TOMLDecodeError, json.JSONDecodeError) as error:
-        detail = " ".join(str(error).split())
-        raise ConfigError([f"{path} is not valid {suffix[1:].upper()}: {detail}"]) from None
-    raise ConfigError([f"{path}: unknown file type {suffix!r}; use .yaml, .yml, .toml or .json"])
-
-
-def set_path(data: dict[str, Any], dotted: str, value: Any) -> None:
-    """Set ``data["a"]["b"] = value`` for ``dotted == "a.b"``, creating mappings on the way."""
-    keys = dotted.split(".")
-    node = data
-    for key in keys[:-1]:
-        child = node.get(key)
-        if not isinstance(child, dict):
-            child = {} if child is None else dict(child) if isinstance(child, Mapping) else child
-            if not isinstance(child, dict):
-                raise ConfigError(
-                    [f"{dotted}: {key!r} is not a mapping, cannot set {keys[-1]!r} in it"]
-                )
-            node[key] = child
-        node = child
-    node[keys[-1]] = value
-
-
-def changed_fields(old: Mapping[str, Any], new: Mapping[str, Any]) -> list[tuple[str, Any, Any]]:
-    """(dotted path, old value, new value) for each leaf in which two nested mappings differ;
-    a leaf missing on one side counts as None there."""
-    flat_old, flat_new = _leaves(old), _leaves(new)
-    return [
-        (key, flat_old.get(key), flat_new.get(key))
-        for key in sorted(flat_old.keys() | flat_new.keys())
-        if flat_old.get(key) != flat_new.get(key)
-    ]
-
-
-def _leaves(data: Any, prefix: str = "") -> dict[str, Any]:
-    if not isinstance(data, Mapping):
-        return {prefix: data}
-    leaves: dict[str, Any] = {}
-    for key, value in data.items():
-        leaves.update(_leaves(value, f"{prefix}.{key}" if prefix else str(key)))
-    return leaves
-
-
-def apply_overrides(data: Mapping[str, Any], overrides: Mapping[str, Any]) -> dict[str, Any]:
-    """A deep copy of ``data`` with ``overrides`` (aliases or dotted paths) applied."""
-    result = json.loads(json.dumps(data, default=_jsonable))
-    for key, value in overrides.items():
-        set_path(result, ALIASES.get(key, key), _jsonable(value))
-    return result
-
-
-def _jsonable(value: Any) -> Any:
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, BaseModel):
-        return value.model_dump(mode="json")
-    if isinstance(value, tuple):
-        return list(value)
-    return value
-
-
-def scenario_data(source: str | Path | Mapping[str, Any] | Scenario) -> tuple[dict[str, Any], str]:
-    """The raw data of a scenario source, and a label for error messages."""
-    from ballooncomp import scenarios
-
-    if isinstance(source, Scenario):
-        return source.to_dict(), f"scenario {source.name!r}"
-    if isinstance(source, Mapping):
-        return dict(source), "the given mapping"
-    if isinstance(source, str) and source in scenarios.BUILTIN:
-        return scenarios.builtin(source), f"built-in scenario {source!r}"
-    path = Path(source)
-    if not path.exists():
-        raise ConfigError(
-            [
-                f"no scenario file {str(source)!r} and no built-in scenario of that name; "
-                f"built-ins: {', '.join(scenarios.BUILTIN)}"
-            ]
-        )
-    data = read_config_file(path)
-    if not isinstance(data, Mapping):
-        raise ConfigError(
-            [f"{path} must hold a mapping of scenario fields, got {type(data).__name__}"]
-        )
-    return {"name": path.stem, **data}, str(path)
-
-
-def load_scenario(
-    source: str | Path | Mapping[str, Any] | Scenario = "paper", **overrides: Any
-) -> Scenario:
-    """Load and validate a scenario; ``overrides`` set fields by alias or dotted path.
-
-    >>> load_scenario("paper", vertical_speed=0.25).balloon.vertical_speed
-    0.25
-    >>> load_scenario("paper", **{"task.radius": 0.05}).task.params.radius
-    0.05
-    """
-    data, label = scenario_data(source)
-    if overrides:
-        data = apply_overrides(data, overrides)
-    try:
-        return Scenario.model_validate(data)
-    except ValidationError as error:
-        raise ConfigError(explain(error, Scenario), label) from None

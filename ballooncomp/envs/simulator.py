@@ -12,10 +12,9 @@ from typing import Any, NamedTuple
 import numpy as np
 from pydantic import BaseModel, ValidationError
 
-from ballooncomp import registry
-from ballooncomp.config import Scenario, WindConfig
-from ballooncomp.errors import ConfigError, explain
-from ballooncomp.task import Batch, Task
+from ballooncomp.core.errors import ConfigError, explain
+from ballooncomp.scenario import Scenario, WindConfig
+from ballooncomp.task import Batch, Task, registry
 from ballooncomp.world import WindField, WindSchedule, World
 
 

@@ -23,7 +23,7 @@ from ballooncomp.train import rundir
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-    from ballooncomp.report import PresetRuns, TrialRun
+    from ballooncomp.report.reproduction import PresetRuns, TrialRun
 
 #: the fixed curricula of Figures 2 and 5, in the paper's order
 FIXED = ("fast", "slow", "linear", "two_steps")
@@ -91,7 +91,7 @@ def _grid(count: int, most_columns: int) -> tuple[int, int]:
 def figure1(runs: PresetRuns, path: Path) -> Path:
     """The wind of the reference scenario: stations in 3-D, and one x–y quiver per layer."""
     from ballooncomp.envs.render import GOAL, matplotlib_colormap
-    from ballooncomp.simulator import Simulator
+    from ballooncomp.envs.simulator import Simulator
 
     scenario = runs.reference_scenario()
     sim = Simulator(scenario)
@@ -236,8 +236,8 @@ def figure4(
 ) -> Path:
     """Flights on the x–z plane of the fast curriculum's agents 1, 2, 6, 10, each on its own
     task (first trial): the first successful one of ``attempts``, else the best."""
-    from ballooncomp.config import load_scenario
-    from ballooncomp.figures import fly_until_success, xz_panels
+    from ballooncomp.report.flights import fly_until_success, xz_panels
+    from ballooncomp.scenario import load_scenario
     from ballooncomp.train.evaluate import actor_of, load_policy
 
     trials = runs.trials.get("fast")
@@ -306,7 +306,7 @@ def trial_matrix(
 ) -> list[list[float | None]] | None:
     """Test reward of each agent version of ``grid`` on each of its tasks, for one trial;
     None where the trial lacks the version (or the task); None if it has none of the versions."""
-    from ballooncomp.config import load_scenario
+    from ballooncomp.scenario import load_scenario
     from ballooncomp.train.curriculum import schedule_values, task_scenario
     from ballooncomp.train.evaluate import load_policy, version_task_matrix
 

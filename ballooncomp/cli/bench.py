@@ -10,7 +10,7 @@ from typing import Annotated, Any
 import typer
 from rich.table import Table
 
-from ballooncomp.cli_common import console, err, fail, finite, user_errors
+from ballooncomp.cli.common import console, err, fail, finite, user_errors
 
 bench_app = typer.Typer(
     help="Throughput benchmarks (measured, never asserted).", no_args_is_help=True
@@ -51,7 +51,7 @@ def bench_env_command(
     seconds: Seconds = 0.5, repeats: Repeats = 7, json_path: JsonPath = None
 ) -> None:
     """Steps per second of the single and vector envs, against CartPole-v1 in the same run."""
-    from ballooncomp.bench import bench_env
+    from ballooncomp.bench.suite import bench_env
 
     figures = measure(lambda say: bench_env(seconds, repeats, progress=say), json_path)
     table = Table(
@@ -90,7 +90,7 @@ def bench_train_command(
     json_path: JsonPath = None,
 ) -> None:
     """Median wall time, training steps and final test rewards of training trials per preset."""
-    from ballooncomp.bench import bench_train
+    from ballooncomp.bench.suite import bench_train
 
     presets = tuple(preset or ("paper", "fast"))
     figures = measure(
@@ -122,7 +122,7 @@ def bench_multi_command(
     seconds: Seconds = 0.5, repeats: Repeats = 5, json_path: JsonPath = None
 ) -> None:
     """Agent-steps per second of the multi-balloon PettingZoo env at N = 8, 64, 1024."""
-    from ballooncomp.bench import bench_multi
+    from ballooncomp.bench.suite import bench_multi
 
     figures = measure(lambda say: bench_multi(seconds, repeats, progress=say), json_path)
     table = Table(title=f"agent-steps per second (median of {repeats} × {seconds:g} s)")

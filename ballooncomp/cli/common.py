@@ -13,8 +13,8 @@ from gymnasium.error import Error as GymnasiumError
 from rich.console import Console
 from rich.markup import escape
 
-from ballooncomp import registry
-from ballooncomp.errors import UserError
+from ballooncomp.core.errors import UserError
+from ballooncomp.task import registry
 
 console = Console()
 err = Console(stderr=True)

@@ -13,9 +13,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ballooncomp.config import Scenario
-from ballooncomp.errors import UserError
-from ballooncomp.simulator import Simulator
+from ballooncomp.core.errors import UserError
+from ballooncomp.envs.simulator import Simulator
+from ballooncomp.scenario import Scenario
 
 
 def shortest_flight(scenario: Scenario, max_depth: int | None = None) -> list[int] | None:

@@ -10,9 +10,9 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
-from ballooncomp import registry
-from ballooncomp.cli_bench import bench_app
-from ballooncomp.cli_common import Settings, console, err, fail, parse_settings, user_errors
+from ballooncomp.cli.bench import bench_app
+from ballooncomp.cli.common import Settings, console, err, fail, parse_settings, user_errors
+from ballooncomp.task import registry
 
 app = typer.Typer(
     help="Hot-air-balloon competition tasks as reinforcement-learning problems.",
@@ -72,8 +72,14 @@ def fly_command(
     settings: Settings = [],  # noqa: B006 - typer needs a literal default
 ) -> None:
     """Fly a scenario with a scripted policy and draw the flight (3-D, x–y and x–z panels)."""
-    from ballooncomp.config import load_scenario
-    from ballooncomp.flights import draw_flights, figure_path, fly, planned_policy, random_policy
+    from ballooncomp.pilots.flights import (
+        draw_flights,
+        figure_path,
+        fly,
+        planned_policy,
+        random_policy,
+    )
+    from ballooncomp.scenario import load_scenario
 
     loaded = load_scenario(scenario, **parse_settings(settings))
     output = figure_path(output)
@@ -296,7 +302,7 @@ def render_command(
     seed: Annotated[int, typer.Option(min=0, help="Seed of the flights.")] = 0,
 ) -> None:
     """Draw flights of a run's agents on their tasks: each version flies its own task."""
-    from ballooncomp.figures import render_run
+    from ballooncomp.report.flights import render_run
 
     path = render_run(run, versions=version, path=output, attempts=attempts, seed=seed)
     console.print(f"written to {path}")
@@ -429,7 +435,7 @@ def report_command(
     quiet: Annotated[bool, typer.Option("--quiet", help="No progress line.")] = False,
 ) -> None:
     """Table 1 and Figures 1–6 of the paper from a reproduction's run directories."""
-    from ballooncomp.report import HeatmapBudget, write_report
+    from ballooncomp.report.reproduction import HeatmapBudget, write_report
 
     budget = HeatmapBudget(steps=test_steps, envs=test_envs)
     run = functools.partial(

@@ -4,7 +4,7 @@
 wrote, and writes, for each preset present, into ``OUT/<preset>/`` (``OUT`` = ``DIR/report``)::
 
     table1.md, table1.csv     Table 1: our mean over trials, its spread, the paper's number beside
-    figure1.png … figure6.png the paper's figures (see ballooncomp.report_figures)
+    figure1.png … figure6.png the paper's figures (see ballooncomp.report.figures)
     figure5.json              the agent-version × task test rewards, also a cache (the costly part)
     claims.md                 each claim of REFERENCE.md §3 with our numbers and a verdict
 
@@ -24,15 +24,15 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ballooncomp import report_figures as figures
-from ballooncomp.errors import UserError
-from ballooncomp.report_figures import HeatmapBudget, MissingData, heatmap_matrices, label
+from ballooncomp.core.errors import UserError
+from ballooncomp.report import figures
+from ballooncomp.report.figures import HeatmapBudget, MissingData, heatmap_matrices, label
 from ballooncomp.train import rundir
 from ballooncomp.train.config import PRESETS
 from ballooncomp.train.sweep import EXPERIMENTS, MANIFEST
 
 if TYPE_CHECKING:
-    from ballooncomp.config import Scenario
+    from ballooncomp.scenario import Scenario
     from ballooncomp.train.config import TrainConfig
 
 #: REFERENCE.md §3, Table 1: means over the paper's 10 trials (it has no row for from scratch).
@@ -101,7 +101,7 @@ class PresetRuns:
 
     def reference_scenario(self) -> Scenario:
         """The final scenario of the first trial (every trial of a reproduction shares it)."""
-        from ballooncomp.config import load_scenario
+        from ballooncomp.scenario import load_scenario
 
         first = next(run for runs in self.trials.values() for run in runs)
         return load_scenario(rundir.read_yaml(first.path / rundir.CONFIG)["scenario"])
@@ -434,7 +434,7 @@ def claims_report(
 
     ``heatmaps``: Figure 5's matrices of this report (see :func:`heatmap_matrices`).
     """
-    from ballooncomp import claims as checks
+    from ballooncomp.report import claims as checks
 
     steps = {row.experiment: row.spreads["training_steps"].mean for row in rows}
     found = checks.table_claims(rows, PAPER_TABLE1)

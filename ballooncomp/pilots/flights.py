@@ -8,11 +8,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ballooncomp import registry
-from ballooncomp.config import Scenario
+from ballooncomp.core.errors import UserError
 from ballooncomp.envs.single import BalloonEnv
-from ballooncomp.errors import UserError
-from ballooncomp.planning import shortest_flight
+from ballooncomp.pilots.planner import shortest_flight
+from ballooncomp.scenario import Scenario
+from ballooncomp.task import registry
 
 Policy = Callable[[dict[str, np.ndarray], int], int]
 
@@ -51,7 +51,7 @@ def fly(scenario: Scenario, policy: Policy, seed: int = 0) -> Flight:
 
 
 def planned_policy(scenario: Scenario) -> tuple[Policy, list[int]]:
-    """A policy that flies the shortest successful flight (see :mod:`ballooncomp.planning`)."""
+    """A policy that flies the shortest successful flight (see :mod:`ballooncomp.pilots.planner`)."""
     task = registry.get_task(scenario.task.id)
     if task.task_actions > 1:
         raise UserError(
@@ -83,7 +83,7 @@ def draw_flights(
 ) -> Path:
     """The paper's three-panel figure of one or more flights of the same scenario, as PNG."""
     from ballooncomp.envs.render import figure_of
-    from ballooncomp.simulator import Simulator
+    from ballooncomp.envs.simulator import Simulator
 
     scenario = flights[0].scenario
     sim = Simulator(scenario)

@@ -1,0 +1,1 @@
+"""Benchmarks: measured and printed by `ballooncomp bench`, never asserted in tests."""

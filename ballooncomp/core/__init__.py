@@ -1,0 +1,1 @@
+"""What every layer shares: the errors users see, strict config models, reading shared files."""

@@ -1,0 +1,1 @@
+"""Pilots that are not learned: the planner (search with the world model) and scripted policies."""

@@ -1,0 +1,10 @@
+"""Scenarios: validated descriptions of a competition (wind, balloon, task, episode length).
+
+:func:`load_scenario` reads one from a built-in name, a YAML/TOML/JSON file, a mapping or a
+:class:`Scenario`, with overrides by dotted path or alias.
+"""
+
+from ballooncomp.scenario.loading import load_scenario, scenario_data
+from ballooncomp.scenario.models import Scenario, WindConfig
+
+__all__ = ["Scenario", "WindConfig", "load_scenario", "scenario_data"]
