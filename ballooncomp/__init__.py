@@ -11,33 +11,23 @@ Gymnasium ids (registered on import): ``ballooncomp/JDG-v0`` (the paper's refere
 
 from __future__ import annotations
 
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any
 
 import gymnasium
 
 from ballooncomp.core.errors import ConfigError
+from ballooncomp.envs.registration import ENV_IDS, GENERIC_ID, register_envs, scenario_of
 from ballooncomp.scenario import Scenario, load_scenario
 from ballooncomp.task.registry import get_task, register_task, task_ids
 
-__version__ = "0.1.0"
+try:
+    __version__ = version("ballooncomp")  # the one version, pyproject.toml's
+except PackageNotFoundError:  # running from a source tree that is not installed
+    __version__ = "0+unknown"
 
-#: Gymnasium id → built-in scenario, one per built-in task
-ENV_IDS = {
-    "ballooncomp/JDG-v0": "paper",
-    "ballooncomp/HWZ-v0": "hwz",
-    "ballooncomp/XDT-v0": "xdt",
-}
-GENERIC_ID = "ballooncomp/Balloon-v0"
-
-for _env_id, _scenario in {**ENV_IDS, GENERIC_ID: "paper"}.items():
-    if _env_id not in gymnasium.registry:
-        gymnasium.register(
-            id=_env_id,
-            entry_point="ballooncomp.envs.single:BalloonEnv",
-            vector_entry_point="ballooncomp.envs.vector:BalloonVectorEnv",
-            kwargs={"scenario": _scenario},
-        )
+register_envs()
 
 
 def _env_id(scenario: Any, overrides: dict[str, Any]) -> str:
@@ -51,10 +41,13 @@ def make(scenario: str | Path | dict | Scenario = "paper", **overrides: Any) -> 
     """A single-balloon environment, through ``gymnasium.make`` (so with its usual wrappers).
 
     ``scenario``: a Gymnasium id, a built-in scenario name, a file, a mapping or a Scenario.
-    ``overrides``: ``render_mode``, Gymnasium's ``max_episode_steps`` and friends, or scenario
-    fields (``vertical_speed=0.25``, ``**{"task.radius": 0.05}``).
+    ``overrides``: ``render_mode``, ``max_episode_steps`` (the episode length), Gymnasium's
+    other keywords, or scenario fields (``vertical_speed=0.25``, ``observation="flat"``,
+    ``**{"task.radius": 0.05}``).
     """
     env_id = _env_id(scenario, overrides)
+    if overrides.get("max_episode_steps") is not None:
+        overrides["max_steps"] = overrides["max_episode_steps"]
     return gymnasium.make(env_id, **overrides)
 
 
@@ -75,19 +68,22 @@ def make_parallel(
 
     ``scenario``: a Gymnasium id (``ballooncomp/HWZ-v0``), a built-in name, a file, a mapping or
     a Scenario. ``options``: ``observe_others``, ``reward`` ("task" or "rank"), ``render_mode``,
-    and scenario overrides. The AEC form: ``pettingzoo.utils.parallel_to_aec(env)``.
+    and scenario overrides (``observation="flat"``). The AEC form:
+    ``pettingzoo.utils.parallel_to_aec(env)``.
     """
     from ballooncomp.envs.parallel import BalloonParallelEnv
 
-    if isinstance(scenario, str) and scenario in gymnasium.registry:
-        scenario = gymnasium.registry[scenario].kwargs["scenario"]
+    if isinstance(scenario, str):
+        scenario = scenario_of(scenario) or scenario
     return BalloonParallelEnv(scenario, num_balloons=num_balloons, **options)
 
 
 __all__ = [
     "ENV_IDS",
+    "GENERIC_ID",
     "ConfigError",
     "Scenario",
+    "__version__",
     "get_task",
     "load_scenario",
     "make",

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from ballooncomp.envs.rollout import Rollout, View
 from ballooncomp.envs.simulator import Simulator
 from ballooncomp.scenario import Scenario, load_scenario
 from ballooncomp.scenario import builtin as scenarios
@@ -48,25 +49,34 @@ def _scenario_for(task_id: str, params: dict[str, Any] | None, scenario: Any) ->
     return load_scenario(data)
 
 
-def _actions(
-    rng: np.random.Generator, step: int, shape: tuple[int, int], num_actions: int
-) -> np.ndarray:
-    """Random actions, except balloon 0 of env 0, which hovers near the ground (up, down, ...)
-    so that at least one flight reaches the scenario's and the task's time limits."""
-    vertical = rng.integers(0, num_actions, size=shape)
-    vertical[0, 0] = num_actions - 1 if step % 2 == 0 else 0
-    return vertical
+class _CheckPilot:
+    """Random actions for the whole (E, N) batch, except balloon 0 of env 0, which hovers near
+    the ground (up, down, ...) and takes no task action, so that at least one flight reaches
+    the scenario's and the task's time limits. ``env``: fly only that env's share (the same
+    draws), to fly an environment of the batch alone."""
 
+    def __init__(
+        self, shape: tuple[int, int], nvec: tuple[int, ...], env: int | None = None
+    ) -> None:
+        self.shape, self.nvec, self.env = shape, nvec, env
+        self.count = 0
 
-def _task_actions(
-    rng: np.random.Generator, shape: tuple[int, int], task_actions: int
-) -> np.ndarray | None:
-    """Random task actions, except "nothing" (0) for the hovering balloon, or None."""
-    if task_actions == 1:
-        return None
-    chosen = rng.integers(0, task_actions, size=shape)
-    chosen[0, 0] = 0
-    return chosen
+    def act(self, view: View, rng: np.random.Generator) -> np.ndarray:
+        vertical = rng.integers(0, self.nvec[0], size=self.shape)
+        vertical[0, 0] = self.nvec[0] - 1 if self.count % 2 == 0 else 0
+        chosen = vertical[..., None]
+        if len(self.nvec) > 1:
+            task = rng.integers(0, self.nvec[1], size=self.shape)
+            task[0, 0] = 0
+            chosen = np.stack([vertical, task], axis=-1)
+        self.count += 1
+        if self.env is not None:
+            chosen = chosen[self.env : self.env + 1]
+        return (
+            chosen.reshape(-1, chosen.shape[-1]).squeeze(-1)
+            if len(self.nvec) == 1
+            else chosen.reshape(-1, 2)
+        )
 
 
 def check_task_class(task: type[Task]) -> None:
@@ -86,24 +96,30 @@ def check_task_class(task: type[Task]) -> None:
 
 
 def _fly(
-    scenario: Scenario, num_envs: int, num_balloons: int, steps: int, seed: int
+    scenario: Scenario,
+    num_envs: int,
+    num_balloons: int,
+    steps: int,
+    seed: int,
+    env: int | None = None,
 ) -> list[dict[str, np.ndarray]]:
-    """Random flights with resets, through :meth:`Simulator.step`; every step's arrays."""
-    sim = Simulator(scenario, num_envs, num_balloons)
-    rngs = [np.random.default_rng([seed, env]) for env in range(num_envs)]
-    actions = np.random.default_rng(seed)
-    sim.reset(np.arange(num_envs), rngs)
+    """Random flights with restarts, through the rollout every front end's flights go through;
+    every step's arrays. ``env``: fly that environment of the ``num_envs`` batch alone."""
+    shape = (num_envs, num_balloons)
+    sim = Simulator(scenario, 1 if env is not None else num_envs, num_balloons)
+    pilot = _CheckPilot(shape, sim.actions.nvec, env)
+    rollout = Rollout(
+        sim, pilot, seed=seed + (env or 0), rng=np.random.default_rng(seed), record=False
+    )
     keys = sim.task.observation_keys()
     record = []
-    for step in range(steps):
+    for _ in range(steps):
         observed = sim.task.observe(sim.world)
         _check_observation(observed, keys, sim.task.shape)
         was_alive = sim.world.alive.copy()
-        vertical = _actions(actions, step, sim.task.shape, sim.world.num_actions)
-        task_action = _task_actions(actions, sim.task.shape, sim.task_actions)
-        outcome = sim.step(vertical, task_action)
+        outcome = rollout.step().outcome
         _check_outcome(outcome, sim.task.shape, was_alive)
-        results = sim.task.results(sim.world)
+        results = sim.results()
         _require(
             results.shape == sim.task.shape and results.dtype.kind == "f",
             f"results() must return float (E, N) = {sim.task.shape}, got {results.dtype} {results.shape}",
@@ -116,15 +132,7 @@ def _fly(
                 **{f"obs/{k}": np.array(v, dtype=np.float64) for k, v in observed.items()},
             }
         )
-        over = ~sim.world.alive.any(axis=1) | moved_out_of_time(sim)
-        if over.any():
-            sim.reset(np.flatnonzero(over), rngs)
     return record
-
-
-def moved_out_of_time(sim: Simulator) -> np.ndarray:
-    """(E,) envs whose episode ran out of steps."""
-    return sim.world.steps >= sim.world.max_steps
 
 
 def _check_observation(observed: dict, keys: dict, shape: tuple[int, int]) -> None:
@@ -203,9 +211,9 @@ def check_task(
     _assert_same(batch, _fly(scenario, num_envs, num_balloons, steps, seed), "same seed, other run")
     # Env e of a batch must behave as a batch of one with env e's generator: no leaks.
     for env in range(num_envs):
-        alone = _fly_one(scenario, num_balloons, steps, seed, env, num_envs)
+        alone = _fly(scenario, num_envs, num_balloons, steps, seed, env)
         _assert_same(
-            [{k: v[env] for k, v in row.items()} for row in batch],
+            [{k: v[env : env + 1] for k, v in row.items()} for row in batch],
             alone,
             f"environment {env} of a batch differs from the same environment alone",
         )
@@ -213,42 +221,15 @@ def check_task(
         _gymnasium_checks(scenario)
 
 
-def _fly_one(scenario: Scenario, num_balloons: int, steps: int, seed: int, env: int, num_envs: int):
-    """Env ``env`` of :func:`_fly`'s batch, simulated alone with the same generators and actions."""
-    sim = Simulator(scenario, 1, num_balloons)
-    rngs = [np.random.default_rng([seed, env])]
-    actions = np.random.default_rng(seed)
-    shape = (num_envs, num_balloons)
-    sim.reset(np.arange(1), rngs)
-    record = []
-    for step in range(steps):
-        observed = sim.task.observe(sim.world)
-        vertical = _actions(actions, step, shape, sim.world.num_actions)[env : env + 1]
-        chosen = _task_actions(actions, shape, sim.task_actions)
-        task_action = None if chosen is None else chosen[env : env + 1]
-        outcome = sim.step(vertical, task_action)
-        record.append(
-            {
-                "reward": outcome.reward[0].copy(),
-                "finished": outcome.finished[0].copy(),
-                "results": sim.task.results(sim.world)[0].copy(),
-                **{f"obs/{k}": np.array(v, dtype=np.float64)[0] for k, v in observed.items()},
-            }
-        )
-        if not sim.world.alive.any() or moved_out_of_time(sim)[0]:
-            sim.reset(np.arange(1), rngs)
-    return record
-
-
 def _gymnasium_checks(scenario: Scenario) -> None:
     import gymnasium
     from gymnasium.utils.env_checker import check_env
 
-    import ballooncomp
+    from ballooncomp.envs.registration import GENERIC_ID
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        env = gymnasium.make(ballooncomp.GENERIC_ID, scenario=scenario)
+        env = gymnasium.make(GENERIC_ID, scenario=scenario)
         check_env(env.unwrapped)
         env.close()
     problems = [str(w.message) for w in caught if issubclass(w.category, UserWarning)]

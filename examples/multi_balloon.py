@@ -16,14 +16,13 @@ import numpy as np
 
 import ballooncomp
 from ballooncomp.envs.parallel import BalloonParallelEnv
-from ballooncomp.train.ppo import flatten_observation
 
 
 def scripted_pilots(env: BalloonParallelEnv):
     """Pilot i climbs 10 + 2·i steps, holds its altitude by climbing and sinking in turn while
     the upper wind carries it west, and sinks to land once past the goal by a margin."""
     climbs = {agent: 10 + 2 * number for number, agent in enumerate(env.possible_agents)}
-    goal_x = env.sim.task.goal_points()[0, 0]
+    goal_x = env.sim.task.drawing().goals[0, 0]
 
     def act(observations: dict, step: int) -> dict:
         actions = {}
@@ -48,9 +47,8 @@ def trained_pilots(run: Path):
 
     def act(observations: dict, step: int) -> dict:
         agents = list(observations)
-        flat = flatten_observation(
-            {k: np.stack([observations[a][k] for a in agents]) for k in observations[agents[0]]}
-        )
+        # Each observation is a dict of 1-D entries: concatenated, the vector the agent learned on.
+        flat = np.stack([np.concatenate(list(observations[a].values())) for a in agents])
         return dict(zip(agents, policy.act(flat, rng).tolist(), strict=True))
 
     return act
@@ -81,17 +79,9 @@ def main() -> None:
     ):
         result = "no result" if entry["result"] is None else f"{entry['result']:.3f}"
         print(f"{agent:<12} {result:>8} {entry['rank'] or '-':>5} {entry['points']:>7}")
-    from ballooncomp.envs.render import FlightFigure
+    from ballooncomp.envs.render import figure_of
 
-    world, task = env.sim.world, env.sim.task
-    figure = FlightFigure(
-        world.wind.stations,
-        world.station_winds()[0],
-        task.goal_points(),
-        task.config.radius,
-        title="eight balloons, one goal",
-        dpi=110,
-    )
+    figure = figure_of(env.sim, dpi=110)
     figure.draw([np.array(path) for path in paths.values()], labels=list(paths))
     figure.save(str(args.out))
     print(f"figure of all trajectories: {args.out}")

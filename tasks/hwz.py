@@ -7,6 +7,7 @@ from pydantic import Field
 
 from ballooncomp.task import (
     Batch,
+    Drawing,
     ObservationKey,
     Point,
     Task,
@@ -36,6 +37,7 @@ class HesitationWaltz(Task):
     Config = HesitationWaltzConfig
     better = "smaller"
     name = "Hesitation Waltz"
+    aliases = {"goals": "task.goals", "radius": "task.radius"}
 
     def __init__(self, config: HesitationWaltzConfig, batch: Batch) -> None:
         super().__init__(config, batch)
@@ -65,5 +67,5 @@ class HesitationWaltz(Task):
     def results(self, world: World) -> np.ndarray:
         return np.where(world.left_cube, np.nan, self.nearest_distance(world))
 
-    def goal_points(self) -> np.ndarray:
-        return self.goals
+    def drawing(self) -> Drawing:
+        return Drawing(self.goals, np.full(len(self.goals), self.config.radius))

@@ -7,6 +7,7 @@ from pydantic import Field
 
 from ballooncomp.task import (
     Batch,
+    Drawing,
     ObservationKey,
     Point,
     Task,
@@ -38,6 +39,7 @@ class JudgeDeclaredGoal(Task):
     Config = JudgeDeclaredGoalConfig
     better = "smaller"
     name = "Judge Declared Goal"
+    aliases = {"goal": "task.goal", "radius": "task.radius"}
 
     def __init__(self, config: JudgeDeclaredGoalConfig, batch: Batch) -> None:
         super().__init__(config, batch)
@@ -59,5 +61,5 @@ class JudgeDeclaredGoal(Task):
     def results(self, world: World) -> np.ndarray:
         return np.where(world.left_cube, np.nan, distance(world.coords, self.goal))
 
-    def goal_points(self) -> np.ndarray:
-        return self.goal.reshape(1, 3)
+    def drawing(self) -> Drawing:
+        return Drawing(self.goal.reshape(1, 3), np.array([self.config.radius]))

@@ -2,16 +2,13 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import Any
 
 import numpy as np
 from pydantic import Field
 
 from ballooncomp.task import ObservationKey, Task, TaskConfig, TaskStep, distance
 from ballooncomp.world import World
-
-if TYPE_CHECKING:
-    from ballooncomp.scenario import Scenario
 
 
 class MaximumDistanceTimeConfig(TaskConfig):
@@ -33,10 +30,11 @@ class MaximumDistanceTime(Task):
     Config = MaximumDistanceTimeConfig
     better = "larger"
     name = "Maximum Distance Time"
+    aliases = {"time_limit": "task.time_limit"}
 
     @classmethod
     def scenario_problems(
-        cls, config: MaximumDistanceTimeConfig, scenario: Scenario
+        cls, config: MaximumDistanceTimeConfig, scenario: Any
     ) -> list[tuple[tuple[str, ...], str]]:
         max_steps = scenario.max_steps
         if config.time_limit > max_steps:
@@ -72,3 +70,8 @@ class MaximumDistanceTime(Task):
 
     def results(self, world: World) -> np.ndarray:
         return np.where(world.left_cube, np.nan, self.flown(world))
+
+    def success(self, world: World, episode_reward: np.ndarray) -> np.ndarray:
+        # The reward is the distance flown, not a success signal: a flight succeeds when it
+        # lasts the time limit inside the cube, which is what earns a result.
+        return ~world.left_cube & (world.steps >= self.config.time_limit)[:, None]

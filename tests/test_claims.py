@@ -3,21 +3,27 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from types import SimpleNamespace
 
 from ballooncomp.report import claims
 
 
 @dataclass
 class FakeRun:
-    summary: dict
+    summary: SimpleNamespace
     episode_rows: list
 
     def episodes(self):
         return self.episode_rows
 
 
+def summary(**fields) -> SimpleNamespace:
+    """The fields of a run summary the claims read."""
+    return SimpleNamespace(**fields)
+
+
 def task_list(*values, steps=1000):
-    return [{"value": v, "steps": steps, "iterations": 1} for v in values]
+    return [SimpleNamespace(value=v, steps=steps, iterations=1) for v in values]
 
 
 def test_a_collapse_at_the_last_task_is_reproduced():
@@ -25,7 +31,7 @@ def test_a_collapse_at_the_last_task_is_reproduced():
     episodes = [
         {"total_steps": s, "reward": 1.0 if s <= 1000 else 0.0} for s in range(10, 2001, 10)
     ]
-    run = FakeRun({"task_list": task_list(0.25, 0.025), "final_test_reward": 0.0}, episodes)
+    run = FakeRun(summary(task_list=task_list(0.25, 0.025), final_test_reward=0.0), episodes)
     claim = claims.collapse_claim("two_steps", [run])
     assert (
         claim.verdict == claims.REPRODUCED
@@ -36,8 +42,8 @@ def test_a_collapse_at_the_last_task_is_reproduced():
 
 def test_adaptive_claims_count_speeds_tasks_and_the_step_ranking():
     runs = [
-        FakeRun({"task_list": task_list(0.25, 0.08, 0.04, 0.025), "tasks": 4}, []),
-        FakeRun({"task_list": task_list(0.25, 0.12, 0.05, 0.03, 0.025), "tasks": 5}, []),
+        FakeRun(summary(task_list=task_list(0.25, 0.08, 0.04, 0.025), tasks=4), []),
+        FakeRun(summary(task_list=task_list(0.25, 0.12, 0.05, 0.03, 0.025), tasks=5), []),
     ]
     steps = {
         "fast": 140_000,

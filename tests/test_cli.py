@@ -25,7 +25,7 @@ def test_fly_plans_the_shortest_flight_and_writes_the_figure(tmp_path):
     figure = tmp_path / "flight.png"
     result = run("fly", "paper", "--set", "vertical_speed=0.25", "--out", str(figure))
     assert result.exit_code == 0, result.output
-    assert "6 steps" in result.output and "finished, reward 1" in result.output
+    assert "6 steps" in result.output and "finished, success, reward 1" in result.output
     assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
@@ -52,7 +52,7 @@ def test_fly_random_policy(tmp_path):
             "balloon.vertical_speed: must be greater than 0.0, got -1",
         ),
         (("fly", "--set", "radius"), "--set 'radius': write KEY=VALUE"),
-        (("fly", "--policy", "greedy"), "--policy 'greedy' is unknown"),
+        (("fly", "--policy", "greedy"), "unknown pilot 'greedy'; use one of planner, random"),
         (("fly", "--set", "task.id=nope"), "unknown task id 'nope'"),
         (("fly", "[/x]"), "no scenario file '[/x]'"),  # printed as text, not as markup
         (("fly", "--out", "."), "is a directory"),

@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import io
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -23,14 +24,15 @@ from ballooncomp.report.reproduction import (
     write_report,
 )
 from ballooncomp.train import rundir
+from ballooncomp.train.summary import RunSummary
 from ballooncomp.train.sweep import EXPERIMENTS, reproduce
 
 PNG = b"\x89PNG\r\n\x1a\n"
 TINY = {
     "curriculum.max_iterations": 2,
     "ppo.steps_per_iteration": 200,
-    "test.steps": 400,
-    "test.envs": 4,
+    "curriculum.test.steps": 400,
+    "curriculum.test.envs": 4,
     "curriculum.adaptive.samples": 4,
     "curriculum.adaptive.sampling_iterations": 3,
 }
@@ -53,30 +55,42 @@ def write_trial(run, experiment, number, steps, tasks, reward, solved):
     run.mkdir(parents=True)
     speeds = [0.25 * 0.5**index for index in range(tasks)]
     per_task = steps // tasks
-    rundir.write_json(
-        run / rundir.SUMMARY,
-        {
-            "trial": number,
-            "curriculum": experiment,
-            "parameter": "balloon.vertical_speed",
-            "training_steps": steps,
-            "tasks": tasks,
-            "final_test_reward": reward,
-            "final_greedy_reward": reward,
-            "solved": solved,
-            "wall_seconds": 1.0,
-            "task_list": [
-                {"number": index + 1, "value": speed, "iterations": 1, "steps": per_task}
-                for index, speed in enumerate(speeds)
-            ],
-            "goal_rewards": [
-                {"sampling_iteration": index + 1, "value": speed, "goal_reward": reward}
-                for index, speed in enumerate(speeds)
-            ]
-            if experiment == "adaptive"
-            else [],
-        },
+    task = {"iterations": 1, "steps": per_task, "best_iteration": 1, "mastered": solved}
+    summary = RunSummary(
+        trial=number,
+        seed=number,
+        preset="paper",
+        curriculum=experiment,
+        parameter="balloon.vertical_speed",
+        training_steps=steps,
+        tasks=tasks,
+        episodes=3,
+        final_test_reward=reward,
+        final_success=reward,
+        final_retest_reward=reward,
+        final_greedy_success=reward,
+        final_greedy_reward=reward,
+        solved=solved,
+        wall_seconds=1.0,
+        finished_at=0.0,
+        task_list=[
+            {
+                "number": index + 1,
+                "value": speed,
+                "best_success": reward,
+                "last_success": reward,
+                **task,
+            }
+            for index, speed in enumerate(speeds)
+        ],
+        goal_tests=[
+            {"sampling_iteration": index + 1, "value": speed, "success": reward, "reward": reward}
+            for index, speed in enumerate(speeds)
+        ]
+        if experiment == "adaptive"
+        else [],
     )
+    rundir.write_json(run / rundir.SUMMARY, summary.to_json())
     rundir.write_yaml(
         run / rundir.CONFIG, {"scenario": "paper", "curriculum": {"schedule": experiment}}
     )
@@ -222,7 +236,7 @@ def test_not_a_reproduction_is_a_user_error(tmp_path):
 
 def test_moving_average_task_switches_and_episode_steps():
     assert moving_average([0, 1, 1, 0, 1], window=2).tolist() == [0.0, 0.5, 1.0, 0.5, 0.5]
-    summary = {"task_list": [{"steps": 1000}, {"steps": 3000}, {"steps": 500}]}
+    summary = SimpleNamespace(task_list=[SimpleNamespace(steps=s) for s in (1000, 3000, 500)])
     assert task_switches(summary) == [1000, 4000]
     totals = [{"total_steps": step} for step in (25, 50, 100, 200, 400)]
     assert episode_steps(totals).tolist() == [25, 50, 100, 200, 400]

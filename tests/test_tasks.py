@@ -37,12 +37,12 @@ def test_the_conformance_check_catches_a_broken_task(isolated_registry):
 def sim_for(name: str, **overrides) -> Simulator:
     scenario = ballooncomp.load_scenario(name, **overrides)
     sim = Simulator(scenario, num_envs=1, num_balloons=1)
-    sim.reset(slice(None), [])
+    sim.reset(seed=0)
     return sim
 
 
 def fly(sim: Simulator, actions) -> list:
-    return [sim.step(np.array([[a]])) for a in actions]
+    return [sim.advance(np.array([[a]])) for a in actions]
 
 
 def test_jdg_rewards_only_the_goal_and_ends_there():
@@ -61,7 +61,7 @@ def test_jdg_checks_the_cube_before_the_goal():
     data["balloon"]["start"] = [0.5, 0.5, 0.02]
     data["task"]["goal"] = [0.51, 0.5, 0.0]
     sim = sim_for(data)
-    outcome = sim.step(np.array([[0]]))
+    outcome = sim.advance(np.array([[0]]))
     assert outcome.terminated[0, 0] and outcome.reward[0, 0] == 0
     assert np.isnan(sim.task.results(sim.world)[0, 0])
 
@@ -93,7 +93,7 @@ def test_xdt_ends_by_its_own_time_limit_as_a_termination():
 
 def test_xdt_leaving_the_cube_scores_nothing():
     sim = sim_for("xdt")
-    outcome = sim.step(np.array([[0]]))
+    outcome = sim.advance(np.array([[0]]))
     assert outcome.terminated[0, 0] and outcome.reward[0, 0] == 0
     assert np.isnan(sim.task.results(sim.world)[0, 0])
 

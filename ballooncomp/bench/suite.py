@@ -174,13 +174,13 @@ def bench_train(
     )
     rows = [
         {
-            "preset": summary["preset"],
-            "seed": summary["seed"],
-            "wall_seconds": summary["wall_seconds"],
-            "training_steps": summary["training_steps"],
-            "test_reward": summary["final_test_reward"],
-            "greedy_reward": summary["final_greedy_reward"],
-            "solved": summary["solved"],
+            "preset": summary.preset,
+            "seed": summary.seed,
+            "wall_seconds": summary.wall_seconds,
+            "training_steps": summary.training_steps,
+            "success": summary.final_success,
+            "greedy_success": summary.final_greedy_success,
+            "solved": summary.solved,
         }
         for summary in summaries
     ]
@@ -189,7 +189,7 @@ def bench_train(
         mine = [r for r in rows if r["preset"] == preset]
         medians[preset] = {
             key: statistics.median(r[key] for r in mine)
-            for key in ("wall_seconds", "training_steps", "test_reward", "greedy_reward")
+            for key in ("wall_seconds", "training_steps", "success", "greedy_success")
         }
         medians[preset]["solved"] = sum(r["solved"] for r in mine)
     targets = {}
@@ -201,7 +201,7 @@ def bench_train(
         fast = medians["fast"]
         targets["fast preset: ≤ 10 s median"] = fast["wall_seconds"] <= 10
         targets["fast preset: ≤ 71,000 training steps median"] = fast["training_steps"] <= 71_000
-        targets["fast preset: greedy test reward ≥ 0.95 median"] = fast["greedy_reward"] >= 0.95
+        targets["fast preset: greedy success ≥ 0.95 median"] = fast["greedy_success"] >= 0.95
     return {
         "curriculum": curriculum,
         "seeds": seeds,

@@ -57,45 +57,40 @@ def fly_command(
     scenario: Annotated[
         str, typer.Argument(help="A built-in scenario (paper, hwz, xdt) or a YAML/TOML/JSON file.")
     ] = "paper",
-    policy: Annotated[
+    pilot: Annotated[
         str,
         typer.Option(
-            help="planner: the shortest successful flight, found by search; random: seeded random actions."
+            "--pilot",
+            "--policy",
+            help="planner: the shortest successful flight, found by search; random: seeded random actions.",
         ),
     ] = "planner",
     seed: Annotated[
-        int, typer.Option(min=0, help="Seed for the environment and the random policy.")
+        int, typer.Option(min=0, help="Seed for the environment and the random pilot.")
     ] = 0,
     output: Annotated[
         Path, typer.Option("--out", help="Where to write the figure of the flight (PNG).")
     ] = Path("flight.png"),
     settings: Settings = [],  # noqa: B006 - typer needs a literal default
 ) -> None:
-    """Fly a scenario with a scripted policy and draw the flight (3-D, x–y and x–z panels)."""
-    from ballooncomp.pilots.flights import (
-        draw_flights,
-        figure_path,
-        fly,
-        planned_policy,
-        random_policy,
-    )
+    """Fly a scenario with a scripted pilot and draw the flight (3-D, x–y and x–z panels)."""
+    from ballooncomp.core.files import output_path
+    from ballooncomp.pilots.scripted import PlanPilot, make_pilot
+    from ballooncomp.report.flights import draw_flights, fly_one
     from ballooncomp.scenario import load_scenario
 
     loaded = load_scenario(scenario, **parse_settings(settings))
-    output = figure_path(output)
-    if policy == "planner":
-        chosen, plan = planned_policy(loaded)
-        console.print(f"planner: the shortest successful flight takes {len(plan)} steps")
-    elif policy == "random":
-        chosen = random_policy(loaded, seed)
-    else:
-        fail(f"--policy {policy!r} is unknown; use 'planner' or 'random'")
-    flight = fly(loaded, chosen, seed)
-    path = draw_flights([flight], output)
+    output = output_path(output, ".png")
+    chosen = make_pilot(pilot, loaded)
+    if isinstance(chosen, PlanPilot):
+        console.print(f"planner: the shortest successful flight takes {len(chosen.plan) - 1} steps")
+    flight = fly_one(loaded, chosen, seed)
+    path = draw_flights(loaded, [flight], output)
     result = "no result" if flight.result is None else f"result {flight.result:.4f}"
+    success = "success" if flight.success else "no success"
     console.print(
-        f"{loaded.name}: {flight.steps} steps, {flight.outcome}, reward {flight.total_reward:g}, "
-        f"{result}; figure written to {path}"
+        f"{loaded.name}: {flight.steps} steps, {flight.outcome}, {success}, reward "
+        f"{flight.reward:g}, {result}; figure written to {path}"
     )
 
 
@@ -116,7 +111,10 @@ def train_command(
     ] = None,
     curriculum: Curriculum = None,
     preset: Annotated[
-        str | None, typer.Option(help="PPO preset: paper (REFERENCE.md §2 exactly) or fast (ours).")
+        str | None,
+        typer.Option(
+            help="PPO preset: paper (the paper's protocol exactly, docs/paper.md) or fast (ours)."
+        ),
     ] = None,
     seed: Annotated[
         int | None, typer.Option(min=0, help="Seed of everything random in the trial.")
@@ -170,12 +168,12 @@ def train_command(
 
 
 def print_summary(config: Any, summary: dict[str, Any], run: Path) -> None:
-    solved = "solved" if summary["solved"] else "not solved"
+    solved = "solved" if summary.solved else "not solved"
     console.print(
         f"{config.curriculum.schedule} curriculum, {config.preset} preset, seed {config.seed}: "
-        f"{summary['training_steps']:,} training steps, {summary['tasks']} tasks, final test reward "
-        f"{summary['final_test_reward']:.3f} (greedy {summary['final_greedy_reward']:.3f}), {solved}, "
-        f"{summary['wall_seconds']:.1f} s; run directory {run}",
+        f"{summary.training_steps:,} training steps, {summary.tasks} tasks; final success "
+        f"{summary.final_success:.3f} stochastic, {summary.final_greedy_success:.3f} greedy; "
+        f"{solved}, {summary.wall_seconds:.1f} s; run directory {run}",
         highlight=False,
     )
 
@@ -205,7 +203,7 @@ def run_with_progress(trial: Any, resume: bool, quiet: bool) -> dict[str, Any]:
                 completed=event["task"] - 1,
                 description=label,
                 detail=f"{event['phase']} · iteration {event['iteration']} · test reward "
-                f"{event['test_reward']:.2f} · {event['total_steps']:,} steps",
+                f"{event['test_success']:.2f} · {event['total_steps']:,} steps",
             )
 
         trial.progress = show
@@ -230,7 +228,8 @@ def eval_command(
         int | None, typer.Option(min=1, help="Test this many episodes instead of 5000 steps.")
     ] = None,
     greedy: Annotated[
-        bool, typer.Option("--greedy", help="Take the most likely action instead of sampling.")
+        bool,
+        typer.Option("--greedy", help="Only the greedy test (most likely action), not both."),
     ] = False,
     seed: Annotated[int, typer.Option(min=0, help="Seed of the test environments.")] = 0,
     balloons: Annotated[
@@ -240,8 +239,10 @@ def eval_command(
         ),
     ] = None,
 ) -> None:
-    """Test an agent of a run: the paper's test (5000 steps), or a number of episodes; for a
-    multi-balloon run also the rank and points distribution of its balloons flying together."""
+    """Test an agent of a run, stochastically and greedily: the paper's test (5000 steps), or a
+    number of episodes; for a multi-balloon run also the rank and points distribution of its
+    balloons flying together."""
+
     from ballooncomp.train.evaluate import evaluate_run
 
     if vertical_speed is not None and scenario is not None:
@@ -256,14 +257,17 @@ def eval_command(
         seed=seed,
         balloons=balloons,
     )
-    result = report["result"]
-    mode = "greedy" if greedy else "stochastic"
-    console.print(
-        f"agent version {report['version']} on {report['scenario']} ({mode}): test reward "
-        f"{result.reward:.3f} over {result.episodes} episodes ({result.successes} successful); "
-        f"episode length mean {result.mean_length:.1f}, min {result.min_length}, max {result.max_length}",
-        highlight=False,
-    )
+    for mode in ("stochastic", "greedy"):
+        result = report.get(mode)
+        if result is None:
+            continue
+        console.print(
+            f"agent version {report['version']} on {report['scenario']} ({mode}): success rate "
+            f"{result.success:.3f} ({result.successes} of {result.episodes} episodes), test reward "
+            f"{result.reward:.3f}; episode length mean {result.mean_length:.1f}, min "
+            f"{result.min_length}, max {result.max_length}",
+            highlight=False,
+        )
     competition = report.get("competition")
     if competition is not None:
         ranks = ", ".join(

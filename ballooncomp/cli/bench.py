@@ -97,15 +97,15 @@ def bench_train_command(
         lambda say: bench_train(seeds, presets, curriculum, out, jobs, progress=say), json_path
     )
     table = Table(title=f"{curriculum} curriculum, {seeds} seeds per preset (medians)")
-    for column in ("preset", "wall s", "training steps", "test reward", "greedy reward", "solved"):
+    for column in ("preset", "wall s", "training steps", "success", "greedy success", "solved"):
         table.add_column(column, justify="right")
     for name, row in figures["medians"].items():
         table.add_row(
             name,
             f"{row['wall_seconds']:.1f}",
             f"{row['training_steps']:,.0f}",
-            f"{row['test_reward']:.3f}",
-            f"{row['greedy_reward']:.3f}",
+            f"{row['success']:.3f}",
+            f"{row['greedy_success']:.3f}",
             f"{row['solved']}/{seeds}",
         )
     for row in figures["rows"]:

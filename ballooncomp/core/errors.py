@@ -18,12 +18,23 @@ class UserError(ValueError):
 class ConfigError(UserError):
     """A scenario or training configuration is invalid. ``problems`` holds one line each."""
 
-    def __init__(self, problems: Sequence[str], source: str | None = None) -> None:
-        self.problems = list(problems)
+    def __init__(self, problems: str | Sequence[str], source: str | None = None) -> None:
+        self.problems = [problems] if isinstance(problems, str) else list(problems)
         self.source = source
         where = f" in {source}" if source else ""
         lines = "\n".join(f"  {problem}" for problem in self.problems)
         super().__init__(f"invalid configuration{where}:\n{lines}")
+
+
+class UnknownOptionError(ConfigError, TypeError):
+    """A keyword that is no field of the configuration: also a TypeError ("unexpected keyword
+    argument"), as Python raises for a function, which tools that probe optional keywords
+    (torchrl's ``GymEnv`` passes ``frameskip``) expect."""
+
+    def __init__(self, problems: str | Sequence[str], source: str | None = None) -> None:
+        super().__init__(problems, source)
+        # Gymnasium re-raises it with its own context, as type(error)(message): keep it one line.
+        self.args = ("; ".join(self.problems),)
 
 
 class FieldProblem(ValueError):

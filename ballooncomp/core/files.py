@@ -9,7 +9,7 @@ from typing import Any
 
 import yaml
 
-from ballooncomp.core.errors import ConfigError
+from ballooncomp.core.errors import ConfigError, UserError
 
 
 def read_config_file(path: Path) -> Any:
@@ -36,3 +36,20 @@ def read_config_file(path: Path) -> Any:
         detail = " ".join(str(error).split())
         raise ConfigError([f"{path} is not valid {suffix[1:].upper()}: {detail}"]) from None
     raise ConfigError([f"{path}: unknown file type {suffix!r}; use .yaml, .yml, .toml or .json"])
+
+
+def output_path(path: str | Path, suffix: str) -> Path:
+    """Where an output file will be written: ``suffix`` added when the name has none; checked
+    (and its folder made) first, so that a bad path fails before any work is done."""
+    path = Path(path)
+    if not path.suffix and not path.is_dir():
+        path = path.with_suffix(suffix)
+    if path.is_dir():
+        raise UserError(
+            f"--out {path} is a directory; give a file name such as {path / ('flight' + suffix)}"
+        )
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise UserError(f"cannot write {path}: {error.strerror} ({error.filename})") from None
+    return path

@@ -1,108 +1,119 @@
-"""The observation shared by every front end: a Dict of float32 arrays per balloon.
+"""The observation shared by every front end: per balloon, a Dict of 1-D float32 entries, or
+(``observation: flat``) one float32 vector of those entries concatenated in this order:
 
-Keys, in this order (so that ``FlattenObservation`` gives the paper's vector):
+==================  ==========  ============  ==============================================
+entry               size        bounds        meaning
+==================  ==========  ============  ==============================================
+position            3           [-1, 2]       the balloon (x, y, z); outside [0, 1] only at
+                                              the step that leaves the cube
+*task entries*      ...         task's        e.g. ``goal`` (3) for JDG, ``goals`` (3 K) for
+                                              HWZ; a task's (K, 3) key is flattened row by row
+station_positions   3 S         [0, 1]        every wind station (x, y, z), station by station
+                                              (a layer: its centre column)
+station_winds       2 S         [-1, 1]       every station's wind (u, v), cube units per step
+vertical_speed      1           [0, 1]        the balloon's climb/sink per step
+others              4 (N − 1)   [-1, 2]       parallel env with ``observe_others``: the other
+                                              balloons' (x, y, z, flying) in agent order
+==================  ==========  ============  ==============================================
 
-==================  ========  ============  ==============================================
-key                 shape     bounds        meaning
-==================  ========  ============  ==============================================
-position            (3,)      [-1, 2]       the balloon (x, y, z); outside [0, 1] only at
-                                            the step that leaves the cube
-*task keys*         ...       task's        e.g. ``goal`` (3,) for JDG
-station_positions   (S, 3)    [0, 1]        every wind station (a layer: its centre column)
-station_winds       (S, 2)    [-1, 1]       every station's wind (u, v), cube units per step
-vertical_speed      (1,)      [0, 1]        the balloon's climb/sink per step
-==================  ========  ============  ==============================================
-
-On the reference scenario this is 3 + 3 + 36 + 24 + 1 = 67 floats, as in the paper.
+On the reference scenario this is 3 + 3 + 36 + 24 + 1 = 67 floats: the paper's observation.
 """
 
 from __future__ import annotations
 
+import math
+from typing import TYPE_CHECKING
+
 import numpy as np
 from gymnasium import spaces
 
-from ballooncomp.envs.simulator import Simulator
 from ballooncomp.task import ObservationKey
+
+if TYPE_CHECKING:
+    from ballooncomp.envs.simulator import Simulator
 
 # Positions can be seen at most one step outside the cube, and a step is at most 1 long (wind
 # and vertical speed are both validated to be at most 1 cube unit per step).
 POSITION_BOUNDS = (-1.0, 2.0)
+WORLD_KEYS = ("position", "station_positions", "station_winds", "vertical_speed", "others")
 
 
-def observation_keys(sim: Simulator) -> dict[str, ObservationKey]:
-    """Every key of one balloon's observation, in order."""
+def observation_keys(sim: Simulator, others: bool = False) -> dict[str, ObservationKey]:
+    """Every entry of one balloon's observation, in order, each 1-D."""
     stations = sim.world.wind.num_stations
     keys = {"position": ObservationKey((3,), *POSITION_BOUNDS, "the balloon's position")}
     for name, key in sim.task.observation_keys().items():
-        if name in ("position", "station_positions", "station_winds", "vertical_speed"):
+        if name in WORLD_KEYS:
             raise ValueError(f"task observation key {name!r} clashes with a world key; rename it")
-        keys[name] = key
-    keys["station_positions"] = ObservationKey((stations, 3), 0.0, 1.0, "station positions")
-    keys["station_winds"] = ObservationKey((stations, 2), -1.0, 1.0, "station winds (u, v)")
+        keys[name] = ObservationKey((math.prod(key.shape),), key.low, key.high, key.description)
+    keys["station_positions"] = ObservationKey((3 * stations,), 0.0, 1.0, "station positions")
+    keys["station_winds"] = ObservationKey((2 * stations,), -1.0, 1.0, "station winds (u, v)")
     keys["vertical_speed"] = ObservationKey((1,), 0.0, 1.0, "vertical speed per step")
+    if others:
+        count = 4 * (sim.world.num_balloons - 1)
+        keys["others"] = ObservationKey((count,), *POSITION_BOUNDS, "other balloons, flying")
     return keys
 
 
-def balloon_space(sim: Simulator) -> spaces.Dict:
-    """The observation space of one balloon (key order kept, not sorted)."""
+def observation_space(keys: dict[str, ObservationKey], flat: bool) -> spaces.Space:
+    """A Dict of 1-D Boxes (key order kept, not sorted), or one Box of them concatenated."""
+    if flat:
+        low = np.concatenate([np.full(k.shape, k.low, np.float32) for k in keys.values()])
+        high = np.concatenate([np.full(k.shape, k.high, np.float32) for k in keys.values()])
+        return spaces.Box(low, high, dtype=np.float32)
     return spaces.Dict(
         [
             (name, spaces.Box(key.low, key.high, key.shape, dtype=np.float32))
-            for name, key in observation_keys(sim).items()
+            for name, key in keys.items()
         ]
     )
 
 
 class Observer:
-    """Builds observations from a simulator's state, for the whole batch or one balloon."""
+    """Builds observations from a simulator's state: for the whole batch, or for one balloon."""
 
-    def __init__(self, sim: Simulator) -> None:
+    def __init__(self, sim: Simulator, others: bool = False) -> None:
         self.sim = sim
-        self.keys = observation_keys(sim)
+        self.keys = observation_keys(sim, others)
+        self.others = others
         world = sim.world
         self._shape = (world.num_envs, world.num_balloons)
-        self._stations = world.wind.stations.astype(np.float32)
-        self._stations_batch = np.broadcast_to(
-            self._stations, (*self._shape, *self._stations.shape)
-        )
+        self._stations = world.wind.stations.astype(np.float32).reshape(-1)
+        self._stations_batch = np.broadcast_to(self._stations, (*self._shape, len(self._stations)))
         self._winds_source: np.ndarray | None = None
         self._speed_launch: int | None = None
-
-    def __setstate__(self, state: dict) -> None:
-        # Unpickled (a resumed run): broadcast views came back as copies; make them views again.
-        self.__dict__.update(state)
-        self._stations_batch = np.broadcast_to(
-            self._stations, (*self._shape, *self._stations.shape)
-        )
-        self._winds_source = None
-        self._speed_launch = None
+        if others:
+            count = world.num_balloons
+            columns = np.arange(count - 1)[None, :]
+            # row i lists every balloon but i, in order
+            self._others_index = columns + (columns >= np.arange(count)[:, None])
 
     def _station_winds(self) -> np.ndarray:
-        """(E, S, 2) float32, recomputed only when the world's wind tables changed."""
+        """(E, 2 S) float32, recomputed only when the world's wind tables changed."""
         tables = self.sim.world.tables
         if tables is not self._winds_source:
-            self._winds = self.sim.world.station_winds().astype(np.float32)
+            winds = self.sim.world.station_winds().astype(np.float32)
+            self._winds = winds.reshape(len(winds), -1)
             self._winds_batch = np.broadcast_to(
-                self._winds[:, None], (*self._shape, *self._winds.shape[1:])
+                self._winds[:, None], (*self._shape, self._winds.shape[1])
             )
             self._winds_source = tables
         return self._winds
 
     def batch(self) -> dict[str, np.ndarray]:
-        """Every balloon's observation, each entry (E, N, *shape) float32.
+        """Every balloon's observation, each entry (E, N, size) float32.
 
-        ``position`` (and any task state) is a fresh array; the other entries are read-only
-        arrays, replaced (never changed in place) when their values change: cheap for large
-        batches, and an observation kept from an earlier step keeps its values.
+        ``position`` (and any changing task state) is a fresh array; the other entries are
+        read-only arrays, replaced (never changed in place) when their values change: cheap for
+        large batches, and an observation kept from an earlier step keeps its values.
         """
         world = self.sim.world
         values = {"position": world.coords.transpose(1, 2, 0).astype(np.float32)}
         for name, value in self.sim.task.observe(world).items():
-            shape = (*self._shape, *self.keys[name].shape)
             # Read-only values are the task's constants: shared. Writable ones may be the
             # task's own state, which changes: copied.
             value = value.astype(np.float32, copy=value.flags.writeable)
-            values[name] = value if value.shape == shape else np.broadcast_to(value, shape)
+            values[name] = value.reshape(*self._shape, -1)  # a view, for broadcast values too
         self._station_winds()
         values["station_positions"] = self._stations_batch
         values["station_winds"] = self._winds_batch
@@ -111,17 +122,32 @@ class Observer:
             speed.flags.writeable = False
             self._speed, self._speed_launch = speed, world.launches
         values["vertical_speed"] = self._speed
+        if self.others:
+            mine = np.concatenate([world.coords, world.alive[None]], axis=0).astype(np.float32)
+            # (4, E, N) → per balloon the others' rows, (E, N, N − 1, 4) → (E, N, 4 (N − 1))
+            gathered = mine.transpose(1, 2, 0)[:, self._others_index]
+            values["others"] = gathered.reshape(*self._shape, -1)
         return values
 
+    def flat_batch(self) -> np.ndarray:
+        """Every balloon's observation as one vector, (E, N, D) float32, a fresh array."""
+        return np.concatenate(list(self.batch().values()), axis=-1, dtype=np.float32)
+
     def one(self, env: int = 0, balloon: int = 0) -> dict[str, np.ndarray]:
-        """The observation of one balloon, every entry a fresh array."""
+        """The observation of one balloon, every entry a fresh 1-D array."""
         world = self.sim.world
         values = {"position": world.coords[:, env, balloon].astype(np.float32)}
         for name, value in self.sim.task.observe(world).items():
-            values[name] = value[env, balloon].astype(np.float32)
+            values[name] = value[env, balloon].astype(np.float32).reshape(-1)
         values["station_positions"] = self._stations.copy()
         values["station_winds"] = self._station_winds()[env].copy()
         values["vertical_speed"] = world.vertical_speed[env, balloon : balloon + 1].astype(
             np.float32
         )
+        if self.others:
+            values["others"] = self.batch()["others"][env, balloon]
         return values
+
+    def one_flat(self, env: int = 0, balloon: int = 0) -> np.ndarray:
+        """The observation of one balloon as one fresh vector, (D,) float32."""
+        return np.concatenate(list(self.one(env, balloon).values()), dtype=np.float32)

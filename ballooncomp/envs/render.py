@@ -12,6 +12,8 @@ from typing import Any
 
 import numpy as np
 
+from ballooncomp.task import Drawing
+
 TRAJECTORY = "tab:red"
 GOAL = "tab:green"
 STATION = "tab:blue"
@@ -32,8 +34,7 @@ class FlightFigure:
         self,
         stations: np.ndarray,
         station_winds: np.ndarray,
-        goals: np.ndarray,
-        radius: float | None = None,
+        drawing: Drawing,
         title: str = "",
         size: tuple[float, float] = (12.0, 4.0),
         dpi: int = 80,
@@ -48,11 +49,9 @@ class FlightFigure:
             self.figure.suptitle(title)
         self._lines: list = []
         self._markers: list = []
-        self._static(stations, station_winds, goals, radius)
+        self._static(stations, station_winds, drawing)
 
-    def _static(
-        self, stations: np.ndarray, winds: np.ndarray, goals: np.ndarray, radius: float | None
-    ) -> None:
+    def _static(self, stations: np.ndarray, winds: np.ndarray, drawing: Drawing) -> None:
         from matplotlib.patches import Circle
 
         ax3, axy, axz = self.axes3d, self.axes_xy, self.axes_xz
@@ -104,13 +103,14 @@ class FlightFigure:
             axes.set(xlim=(-0.05, 1.05), ylim=(-0.05, 1.05), xlabel=labels[0], ylabel=labels[1])
             axes.set_aspect("equal")
             axes.set_title(f"{labels[0]}–{labels[1].split()[0]}")
-            for goal in goals:
+            radii = drawing.radii if drawing.radii is not None else [None] * len(drawing.goals)
+            for goal, radius in zip(drawing.goals, radii, strict=True):
                 axes.plot(goal[first], goal[second], "*", color=GOAL, markersize=12)
                 if radius:
                     axes.add_patch(
                         Circle((goal[first], goal[second]), radius, color=GOAL, alpha=0.25)
                     )
-        for goal in goals:
+        for goal in drawing.goals:
             ax3.scatter(*goal, color=GOAL, marker="*", s=90)
 
     def show_winds(self, winds: np.ndarray) -> None:
@@ -174,8 +174,7 @@ def figure_of(sim: Any, dpi: int = 80) -> FlightFigure:
     return FlightFigure(
         world.wind.stations,
         world.station_winds()[0],
-        task.goal_points(),
-        getattr(task.config, "radius", None),
+        task.drawing(),
         title=f"{sim.scenario.name}: {task.name}",
         dpi=dpi,
     )

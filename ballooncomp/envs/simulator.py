@@ -1,7 +1,19 @@
-"""One world and one task over a batch: the part every front end shares.
+"""The batch every front end is a view of: one world and one task, E environments × N balloons.
 
-A front end (single, vector, parallel) is a view of a :class:`Simulator`: it turns actions into
-arrays, calls :meth:`Simulator.step`, and presents the arrays it gets back in its own API.
+:class:`Simulator` holds the world, the task, the observation, the action space and each
+environment's seeded generator. The single environment is a view of a 1 × 1 simulator, the vector
+environment of E × 1, the PettingZoo environment of 1 × N; the trainer and the rollouts
+(:mod:`ballooncomp.envs.rollout`) step an E × N simulator directly. None of the views holds
+physics, task logic, observation building, action checks or seeding of its own.
+
+One step (:meth:`Simulator.advance`), in order:
+
+1. the world moves every balloon (:meth:`ballooncomp.world.World.step`): wind read where each
+   balloon is, the move, the cube check (a balloon outside it has ``left``), the step count;
+2. the task judges the step (:meth:`ballooncomp.task.Task.step`): reward, and which flights it
+   ``finished``;
+3. finished balloons stop flying; ``terminated = left | finished``; ``truncated``: still flying
+   when the scenario's ``max_steps`` ran out.
 """
 
 from __future__ import annotations
@@ -13,6 +25,8 @@ import numpy as np
 from pydantic import BaseModel, ValidationError
 
 from ballooncomp.core.errors import ConfigError, explain
+from ballooncomp.envs.conventions import ActionSpec, generators, outcome_names
+from ballooncomp.envs.observation import Observer, observation_space
 from ballooncomp.scenario import Scenario, WindConfig
 from ballooncomp.task import Batch, Task, registry
 from ballooncomp.world import WindField, WindSchedule, World
@@ -22,12 +36,6 @@ class _WindHolder(BaseModel):
     """Lets error messages name fields below ``wind``."""
 
     wind: WindConfig
-
-
-# Read-only (1, 1) flags for a batch of one.
-_FLAGS = {flag: np.full((1, 1), flag) for flag in (False, True)}
-for _flag in _FLAGS.values():
-    _flag.flags.writeable = False
 
 
 class Outcome(NamedTuple):
@@ -45,9 +53,15 @@ class Outcome(NamedTuple):
 
 
 class Simulator:
-    """The batched world and its task for E environments × N balloons."""
+    """E environments × N balloons of one scenario: world, task, observations, actions, seeds.
 
-    def __init__(self, scenario: Scenario, num_envs: int = 1, num_balloons: int = 1) -> None:
+    ``others``: add the ``others`` entry to each balloon's observation (the other balloons of
+    its world, as the PettingZoo environment's ``observe_others`` offers).
+    """
+
+    def __init__(
+        self, scenario: Scenario, num_envs: int = 1, num_balloons: int = 1, *, others: bool = False
+    ) -> None:
         self.scenario = scenario
         randomization = scenario.wind_randomization
         self.world = World(
@@ -64,9 +78,20 @@ class Simulator:
         )
         self.start = np.array(scenario.balloon.start, dtype=np.float64)
         self.vertical_speed = float(scenario.balloon.vertical_speed)
-        self._single = num_envs * num_balloons == 1
+        self.actions = ActionSpec(self.world.num_actions, task_class.task_actions)
+        self.observer = Observer(self, others)
+        self.flat = scenario.observation == "flat"
+        #: one balloon's observation and action spaces
+        self.observation_space = observation_space(self.observer.keys, self.flat)
+        #: the length of one balloon's observation as a flat vector
+        self.observation_size = sum(key.shape[0] for key in self.observer.keys.values())
+        self.action_space = self.actions.space
+        #: each environment's generator (launch areas, randomised wind, the task's draws)
+        self.rngs: list[np.random.Generator] = []
+        #: reward collected by each balloon in its current episode
+        self.episode_reward = np.zeros(self.shape)
         self._no_task_action = (
-            np.zeros((num_envs, num_balloons), dtype=np.intp) if self.task_actions > 1 else None
+            np.zeros(self.shape, dtype=np.intp) if self.actions.task > 1 else None
         )
 
     @property
@@ -78,27 +103,34 @@ class Simulator:
         return self.world.num_balloons
 
     @property
-    def task_actions(self) -> int:
-        return type(self.task).task_actions
+    def shape(self) -> tuple[int, int]:
+        return (self.world.num_envs, self.world.num_balloons)
 
-    def set_wind(self, wind: WindField | WindSchedule | Mapping[str, Any]) -> None:
-        """Replace the wind from the next step on: a field, a schedule, or a scenario's ``wind``
-        mapping (validated as in a scenario file). The stations and lookup must stay the same."""
-        if isinstance(wind, Mapping):
-            try:
-                wind = _WindHolder.model_validate({"wind": dict(wind)}).wind.build()
-            except ValidationError as error:
-                raise ConfigError(explain(error, _WindHolder)) from None
-        self.world.set_wind(wind)
+    # ------------------------------------------------------------------ seeding, resets
+    def seed(
+        self, seed: int | Sequence[int | None] | None, env_ids: np.ndarray | slice = slice(None)
+    ) -> None:
+        """New generators for ``env_ids``: environment i gets ``seed + i`` (as a single
+        environment seeded so would); a sequence seeds each its own, None keeping an
+        environment's generator (or, before the first seeding, giving it fresh entropy)."""
+        drawn = generators(seed, self.num_envs)
+        old = self.rngs or generators(None, self.num_envs)
+        chosen = set(np.arange(self.num_envs)[env_ids].tolist())
+        self.rngs = [
+            new if new is not None and env in chosen else kept
+            for env, (new, kept) in enumerate(zip(drawn, old, strict=True))
+        ]
 
-    def reset(self, env_ids: np.ndarray, rngs: Sequence[np.random.Generator]) -> None:
-        """Launch new episodes in ``env_ids`` (indices or a slice).
-
-        ``rngs[env]`` is environment ``env``'s generator: a sequence over all E envs, indexed
-        only where a random draw is needed (so resetting costs nothing per env otherwise).
-        """
+    def reset(
+        self, env_ids: np.ndarray | slice = slice(None), seed: int | Sequence | None = None
+    ) -> None:
+        """Launch new episodes in ``env_ids`` (indices or a slice); ``seed`` reseeds them first."""
+        if seed is not None or not self.rngs:
+            self.seed(seed, env_ids)
+        rngs = self.rngs
         self.world.reset(env_ids, self._launch_points(env_ids, rngs), self.vertical_speed, rngs)
         self.task.reset(self.world, env_ids, rngs)
+        self.episode_reward[env_ids] = 0.0
 
     def _launch_points(self, env_ids: Any, rngs: Sequence[np.random.Generator]) -> np.ndarray:
         """The scenario's start, or points drawn in its launch area: (3,) or (k, N, 3)."""
@@ -111,26 +143,64 @@ class Simulator:
             [rngs[env].uniform(area.low, area.high, size=size) for env in envs]
         ).reshape(-1, *size)
 
-    def step(self, vertical: np.ndarray, task_action: np.ndarray | None = None) -> Outcome:
-        """Advance every environment one step; ``vertical`` (E, N) are climb-action indices.
+    # ------------------------------------------------------------------------- stepping
+    def step(self, actions: Any) -> Outcome:
+        """Validate one action per balloon, (E, N) or (E, N, 2) integers, and step."""
+        vertical, task_action = self.actions.split(actions, self.shape)
+        return self.advance(vertical, task_action)
 
-        ``task_action`` (E, N) is the task's own action, when it has one; ``None`` sends 0
-        ("nothing") to such a task.
-        """
-        if task_action is None and self._no_task_action is not None:
+    def advance(self, vertical: np.ndarray, task_action: np.ndarray | None = None) -> Outcome:
+        """Step with validated actions: ``vertical`` (E, N) climb-action indices and the task's
+        own action (E, N), ``None`` sending 0 ("nothing") to a task that has one."""
+        if task_action is None:
             task_action = self._no_task_action
         moved = self.world.step(vertical)
         verdict = self.task.step(self.world, moved.left, task_action)
         finished = verdict.finished
         alive = self.world.alive
-        if self._single:  # the same bookkeeping in Python scalars: most of the cost for one
-            left, done = moved.left.item(), finished.item()
-            if done:
-                alive[0, 0] = False
-            truncated = moved.truncated.item() and alive.item()
-            return Outcome(
-                verdict.reward, _FLAGS[left or done], _FLAGS[truncated], moved.left, finished
-            )
         np.logical_and(alive, ~finished, out=alive)
         truncated = moved.truncated[:, None] & alive
+        self.episode_reward += verdict.reward
         return Outcome(verdict.reward, moved.left | finished, truncated, moved.left, finished)
+
+    # -------------------------------------------------------------------------- reading
+    def observe(self) -> dict[str, np.ndarray] | np.ndarray:
+        """Every balloon's observation: a dict of (E, N, size) entries, or (E, N, D) if flat."""
+        return self.observer.flat_batch() if self.flat else self.observer.batch()
+
+    def observe_one(self, env: int = 0, balloon: int = 0) -> dict[str, np.ndarray] | np.ndarray:
+        """One balloon's observation, fresh arrays: a dict of 1-D entries, or one vector."""
+        return (
+            self.observer.one_flat(env, balloon) if self.flat else self.observer.one(env, balloon)
+        )
+
+    def results(self) -> np.ndarray:
+        """Each balloon's competition result now, (E, N); NaN: no result."""
+        return self.task.results(self.world)
+
+    def success(self) -> np.ndarray:
+        """Whether each balloon's episode so far counts as a success, (E, N) bool."""
+        return np.asarray(self.task.success(self.world, self.episode_reward), dtype=bool)
+
+    def episode_ends(self, truncated: np.ndarray) -> dict[str, np.ndarray]:
+        """What an ended episode's info reports, for every balloon (E, N): its ``result`` (NaN:
+        none), its ``outcome`` (finished, left_cube, time_limit) and ``is_success``.
+
+        ``truncated`` (E, N): the flights that ran out of time (the rest ended by the rules).
+        """
+        return {
+            "result": self.results(),
+            "outcome": outcome_names(self.world.left_cube, truncated),
+            "is_success": self.success(),
+        }
+
+    # ---------------------------------------------------------------------------- wind
+    def set_wind(self, wind: WindField | WindSchedule | Mapping[str, Any]) -> None:
+        """Replace the wind from the next step on: a field, a schedule, or a scenario's ``wind``
+        mapping (validated as in a scenario file). The stations and lookup must stay the same."""
+        if isinstance(wind, Mapping):
+            try:
+                wind = _WindHolder.model_validate({"wind": dict(wind)}).wind.build()
+            except ValidationError as error:
+                raise ConfigError(explain(error, _WindHolder)) from None
+        self.world.set_wind(wind)

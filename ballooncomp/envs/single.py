@@ -1,59 +1,26 @@
-"""The single-balloon Gymnasium environment: a batch of one over the shared simulator."""
+"""The single-balloon Gymnasium environment: a view of a 1 × 1 simulator."""
 
 from __future__ import annotations
 
-import operator
+import copy
+import sys
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from gymnasium import spaces
-from gymnasium.error import InvalidAction, ResetNeeded
+from gymnasium.envs.registration import EnvSpec
+from gymnasium.error import ResetNeeded
 
-from ballooncomp.envs.observation import Observer, balloon_space
-from ballooncomp.envs.simulator import Simulator
+from ballooncomp.core.errors import ConfigError
+from ballooncomp.envs.conventions import check_seed, result_value
+from ballooncomp.envs.simulator import Outcome, Simulator
+from ballooncomp.envs.tracks import Tracks
 from ballooncomp.scenario import Scenario, load_scenario
 
-_ACTION_NAMES = {2: "0 (descend) or 1 (ascend)", 3: "0 (descend), 1 (hold) or 2 (ascend)"}
-
-
-class InvalidActionError(InvalidAction, ValueError):
-    """An action outside the action space."""
-
-
-def action_space(sim: Simulator) -> spaces.Space:
-    """Discrete(up/down choices), or MultiDiscrete([up/down, task action]) when the task has one."""
-    vertical = sim.world.num_actions
-    if sim.task_actions > 1:
-        return spaces.MultiDiscrete([vertical, sim.task_actions])
-    return spaces.Discrete(vertical)
-
-
-def describe_actions(sim: Simulator) -> str:
-    text = _ACTION_NAMES[sim.world.num_actions]
-    if sim.task_actions > 1:
-        return f"[vertical, task] with vertical {text} and task 0..{sim.task_actions - 1}"
-    return text
-
-
-def episode_info(sim: Simulator, env: int, balloon: int, terminated: bool, truncated: bool) -> dict:
-    """Info for one balloon: its float64 position; at the end also its result and how it ended.
-
-    ``result`` is the task's competition result, or None for "no result" (NaN would break
-    equality checks of infos, Gymnasium's determinism check among them).
-    """
-    world = sim.world
-    info: dict[str, Any] = {
-        "position": world.coords[:, env, balloon].copy(),
-        "step": int(world.steps[env]),
-    }
-    if terminated or truncated:
-        result = float(sim.task.results(world)[env, balloon])
-        info["result"] = None if np.isnan(result) else result
-        left = bool(world.left_cube[env, balloon])
-        info["outcome"] = "time_limit" if truncated else ("left_cube" if left else "finished")
-    return info
+#: how far up the call stack of reset() to look for TimeLimit wrappers (gymnasium.make's stack
+#: is about six deep; a few more for wrappers users add)
+_WRAPPER_FRAMES = 16
 
 
 class BalloonEnv(gym.Env):
@@ -63,8 +30,8 @@ class BalloonEnv(gym.Env):
     A balloon flies in the unit cube (z is altitude, z = 0 the ground). It cannot steer: the wind
     of the nearest station (by default) carries it horizontally, and the only control is up or
     down. Finding the altitude whose wind blows where you want to go is the whole game, as in
-    real ballooning. The task (a plug-in, see ``ballooncomp tasks``) decides goals, reward and
-    the end of the flight; the reference is Judge Declared Goal from the paper.
+    real ballooning. The task (a plug-in, see ``ballooncomp tasks``) decides goals, reward, the
+    end of the flight and success; the reference is Judge Declared Goal from the paper.
 
     ## Action Space
     ``Discrete(2)``: 0 descend, 1 ascend, each by ``vertical_speed`` (``actions: 3`` in the
@@ -72,18 +39,20 @@ class BalloonEnv(gym.Env):
     drop a marker) makes it ``MultiDiscrete([vertical, task])``.
 
     ## Observation Space
-    A ``Dict`` of float32 arrays (see :mod:`ballooncomp.envs.observation`):
+    A ``Dict`` of 1-D float32 Boxes (see :mod:`ballooncomp.envs.observation`), or with
+    ``observation="flat"`` one ``Box`` of them concatenated in this order:
 
-    | key               | shape  | min | max | meaning                                  |
-    |-------------------|--------|-----|-----|------------------------------------------|
-    | position          | (3,)   | -1  | 2   | balloon (x, y, z)                        |
-    | goal (JDG)        | (3,)   | 0   | 1   | the task's keys come here                |
-    | station_positions | (S, 3) | 0   | 1   | wind stations                            |
-    | station_winds     | (S, 2) | -1  | 1   | their wind (u, v) per step               |
-    | vertical_speed    | (1,)   | 0   | 1   | climb/sink per step                      |
+    | entry             | size | min | max | meaning                                  |
+    |-------------------|------|-----|-----|------------------------------------------|
+    | position          | 3    | -1  | 2   | balloon (x, y, z)                        |
+    | goal (JDG)        | 3    | 0   | 1   | the task's entries come here             |
+    | station_positions | 3 S  | 0   | 1   | wind stations (x, y, z), one after another|
+    | station_winds     | 2 S  | -1  | 1   | their wind (u, v) per step               |
+    | vertical_speed    | 1    | 0   | 1   | climb/sink per step                      |
 
-    ``gymnasium.wrappers.FlattenObservation`` gives 67 floats on the reference scenario.
-    ``info["position"]`` holds the exact float64 position.
+    67 floats on the reference scenario, the paper's observation. ``info["position"]`` holds
+    the exact float64 position; when an episode ends, ``info`` also holds ``is_success``,
+    ``result`` (the task's result, None for "no result") and ``outcome``.
 
     ## Rewards
     The task's. JDG: +1 on reaching the goal (3-D distance < radius), 0 otherwise.
@@ -94,12 +63,16 @@ class BalloonEnv(gym.Env):
     ## Episode End
     Termination: the balloon leaves the cube (any coordinate outside [0, 1] by more than 1e-9,
     checked before the goal), or the task finishes the flight (goal reached; for XDT its own
-    time limit). Truncation: ``max_steps`` steps (200 for the reference).
+    time limit). Truncation: the scenario's ``max_steps`` (200 for the reference), which is
+    also ``env.spec.max_episode_steps``. ``gymnasium.make(id, max_episode_steps=K)`` changes
+    the episode length to K (the scenario is checked again with ``max_steps: K``).
 
     ## Arguments
     ``BalloonEnv(scenario="paper", render_mode=None, **overrides)``: ``scenario`` is a built-in
     name, a YAML/TOML/JSON path, a mapping or a :class:`~ballooncomp.scenario.Scenario`;
-    ``overrides`` set scenario fields, e.g. ``vertical_speed=0.25`` or ``**{"task.radius": 0.05}``.
+    ``overrides`` set scenario fields by dotted path or alias, e.g. ``vertical_speed=0.25``,
+    ``observation="flat"`` or ``**{"task.radius": 0.05}``. An unknown keyword is a
+    ``TypeError`` (also a :class:`~ballooncomp.core.errors.ConfigError`).
 
     ## Version History
     * v0: the paper's environment, with time limits as truncation and a 1e-9 bounds tolerance.
@@ -118,32 +91,83 @@ class BalloonEnv(gym.Env):
                 f"render_mode {render_mode!r} is not supported; use one of "
                 f"{self.metadata['render_modes']} or None"
             )
-        self.scenario = load_scenario(scenario, **overrides)
-        self.sim = Simulator(self.scenario)
-        self.observer = Observer(self.sim)
-        self.observation_space = balloon_space(self.sim)
-        self.action_space = action_space(self.sim)
         self.render_mode = render_mode
-        self._vertical = np.zeros((1, 1), dtype=np.intp)
-        self._task_action = np.zeros((1, 1), dtype=np.intp) if self.sim.task_actions > 1 else None
+        self._spec: EnvSpec | None = None
+        self._build(load_scenario(scenario, **overrides))
         self._ended: bool | None = None  # None: never reset
-        self._trajectory: list[np.ndarray] = []
         self._figure = None
         self._window = None
 
-    # ------------------------------------------------------------------ API
+    def _build(self, scenario: Scenario) -> None:
+        self.scenario = scenario
+        self.sim = Simulator(scenario)
+        self.observation_space = self.sim.observation_space
+        self.action_space = self.sim.action_space
+        self._vertical = np.zeros((1, 1), dtype=np.intp)
+        self._task_action = np.zeros((1, 1), dtype=np.intp) if self.sim.actions.task > 1 else None
+        self._tracks = Tracks(self.sim.world) if self.render_mode else None
+
+    # ------------------------------------------------------------- the episode length
+    @property
+    def spec(self) -> EnvSpec | None:
+        return self._spec
+
+    @spec.setter
+    def spec(self, spec: EnvSpec | None) -> None:
+        # gymnasium.make sets a spec without an episode length: the scenario's is the one.
+        if spec is not None and spec.max_episode_steps is None:
+            spec = copy.copy(spec)
+            spec.max_episode_steps = self.scenario.max_steps
+        self._spec = spec
+
+    def _follow_time_limit(self) -> None:
+        """Take the episode length of a TimeLimit wrapper around this env, if there is one.
+
+        ``gymnasium.make(id, max_episode_steps=K)`` wraps the env in ``TimeLimit(K)`` without
+        telling it; an env that kept truncating at its scenario's ``max_steps`` would ignore a
+        longer K silently. The wrappers are found on the call stack of ``reset`` (each calls
+        the next one's), the only place the env can see them from.
+        """
+        limits = []
+        frame = sys._getframe(2)
+        for _ in range(_WRAPPER_FRAMES):
+            if frame is None:
+                break
+            wrapper = frame.f_locals.get("self")
+            if isinstance(wrapper, gym.wrappers.TimeLimit) and wrapper.unwrapped is self:
+                limits.append(wrapper.spec.max_episode_steps)
+            frame = frame.f_back
+        limit = min(limits, default=None)
+        if limit is None or limit == self.scenario.max_steps:
+            return
+        try:
+            scenario = load_scenario(self.scenario, max_steps=limit)
+        except ConfigError as error:
+            raise ConfigError(
+                [
+                    f"max_episode_steps {limit} does not fit the scenario: {p}"
+                    for p in error.problems
+                ]
+            ) from None
+        self._build(scenario)
+
+    # --------------------------------------------------------------------------- API
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    ) -> tuple[Any, dict[str, Any]]:
+        seed = check_seed(seed)
+        self._follow_time_limit()
         super().reset(seed=seed)
-        self.sim.reset(slice(None), [self.np_random])
+        self.sim.rngs = [self.np_random]
+        self.sim.reset()
         self._ended = False
-        self._trajectory = [self.sim.world.coords[:, 0, 0].copy()] if self.render_mode else []
+        if self._tracks is not None:
+            self._tracks.launch(slice(None))
         if self.render_mode == "human":
             self.render()
-        return self.observer.one(), episode_info(self.sim, 0, 0, False, False)
+        return self.sim.observe_one(), self._info(None)
 
-    def step(self, action: Any) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
+    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         if self._ended is not False:
             raise ResetNeeded(
                 "step() called before reset(): call env.reset(seed=...) first"
@@ -151,46 +175,40 @@ class BalloonEnv(gym.Env):
                 else "the episode has ended (terminated or truncated): call env.reset() "
                 "before stepping again"
             )
-        self._set_action(action)
-        reward, terminated, truncated, _, _ = self.sim.step(self._vertical, self._task_action)
-        terminated, truncated = bool(terminated[0, 0]), bool(truncated[0, 0])
+        vertical, task = self.sim.actions.one(action)
+        self._vertical[0, 0] = vertical
+        if self._task_action is not None:
+            self._task_action[0, 0] = task
+        outcome = self.sim.advance(self._vertical, self._task_action)
+        terminated, truncated = bool(outcome.terminated[0, 0]), bool(outcome.truncated[0, 0])
         self._ended = terminated or truncated
-        if self.render_mode:
-            self._trajectory.append(self.sim.world.coords[:, 0, 0].copy())
+        if self._tracks is not None:
+            self._tracks.step(outcome.terminated | outcome.truncated, self._vertical)
             if self.render_mode == "human":
                 self.render()
-        info = episode_info(self.sim, 0, 0, terminated, truncated)
-        return self.observer.one(), float(reward[0, 0]), terminated, truncated, info
+        info = self._info(outcome if self._ended else None)
+        return self.sim.observe_one(), float(outcome.reward[0, 0]), terminated, truncated, info
 
-    def _set_action(self, action: Any) -> None:
-        if self._task_action is None:
-            try:
-                value = operator.index(action)
-            except TypeError:
-                value = -1  # not an integer: reported below
-            if 0 <= value < self.sim.world.num_actions:
-                self._vertical[0, 0] = value
-                return
-        else:
-            values = np.asarray(action)
-            if (
-                values.shape == (2,)
-                and np.issubdtype(values.dtype, np.integer)
-                and self.action_space.contains(values.astype(np.int64))
-            ):
-                self._vertical[0, 0], self._task_action[0, 0] = values
-                return
-        raise InvalidActionError(
-            f"action {action!r} is not in the action space {self.action_space}; "
-            f"use {describe_actions(self.sim)}"
-        )
+    def _info(self, ended: Outcome | None) -> dict[str, Any]:
+        """The float64 position and the step; at the end also success, result and outcome."""
+        world = self.sim.world
+        info: dict[str, Any] = {
+            "position": world.coords[:, 0, 0].copy(),
+            "step": int(world.steps[0]),
+        }
+        if ended is not None:
+            ends = self.sim.episode_ends(ended.truncated)
+            info["is_success"] = bool(ends["is_success"][0, 0])
+            info["result"] = result_value(ends["result"][0, 0])
+            info["outcome"] = str(ends["outcome"][0, 0])
+        return info
 
     def set_wind(self, wind: Any) -> None:
         """Replace the wind mid-episode, from the next step on: a scenario's ``wind`` mapping
         (validated as in a file), a WindField or a WindSchedule, with the same stations."""
         self.sim.set_wind(wind)
 
-    # -------------------------------------------------------------- render
+    # ------------------------------------------------------------------------ render
     def render(self) -> np.ndarray | None:
         if self.render_mode is None:
             gym.logger.warn(
@@ -209,11 +227,11 @@ class BalloonEnv(gym.Env):
         return None
 
     def _frame(self) -> np.ndarray:
-        if self._figure is None:
-            from ballooncomp.envs.render import figure_of
+        from ballooncomp.envs.render import figure_of
 
+        if self._figure is None:
             self._figure = figure_of(self.sim)
-        path = np.array(self._trajectory) if self._trajectory else self.sim.world.positions[0]
+        path = self._tracks.path(0, 0) if self._ended is not None else self.sim.world.positions[0]
         return self._figure.draw([path], winds=self.sim.world.station_winds()[0])
 
     def close(self) -> None:

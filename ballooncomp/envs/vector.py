@@ -1,28 +1,23 @@
-"""The native vector environment: E balloons in E independent environments, one numpy batch."""
+"""The native vector environment: E balloons in E independent environments, a view of an E × 1
+simulator."""
 
 from __future__ import annotations
 
-import numbers
+import copy
+import operator
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from gymnasium.envs.registration import EnvSpec
 from gymnasium.error import ResetNeeded
-from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from ballooncomp.envs.observation import Observer, balloon_space
+from ballooncomp.core.errors import UserError
 from ballooncomp.envs.simulator import Simulator
-from ballooncomp.envs.single import InvalidActionError, action_space, describe_actions
+from ballooncomp.envs.tracks import Tracks
 from ballooncomp.scenario import Scenario, load_scenario
-
-# The unsigned integer type of each signed one (same size): a view, not a copy.
-_UNSIGNED = {
-    np.dtype(t).char: np.dtype(t.replace("int", "uint"))
-    for t in ("int8", "int16", "int32", "int64")
-}
-_UNSIGNED[np.dtype(np.intp).char] = np.dtype(np.uintp)
 
 _MODES = {
     "nextstep": AutoresetMode.NEXT_STEP,
@@ -31,15 +26,15 @@ _MODES = {
 }
 
 
-def _seeds(seed: int | list[int | None] | None, count: int) -> list[int | None]:
-    if seed is None:
-        return [None] * count
-    if isinstance(seed, numbers.Integral):  # numpy integers too, as drawn from a Generator
-        return [int(seed) + i for i in range(count)]
-    seeds = list(seed)
-    if len(seeds) != count:
-        raise ValueError(f"got {len(seeds)} seeds for {count} environments; give one each")
-    return seeds
+def count_of(value: Any, name: str) -> int:
+    """A count given by the user: an integer (numpy's too) of at least 1, else a clear error."""
+    try:
+        count = operator.index(value)
+    except TypeError:
+        count = None
+    if count is None or isinstance(value, bool) or count < 1:
+        raise UserError(f"{name} must be an integer of at least 1, got {value!r}")
+    return count
 
 
 class BalloonVectorEnv(VectorEnv):
@@ -48,14 +43,19 @@ class BalloonVectorEnv(VectorEnv):
     Its observations, rewards, terminations and truncations equal, step for step, those of
     ``num_envs`` single environments seeded ``seed, seed + 1, ...`` (what
     ``gymnasium.make_vec(..., vectorization_mode="sync")`` builds), without a Python loop over
-    environments. Its infos are leaner: only ``position`` (see below).
+    environments.
 
     Autoreset: ``next_step`` (Gymnasium's default; the step after an episode ends resets that
     environment and returns its first observation with reward 0) or ``disabled`` (reset
     finished environments yourself with ``reset(options={"reset_mask": mask})``). Declared in
-    ``metadata["autoreset_mode"]``.
+    ``metadata["autoreset_mode"]``. ``max_episode_steps`` (which ``gymnasium.make_vec`` passes
+    on) sets the scenario's ``max_steps``.
 
-    ``info["position"]`` is (E, 3) float64; :meth:`results` gives the competition results.
+    Infos, in Gymnasium's vector layout (an array per key and a ``_key`` mask of the
+    environments it holds for): ``position`` (E, 3) float64 and ``step`` (E,) always; at the
+    step an episode ends, ``is_success``, ``result`` (NaN: no result) and ``outcome``.
+    :meth:`results` gives the competition results at any time.
+
     Observation entries that do not change between steps (station positions, static winds,
     the task's fixed goals, and the vertical speeds, which change only at a launch) are
     read-only arrays shared between steps: copy them before writing into them. The others are
@@ -74,6 +74,7 @@ class BalloonVectorEnv(VectorEnv):
         scenario: str | Path | dict | Scenario = "paper",
         render_mode: str | None = None,
         autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
+        max_episode_steps: int | None = None,
         **overrides: Any,
     ) -> None:
         mode = _MODES.get(str(getattr(autoreset_mode, "value", autoreset_mode)).lower())
@@ -85,32 +86,37 @@ class BalloonVectorEnv(VectorEnv):
             raise ValueError(
                 f"render_mode {render_mode!r} is not supported; use 'rgb_array' or None"
             )
-        if int(num_envs) < 1:
-            raise ValueError(f"num_envs must be at least 1, got {num_envs}")
         self.metadata = {**type(self).metadata, "autoreset_mode": mode}
-        self.num_envs = int(num_envs)
+        self.num_envs = count_of(num_envs, "num_envs")
+        if max_episode_steps is not None:
+            overrides["max_steps"] = max_episode_steps
         self.scenario = load_scenario(scenario, **overrides)
         self.sim = Simulator(self.scenario, self.num_envs, 1)
-        self.observer = Observer(self.sim)
         self.render_mode = render_mode
-        self.single_observation_space = balloon_space(self.sim)
-        self.single_action_space = action_space(self.sim)
+        self.single_observation_space = self.sim.observation_space
+        self.single_action_space = self.sim.action_space
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
-        self._rngs: list[np.random.Generator] = []
         self._done = np.zeros(self.num_envs, dtype=bool)
-        self._has_task_action = self.sim.task_actions > 1
-        self._limits = (
-            np.array([self.sim.world.num_actions, self.sim.task_actions])
-            if self._has_task_action
-            else self.sim.world.num_actions
-        )
-        self._trajectories: list[list[np.ndarray]] = []
+        self._reset_once = False
+        self._tracks = Tracks(self.sim.world) if render_mode else None
         self._figure = None
+        self._spec: EnvSpec | None = None
+
+    @property
+    def spec(self) -> EnvSpec | None:
+        return self._spec
+
+    @spec.setter
+    def spec(self, spec: EnvSpec | None) -> None:
+        if spec is not None and spec.max_episode_steps is None:  # as the single env's
+            spec = copy.copy(spec)
+            spec.max_episode_steps = self.scenario.max_steps
+        self._spec = spec
 
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    ) -> tuple[Any, dict[str, Any]]:
         """Reset every environment, or those of ``options["reset_mask"]`` (a bool array).
 
         ``seed``: an int seeds env i with seed + i (as a single env would be seeded); a list
@@ -118,96 +124,92 @@ class BalloonVectorEnv(VectorEnv):
         """
         super().reset(seed=seed if isinstance(seed, int) else None)
         mask = None if options is None else options.get("reset_mask")
-        if mask is not None:
-            if not self._rngs:
-                raise ResetNeeded("reset_mask needs a first full reset: call envs.reset(seed=...)")
-            if not (
-                isinstance(mask, np.ndarray)
-                and mask.dtype == np.bool_
-                and mask.shape == (self.num_envs,)
-            ):
-                raise ValueError(
-                    f"options['reset_mask'] must be a bool numpy array of shape ({self.num_envs},), got {mask!r}"
-                )
-            ids = np.flatnonzero(mask)
-        else:
+        if mask is None:
             ids = np.arange(self.num_envs)
-        if seed is not None or not self._rngs:
-            seeds = _seeds(seed, self.num_envs)
-            if not self._rngs:
-                self._rngs = [seeding.np_random(s)[0] for s in seeds]
-            else:
-                for env in ids:
-                    if seeds[env] is not None:
-                        self._rngs[env] = seeding.np_random(seeds[env])[0]
-        self.sim.reset(ids, self._rngs)
+        elif not self._reset_once:
+            raise ResetNeeded("reset_mask needs a first full reset: call envs.reset(seed=...)")
+        elif not (
+            isinstance(mask, np.ndarray)
+            and mask.dtype == np.bool_
+            and mask.shape == (self.num_envs,)
+        ):
+            raise ValueError(
+                f"options['reset_mask'] must be a bool numpy array of shape ({self.num_envs},), got {mask!r}"
+            )
+        else:
+            ids = np.flatnonzero(mask)
+        self.sim.reset(ids, seed=seed)
+        self._reset_once = True
         self._done[ids] = False
-        if self.render_mode:
-            self._record(ids, reset=True)
-        return self._observe(), self._info()
+        if self._tracks is not None:
+            self._tracks.launch(ids)
+        return self._observe(), self._info(None, None)
 
-    def step(
-        self, actions: Any
-    ) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
-        if not self._rngs:
+    def step(self, actions: Any) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        if not self._reset_once:
             raise ResetNeeded("step() called before reset(): call envs.reset(seed=...) first")
-        vertical, task_action = self._split(actions)
+        vertical, task_action = self.sim.actions.split(
+            actions, (self.num_envs,), name=lambda index: f" of environment {index[0]}"
+        )
         autoreset = self.metadata["autoreset_mode"] is AutoresetMode.NEXT_STEP
         if not autoreset and self._done.any():
             raise ResetNeeded(
                 f"environments {np.flatnonzero(self._done).tolist()} have ended: reset them with "
                 "reset(options={'reset_mask': mask}) before stepping (autoreset is disabled)"
             )
-        reward, terminated, truncated, _, _ = self.sim.step(vertical, task_action)
-        reward, terminated, truncated = reward[:, 0], terminated[:, 0], truncated[:, 0]
-        restarted = self._done if autoreset else None
-        if restarted is not None and restarted.any():
+        outcome = self.sim.advance(
+            vertical[:, None], None if task_action is None else task_action[:, None]
+        )
+        reward, terminated, truncated = (
+            outcome.reward[:, 0],
+            outcome.terminated[:, 0],
+            outcome.truncated[:, 0],
+        )
+        restarted = self._done if autoreset else np.zeros(self.num_envs, dtype=bool)
+        ended = terminated | truncated
+        info = self._info(ended & ~restarted, outcome.truncated)
+        if restarted.any():
             ids = np.flatnonzero(restarted)
-            self.sim.reset(ids, self._rngs)
-            # The simulator's arrays may be read-only (a batch of one): make new ones.
+            self.sim.reset(ids)
             reward = np.where(restarted, 0.0, reward)
             terminated = terminated & ~restarted
             truncated = truncated & ~restarted
+            info["position"] = self.sim.world.coords[:, :, 0].T.copy()
+            info["step"] = self.sim.world.steps.copy()
+        if self._tracks is not None:
+            self._tracks.step(outcome.terminated | outcome.truncated, vertical[:, None])
+            if restarted.any():
+                self._tracks.launch(np.flatnonzero(restarted))
         self._done = terminated | truncated
-        if self.render_mode:
-            self._record(np.flatnonzero(restarted) if restarted is not None else [], reset=True)
-        return self._observe(), reward, terminated, truncated, self._info()
+        return self._observe(), reward, terminated, truncated, info
 
-    def _split(self, actions: Any) -> tuple[np.ndarray, np.ndarray | None]:
-        values = np.asarray(actions)
-        shape = (self.num_envs, 2) if self._has_task_action else (self.num_envs,)
-        if values.shape != shape or values.dtype.kind not in "iu":
-            raise InvalidActionError(
-                f"actions must be an integer array of shape {shape}, got "
-                f"{values.dtype} {values.shape}; each action is {describe_actions(self.sim)}"
-            )
-        # Seen as unsigned, a negative action is huge: one comparison checks both ends.
-        unsigned = values.view(_UNSIGNED.get(values.dtype.char, values.dtype))
-        limits = self._limits
-        if np.count_nonzero(unsigned >= limits):
-            env = int(
-                np.flatnonzero((unsigned >= limits).reshape(self.num_envs, -1).any(axis=1))[0]
-            )
-            raise InvalidActionError(
-                f"actions[{env}] = {values[env].tolist()} is outside the action space; each "
-                f"action is {describe_actions(self.sim)}"
-            )
-        if self._has_task_action:
-            return values[:, 0:1], values[:, 1:2]
-        return values[:, None], None
+    def _observe(self) -> Any:
+        observation = self.sim.observe()
+        if isinstance(observation, dict):
+            return {name: value[:, 0] for name, value in observation.items()}
+        return observation[:, 0]
 
-    def _observe(self) -> dict[str, np.ndarray]:
-        return {name: value[:, 0] for name, value in self.observer.batch().items()}
-
-    def _info(self) -> dict[str, Any]:
-        return {"position": self.sim.world.coords[:, :, 0].T.copy()}
+    def _info(self, ended: np.ndarray | None, truncated: np.ndarray | None) -> dict[str, Any]:
+        world = self.sim.world
+        every = np.ones(self.num_envs, dtype=bool)
+        info: dict[str, Any] = {
+            "position": world.coords[:, :, 0].T.copy(),
+            "_position": every,
+            "step": world.steps.copy(),
+            "_step": every,
+        }
+        if ended is not None and ended.any():
+            for key, value in self.sim.episode_ends(truncated).items():
+                info[key] = value[:, 0]
+                info[f"_{key}"] = ended
+        return info
 
     def results(self) -> np.ndarray:
         """Each environment's competition result now, (E,) float (NaN: no result).
 
         Read it when an episode ends (before the autoreset step) to rank or score flights.
         """
-        return self.sim.task.results(self.sim.world)[:, 0]
+        return self.sim.results()[:, 0]
 
     def set_wind(self, wind: Any) -> None:
         """Replace the wind mid-episode, from the next step on: a scenario's ``wind`` mapping
@@ -215,21 +217,9 @@ class BalloonVectorEnv(VectorEnv):
         self.sim.set_wind(wind)
 
     # -------------------------------------------------------------- render
-    def _record(self, reset_ids: Any, reset: bool) -> None:
-        positions = self.sim.world.coords[:, :, 0].T.copy()
-        if not self._trajectories:
-            self._trajectories = [[p] for p in positions]
-            return
-        reset_set = set(np.atleast_1d(reset_ids).tolist())
-        for env, position in enumerate(positions):
-            if env in reset_set:
-                self._trajectories[env] = [position]
-            else:
-                self._trajectories[env].append(position)
-
     def render(self) -> tuple[np.ndarray, ...] | None:
         """One frame per environment (rgb_array), each the three-panel flight picture."""
-        if self.render_mode is None:
+        if self._tracks is None:
             return None
         from ballooncomp.envs.render import figure_of
 
@@ -237,8 +227,8 @@ class BalloonVectorEnv(VectorEnv):
             self._figure = figure_of(self.sim)
         winds = self.sim.world.station_winds()
         return tuple(
-            self._figure.draw([np.array(path)], winds=winds[env])
-            for env, path in enumerate(self._trajectories)
+            self._figure.draw([self._tracks.path(env)], winds=winds[env])
+            for env in range(self.num_envs)
         )
 
     def close_extras(self, **kwargs: Any) -> None:

@@ -5,8 +5,9 @@ identical states are merged, so an exhaustive search over action sequences stays
 reference scenario a few hundred states per depth instead of 2^depth sequences. Merging is
 exact (bit for bit): states that differ by round-off can feel different winds.
 
-This works for tasks whose state is the world's (JDG, HWZ: stateless goals). Success means the
-task finished the flight with a positive reward.
+This works for tasks whose state is the world's (JDG, HWZ: stateless goals): a state of the
+search is a position and a step. Success is the task's own (:meth:`ballooncomp.task.Task.success`)
+for a flight that ended in the step just searched.
 """
 
 from __future__ import annotations
@@ -33,13 +34,13 @@ def shortest_flight(scenario: Scenario, max_depth: int | None = None) -> list[in
     for depth in range(1, max_depth + 1):
         count = frontier.shape[1]
         sim = Simulator(scenario, count * actions, 1)
-        sim.reset(slice(None), [])
+        sim.reset(seed=0)  # a deterministic scenario draws nothing: any seed will do
         sim.world.coords[:, :, 0] = np.repeat(frontier, actions, axis=1)
         sim.world.set_steps(depth - 1)
         choice = np.tile(np.arange(actions), count)
-        outcome = sim.step(choice[:, None])
+        outcome = sim.advance(choice[:, None])
         parent = np.repeat(np.arange(count), actions)
-        reached = (outcome.terminated & (outcome.reward > 0) & ~sim.world.left_cube)[:, 0]
+        reached = (outcome.terminated & sim.success())[:, 0]
         if reached.any():
             winner = int(np.flatnonzero(reached)[0])
             plan = [int(choice[winner])]

@@ -69,7 +69,7 @@ def from_scratch_claim(runs: Sequence[Any]) -> Claim | None:
         for run in runs
     ]
     successes = [sum(e["reward"] > 0 for e in run.episodes()) for run in runs]
-    finals = [run.summary["final_test_reward"] for run in runs]
+    finals = [run.summary.final_test_reward for run in runs]
     verdict = REPRODUCED if max(peaks) < 0.05 and _mean(finals) < 0.05 else NOT
     return Claim(
         "From scratch (vertical speed 0.025 only) shows no signs of life within the iteration limit",
@@ -152,12 +152,10 @@ def collapse_claim(experiment: str, runs: Sequence[Any]) -> Claim | None:
 def adaptive_claims(runs: Sequence[Any], steps_by_experiment: dict[str, float]) -> list[Claim]:
     if not runs:
         return []
-    second = [
-        run.summary["task_list"][1]["value"] for run in runs if len(run.summary["task_list"]) > 1
-    ]
+    second = [run.summary.task_list[1].value for run in runs if len(run.summary.task_list) > 1]
     below = sum(value < 0.1 for value in second)
-    tasks = [run.summary["tasks"] for run in runs]
-    reached = [run for run in runs if abs(run.summary["task_list"][-1]["value"] - 0.025) < 1e-12]
+    tasks = [run.summary.tasks for run in runs]
+    reached = [run for run in runs if abs(run.summary.task_list[-1].value - 0.025) < 1e-12]
     ranking = sorted(
         (name for name in steps_by_experiment if name != "from_scratch"),
         key=lambda name: -steps_by_experiment[name],

@@ -18,12 +18,11 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ballooncomp.report.runs import PresetRuns, TrialRun
 from ballooncomp.train import rundir
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
-
-    from ballooncomp.report.reproduction import PresetRuns, TrialRun
 
 #: the fixed curricula of Figures 2 and 5, in the paper's order
 FIXED = ("fast", "slow", "linear", "two_steps")
@@ -58,7 +57,7 @@ def episode_steps(episodes: Sequence[Mapping[str, Any]]) -> np.ndarray:
 
 def task_switches(summary: Mapping[str, Any]) -> list[int]:
     """Total training steps at which each task after the first began (from summary.json)."""
-    ends = np.cumsum([task["steps"] for task in summary["task_list"]])
+    ends = np.cumsum([task.steps for task in summary.task_list])
     return [int(step) for step in ends[:-1]]
 
 
@@ -116,7 +115,7 @@ def figure1(runs: PresetRuns, path: Path) -> Path:
             color=palette[number],
         )
     axes3d.scatter(*scenario.balloon.start, color="black", s=25, label="start")
-    for number, goal in enumerate(sim.task.goal_points()):
+    for number, goal in enumerate(sim.task.drawing().goals):
         axes3d.scatter(*goal, color=GOAL, marker="*", s=80, label=None if number else "goal")
     axes3d.set(xlim=(0, 1), ylim=(0, 1), zlim=(0, 1), xlabel="x", ylabel="y", zlabel="z")
     axes3d.set_title("stations and their wind")
@@ -238,7 +237,7 @@ def figure4(
     task (first trial): the first successful one of ``attempts``, else the best."""
     from ballooncomp.report.flights import fly_until_success, xz_panels
     from ballooncomp.scenario import load_scenario
-    from ballooncomp.train.evaluate import actor_of, load_policy
+    from ballooncomp.train.evaluate import load_policy, pilot_of
 
     trials = runs.trials.get("fast")
     if not trials:
@@ -256,8 +255,8 @@ def figure4(
     for task in (task for task in FLIGHT_TASKS if task in saved):
         policy, checkpoint = load_policy(run.path, task)
         scenario = load_scenario(checkpoint["scenario"])
-        actor = actor_of(policy, False, checkpoint["agent"]["num_actions"])
-        flight, successes = fly_until_success(actor, scenario, attempts, seed)
+        pilot = pilot_of(policy, False, scenario)
+        flight, successes = fly_until_success(pilot, scenario, attempts, seed)
         value = checkpoint["value"]
         speed = f": speed {value:.4g}" if isinstance(value, (int, float)) else ""
         flights.append((f"task {task}{speed}\n{successes}/{attempts} succeed", flight, scenario))
@@ -325,11 +324,9 @@ def trial_matrix(
         if number <= len(values)
     }
     policies = {0: None, **{version: policy for version, (policy, _) in loaded.items()}}
-    num_actions = next(iter(loaded.values()))[1]["agent"]["num_actions"]
     matrix = version_task_matrix(
         policies,
         tasks,
-        num_actions=num_actions,
         steps=budget.steps,
         envs=budget.envs,
         seed=budget.seed,
@@ -451,11 +448,11 @@ def figure5(matrices: Mapping[str, Mapping[str, Any]], budget: HeatmapBudget, pa
 # ------------------------------------------------------- Figure 6: adaptive curriculum
 def figure6(runs: PresetRuns, path: Path) -> Path:
     """Adaptive curriculum: the trained task's parameter per sampling iteration, and the
-    goal-task test reward after each, per trial, with the mean."""
+    goal-task test success rate after each, per trial, with the mean."""
     trials = runs.trials.get("adaptive")
     if not trials:
         raise MissingData("no adaptive trials")
-    values = [[task["value"] for task in run.summary["task_list"]] for run in trials]
+    values = [[task.value for task in run.summary.task_list] for run in trials]
     if not all(isinstance(value, (int, float)) for row in values for value in row):
         raise MissingData("the adaptive curriculum's values are not numbers")
     config = trials[0].config()
@@ -468,9 +465,9 @@ def figure6(runs: PresetRuns, path: Path) -> Path:
     left.set(xlabel="sampling iteration", ylabel=parameter, title=f"{parameter} trained on")
     by_iteration: dict[int, list[float]] = {}
     for run in trials:
-        points = run.summary["goal_rewards"]
-        iterations = [point["sampling_iteration"] for point in points]
-        rewards = [point["goal_reward"] for point in points]
+        points = run.summary.goal_tests
+        iterations = [point.sampling_iteration for point in points]
+        rewards = [point.success for point in points]
         right.plot(iterations, rewards, "-o", ms=2.5, lw=0.8, alpha=0.6)
         for iteration, reward in zip(iterations, rewards, strict=True):
             by_iteration.setdefault(iteration, []).append(reward)
@@ -486,9 +483,9 @@ def figure6(runs: PresetRuns, path: Path) -> Path:
     right.axhline(config.curriculum.threshold, color=SWITCH, ls=":", lw=1.0, label="threshold")
     right.set(
         xlabel="sampling iteration",
-        ylabel="goal-task test reward",
+        ylabel="goal-task test success",
         ylim=(-0.05, 1.05),
-        title="goal-task test reward",
+        title="goal-task test success rate",
     )
     for axes in (left, right):
         axes.xaxis.get_major_locator().set_params(integer=True)

@@ -1,4 +1,5 @@
-"""Figures of trained agents: flights on the x–z plane (the paper's Figure 4) and videos.
+"""Figures of flights: the three panels of one or more flights, flights on the x–z plane (the
+paper's Figure 4), videos, and the flights of a run's agents.
 
 Matplotlib (and moviepy for videos) are imported inside the functions that draw, so that
 importing this module does not load them.
@@ -7,53 +8,50 @@ importing this module does not load them.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ballooncomp.core.errors import UserError
-from ballooncomp.envs.vector import BalloonVectorEnv
+from ballooncomp.core.files import output_path
+from ballooncomp.envs.rollout import Flight, Pilot, Rollout
+from ballooncomp.envs.simulator import Simulator
 from ballooncomp.scenario import Scenario
-from ballooncomp.train.evaluate import Actor
-from ballooncomp.train.ppo import flatten_observation
 
 
-@dataclass
-class Flight:
-    """One episode flown by an agent: positions (T + 1, 3), its reward and length."""
-
-    positions: np.ndarray
-    reward: float
-
-    @property
-    def steps(self) -> int:
-        return len(self.positions) - 1
+def fly_one(scenario: Scenario, pilot: Pilot, seed: int = 0) -> Flight:
+    """One recorded episode of ``scenario`` flown by ``pilot``."""
+    rollout = Rollout(Simulator(scenario), pilot, seed=seed, restart=False)
+    return rollout.run(1)[0]
 
 
 def fly_until_success(
-    actor: Actor, scenario: Scenario, attempts: int = 50, seed: int = 0
+    pilot: Pilot, scenario: Scenario, attempts: int = 50, seed: int = 0
 ) -> tuple[Flight, int]:
-    """Fly up to ``attempts`` episodes side by side; the first successful one (or the best),
-    and how many of the attempts succeeded."""
-    envs = BalloonVectorEnv(attempts, scenario, autoreset_mode="disabled")
-    observation, info = envs.reset(seed=seed)
-    rng = np.random.default_rng([seed, 2])
-    paths = [[p] for p in info["position"]]
-    rewards = np.zeros(attempts)
-    flying = np.ones(attempts, dtype=bool)
-    while flying.any():
-        actions = actor(flatten_observation(observation), rng)
-        observation, reward, terminated, truncated, info = envs.step(actions)
-        for env in np.flatnonzero(flying):
-            paths[env].append(info["position"][env])
-        rewards += reward * flying
-        flying &= ~(terminated | truncated)
-        if not flying.all():  # finished envs sit still until all are done
-            envs.reset(options={"reset_mask": ~flying & (terminated | truncated)})
-    successes = int((rewards > 0).sum())
-    best = int(np.argmax(rewards)) if successes == 0 else int(np.flatnonzero(rewards > 0)[0])
-    return Flight(np.array(paths[best]), float(rewards[best])), successes
+    """Fly ``attempts`` episodes side by side; the first successful one (by environment), or the
+    one with the most reward, and how many of the attempts succeeded."""
+    sim = Simulator(scenario, attempts, 1)
+    rollout = Rollout(sim, pilot, seed=seed, rng=np.random.default_rng([seed, 2]), restart=False)
+    flights = sorted(rollout.run(attempts), key=lambda flight: flight.env)
+    successful = [flight for flight in flights if flight.success]
+    best = successful[0] if successful else max(flights, key=lambda flight: flight.reward)
+    return best, len(successful)
+
+
+def draw_flights(
+    scenario: Scenario,
+    flights: Sequence[Flight],
+    path: str | Path,
+    labels: Sequence[str] | None = None,
+) -> Path:
+    """The three-panel figure (3-D, x–y, x–z) of flights of one scenario, as PNG."""
+    from ballooncomp.envs.render import figure_of
+
+    path = output_path(path, ".png")
+    figure = figure_of(Simulator(scenario), dpi=110)
+    figure.draw([flight.positions for flight in flights], labels)
+    figure.save(str(path))
+    return path
 
 
 def xz_panels(
@@ -61,8 +59,6 @@ def xz_panels(
 ) -> Path:
     """One x–z panel per flight, with the goals and the station winds: the paper's Figure 4."""
     from matplotlib.figure import Figure
-
-    from ballooncomp.envs.simulator import Simulator
 
     count = len(flights)
     figure = Figure(figsize=(3.2 * count, 3.4), dpi=110, layout="constrained")
@@ -83,13 +79,13 @@ def xz_panels(
             scale=1,
             width=0.008,
         )
-        for goal in sim.task.goal_points():
+        for goal in sim.task.drawing().goals:
             axes.plot(goal[0], goal[2], "*", color="tab:green", markersize=12)
         axes.plot(
             flight.positions[:, 0], flight.positions[:, 2], "-o", color="tab:red", ms=2.5, lw=1.2
         )
         axes.plot(*flight.positions[0, [0, 2]], "o", color="black", ms=4)
-        outcome = f"{flight.steps} steps" + ("" if flight.reward > 0 else ", no success")
+        outcome = f"{flight.steps} steps" + ("" if flight.success else ", no success")
         axes.set(
             xlim=(-0.05, 1.05),
             ylim=(-0.05, 1.05),
@@ -118,10 +114,8 @@ def flight_video(flight: Flight, scenario: Scenario, path: str | Path, fps: int 
                 "MP4 output needs the [video] extra: pip install -e '.[video]'"
             ) from None
     from ballooncomp.envs.render import figure_of
-    from ballooncomp.envs.simulator import Simulator
 
-    sim = Simulator(scenario)
-    figure = figure_of(sim)
+    figure = figure_of(Simulator(scenario))
     frames = [figure.draw([flight.positions[: step + 1]]) for step in range(len(flight.positions))]
     clip = ImageSequenceClip(frames, fps=fps)
     path = Path(path)
@@ -138,10 +132,9 @@ def render_run(
     seed: int = 0,
 ) -> Path:
     """Fly agent versions of a run on their own tasks and draw them (PNG) or film one (MP4)."""
-    from ballooncomp.pilots.flights import figure_path
     from ballooncomp.scenario import load_scenario
     from ballooncomp.train import rundir
-    from ballooncomp.train.evaluate import actor_of, load_policy
+    from ballooncomp.train.evaluate import load_policy, pilot_of
 
     run = rundir.require_run(run)
     available = rundir.versions(run)
@@ -159,8 +152,7 @@ def render_run(
     for version in versions:
         policy, checkpoint = load_policy(run, version)
         scenario = load_scenario(checkpoint["scenario"])
-        actor = actor_of(policy, False, checkpoint["agent"]["num_actions"])
-        flight, _ = fly_until_success(actor, scenario, attempts, seed)
+        flight, _ = fly_until_success(pilot_of(policy, False, scenario), scenario, attempts, seed)
         value = checkpoint["value"]
         label = (
             f"version {version}: {value:.4g}"
@@ -173,5 +165,5 @@ def render_run(
     if video:
         return flight_video(flights[0][1], flights[0][2], path)
     return xz_panels(
-        flights, figure_path(path), title=f"{Path(run).name}: flights of agent versions"
+        flights, output_path(path, ".png"), title=f"{Path(run).name}: flights of agent versions"
     )

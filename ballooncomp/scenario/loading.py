@@ -8,11 +8,16 @@ from typing import Any
 
 from pydantic import ValidationError
 
-from ballooncomp.core.errors import ConfigError, explain
+from ballooncomp.core.errors import ConfigError, UnknownOptionError, explain
 from ballooncomp.core.files import read_config_file
 from ballooncomp.scenario import builtin as scenarios
 from ballooncomp.scenario.models import Scenario
 from ballooncomp.scenario.overrides import apply_overrides
+from ballooncomp.task import registry
+
+#: short keyword overrides of every scenario → dotted paths; each task adds its own
+#: (``Task.aliases``, e.g. ``goal`` → ``task.goal`` for JDG)
+SCENARIO_ALIASES = {"vertical_speed": "balloon.vertical_speed", "start": "balloon.start"}
 
 
 def scenario_data(source: str | Path | Mapping[str, Any] | Scenario) -> tuple[dict[str, Any], str]:
@@ -51,8 +56,33 @@ def load_scenario(
     """
     data, label = scenario_data(source)
     if overrides:
-        data = apply_overrides(data, overrides)
+        data = apply_overrides(data, overrides, _aliases(data, overrides))
     try:
         return Scenario.model_validate(data)
     except ValidationError as error:
         raise ConfigError(explain(error, Scenario), label) from None
+
+
+def aliases(task_id: Any) -> dict[str, str]:
+    """The short override keywords of a scenario flying ``task_id``: the scenario's and the task's."""
+    try:
+        task = registry.get_task(str(task_id))
+    except (registry.UnknownTaskError, registry.TaskLoadError):
+        return dict(SCENARIO_ALIASES)  # the scenario's validation names the bad id
+    return {**SCENARIO_ALIASES, **task.aliases}
+
+
+def _aliases(data: Mapping[str, Any], overrides: Mapping[str, Any]) -> dict[str, str]:
+    """The aliases that apply to ``overrides``; a key that is neither an alias nor a dotted path
+    into a scenario field is refused, as Python refuses an unexpected keyword argument."""
+    task = data.get("task")
+    task_id = overrides.get("task.id", task.get("id") if isinstance(task, Mapping) else None)
+    known = aliases(task_id)
+    for key in overrides:
+        if known.get(key, key).split(".")[0] not in Scenario.model_fields:
+            fields = ", ".join([*Scenario.model_fields, *known])
+            raise UnknownOptionError(
+                f"unexpected keyword argument {key!r}: not a scenario field, a dotted path into "
+                f"one, or an alias; use one of {fields} (e.g. balloon.vertical_speed)"
+            )
+    return known

@@ -304,6 +304,10 @@ class Scenario(StrictModel):
     actions: Literal[2, 3] = Field(
         2, description="2: descend, ascend (the paper's); 3: descend, hold, ascend"
     )
+    observation: Literal["dict", "flat"] = Field(
+        "dict",
+        description="dict: a Dict of 1-D entries; flat: one float32 vector of them, in order",
+    )
     wind: WindConfig
     wind_randomization: WindRandomizationConfig | None = Field(
         None, description="per-episode rotation, speed scaling and noise of the wind"

@@ -11,16 +11,6 @@ from pydantic import BaseModel
 
 from ballooncomp.core.errors import ConfigError
 
-#: short keyword overrides → dotted paths into a scenario
-ALIASES = {
-    "vertical_speed": "balloon.vertical_speed",
-    "start": "balloon.start",
-    "goal": "task.goal",
-    "goals": "task.goals",
-    "radius": "task.radius",
-    "time_limit": "task.time_limit",
-}
-
 
 def set_path(data: dict[str, Any], dotted: str, value: Any) -> None:
     """Set ``data["a"]["b"] = value`` for ``dotted == "a.b"``, creating mappings on the way."""
@@ -59,11 +49,13 @@ def _leaves(data: Any, prefix: str = "") -> dict[str, Any]:
     return leaves
 
 
-def apply_overrides(data: Mapping[str, Any], overrides: Mapping[str, Any]) -> dict[str, Any]:
-    """A deep copy of ``data`` with ``overrides`` (aliases or dotted paths) applied."""
+def apply_overrides(
+    data: Mapping[str, Any], overrides: Mapping[str, Any], aliases: Mapping[str, str] | None = None
+) -> dict[str, Any]:
+    """A deep copy of ``data`` with ``overrides`` (dotted paths, or ``aliases`` of them) applied."""
     result = json.loads(json.dumps(data, default=_jsonable))
     for key, value in overrides.items():
-        set_path(result, ALIASES.get(key, key), _jsonable(value))
+        set_path(result, (aliases or {}).get(key, key), _jsonable(value))
     return result
 
 

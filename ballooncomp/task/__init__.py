@@ -6,11 +6,21 @@ A plug-in imports what it needs from here::
     from ballooncomp.task import ObservationKey, Task, TaskConfig, TaskStep, distance
 """
 
-from ballooncomp.task.contract import Batch, ObservationKey, Point, Task, TaskConfig, TaskStep, Unit
+from ballooncomp.task.contract import (
+    Batch,
+    Drawing,
+    ObservationKey,
+    Point,
+    Task,
+    TaskConfig,
+    TaskStep,
+    Unit,
+)
 from ballooncomp.task.geometry import as_point, distance, squared_distance, squared_limit
 
 __all__ = [
     "Batch",
+    "Drawing",
     "ObservationKey",
     "Point",
     "Task",

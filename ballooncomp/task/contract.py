@@ -17,16 +17,13 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
-from dataclasses import dataclass
-from typing import TYPE_CHECKING, Annotated, ClassVar, Literal, NamedTuple
+from dataclasses import dataclass, field
+from typing import Annotated, Any, ClassVar, Literal, NamedTuple
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from ballooncomp.world import World
-
-if TYPE_CHECKING:
-    from ballooncomp.scenario import Scenario
 
 #: a coordinate of the unit cube, validated to lie in [0, 1]
 Unit = Annotated[float, Field(ge=0.0, le=1.0)]
@@ -79,7 +76,9 @@ class Task(ABC):
       * ``task_actions`` — choices of the task's own action beside up/down (1 = none). With
         more than one, the action becomes (vertical, task) and :meth:`step` receives the task
         part, e.g. 0 = nothing, 1 = drop a marker;
-      * ``name`` — the competition name, e.g. "Judge Declared Goal".
+      * ``name`` — the competition name, e.g. "Judge Declared Goal";
+      * ``aliases`` — short keyword overrides of the task's parameters, e.g.
+        ``{"goal": "task.goal"}``, so that ``gymnasium.make(id, goal=...)`` sets them.
 
     The call order in an episode: ``reset`` for the envs that start, then per step the world
     moves and ``step`` judges it; ``results`` may be read at any time.
@@ -89,6 +88,7 @@ class Task(ABC):
     better: ClassVar[Literal["smaller", "larger"]] = "smaller"
     task_actions: ClassVar[int] = 1
     name: ClassVar[str] = ""
+    aliases: ClassVar[dict[str, str]] = {}
 
     def __init__(self, config: TaskConfig, batch: Batch) -> None:
         self.config = config
@@ -133,18 +133,39 @@ class Task(ABC):
         seeded generator: draw every random number from it, never from global state.
         """
 
+    def success(self, world: World, episode_reward: np.ndarray) -> np.ndarray:
+        """Whether each balloon's flight succeeded, (E, N) bool, read when its episode ends.
+
+        ``episode_reward`` (E, N) is the reward each balloon collected this episode. By default
+        the task's reward criterion: a positive episode reward (JDG: the goal was reached).
+        Override it where reward is not a success signal (a dense or a distance reward): the
+        front ends report it as ``info["is_success"]`` and evaluation, mastery and figures use
+        it, never the reward itself.
+        """
+        return episode_reward > 0
+
     @classmethod
     def scenario_problems(
-        cls, config: TaskConfig, scenario: Scenario
+        cls, config: TaskConfig, scenario: Any
     ) -> list[tuple[tuple[str, ...], str]]:
         """Problems of this task's parameters within a scenario, as (path in task, message).
 
         The scenario reports them like any other field error: a task time limit longer than
-        the episode, a goal ring that excludes the launch point. ``scenario`` is validated
-        except for this check.
+        the episode, a goal ring that excludes the launch point. ``scenario`` is the
+        :class:`~ballooncomp.scenario.Scenario`, validated except for this check (typed loosely
+        here: scenarios sit a layer above the task contract).
         """
         return []
 
-    def goal_points(self) -> np.ndarray:
-        """Points to draw as goals, (K, 3); empty when the task has none."""
-        return np.zeros((0, 3))
+    def drawing(self) -> Drawing:
+        """What figures draw of the task: its goals and their radii (nothing by default)."""
+        return Drawing()
+
+
+@dataclass(frozen=True)
+class Drawing:
+    """The task's part of a figure: goals (K, 3), each with a radius drawn around it or not."""
+
+    goals: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    #: per goal, the radius within which it counts (K,), or None to draw the goals alone
+    radii: np.ndarray | None = None

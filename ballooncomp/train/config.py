@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import Field, ValidationError, field_validator, model_validator
 
@@ -18,7 +18,7 @@ from ballooncomp.scenario.overrides import changed_fields
 
 
 class PPOConfig(StrictModel):
-    """PPO's hyper-parameters (REFERENCE.md §2 for the `paper` preset)."""
+    """PPO's hyper-parameters and network (the paper's for the `paper` preset, docs/paper.md)."""
 
     num_envs: int = Field(1, ge=1, description="environments stepped together while collecting")
     steps_per_iteration: int = Field(
@@ -43,8 +43,17 @@ class PPOConfig(StrictModel):
     orthogonal_init: bool = Field(
         False, description="orthogonal weights, zero biases, small policy head"
     )
-    hidden: tuple[int, ...] = Field(
-        (128, 64, 32), min_length=1, description="hidden layer sizes of actor and critic (ReLU)"
+    hidden: tuple[Annotated[int, Field(ge=1, le=4096)], ...] = Field(
+        (128, 64, 32),
+        min_length=1,
+        max_length=16,
+        description="hidden layer sizes of actor and critic",
+    )
+    activation: Literal["relu", "tanh"] = Field(
+        "relu", description="the activation between hidden layers"
+    )
+    shared_network: bool = Field(
+        False, description="one trunk of hidden layers for actor and critic (the paper: separate)"
     )
 
     @model_validator(mode="after")
@@ -58,7 +67,7 @@ class PPOConfig(StrictModel):
 
 
 PRESETS: dict[str, dict[str, Any]] = {
-    # REFERENCE.md §2, exactly.
+    # The paper's protocol, exactly (docs/paper.md).
     "paper": {},
     # Our tuning: the paper's protocol with a 4× learning rate and GAE λ 0.95, the most
     # sample-efficient of the variants we measured on the fast curriculum (more environments,
@@ -70,7 +79,7 @@ PRESETS: dict[str, dict[str, Any]] = {
 
 
 class TestConfig(StrictModel):
-    """The test after every iteration (REFERENCE.md §2): a success rate."""
+    """The test after every iteration (the paper's by default): a success rate."""
 
     steps: int = Field(5000, ge=1, description="test steps in all, shared by the test environments")
     envs: int = Field(
@@ -101,10 +110,12 @@ class AdaptiveConfig(StrictModel):
 
 
 CURRICULA = ("fast", "slow", "linear", "two_steps", "from_scratch", "adaptive")
+#: the one parameter the named schedules are defined for (their values are vertical speeds)
+NAMED_PARAMETER = "balloon.vertical_speed"
 
 
 class CurriculumConfig(StrictModel):
-    """Which tasks to train on, in which order, and when to move on."""
+    """Which tasks to train on, in which order, how each is tested, and when to move on."""
 
     schedule: Literal[
         "fast", "slow", "linear", "two_steps", "from_scratch", "adaptive", "custom"
@@ -113,13 +124,17 @@ class CurriculumConfig(StrictModel):
         None, description="the parameter's value per task (schedule custom)"
     )
     parameter: str = Field(
-        "balloon.vertical_speed",
-        description="the scenario field the curriculum varies (dotted path)",
+        NAMED_PARAMETER,
+        description="the scenario field the curriculum varies (dotted path); the named "
+        "schedules are vertical speeds, so another parameter needs custom values",
     )
-    threshold: float = Field(0.75, description="test reward at which a task counts as mastered")
+    threshold: float = Field(
+        0.75, ge=0, le=1, description="success rate at which a task counts as mastered"
+    )
     max_iterations: int = Field(
         100, ge=1, description="iterations per task before moving on anyway"
     )
+    test: TestConfig = Field(TestConfig(), description="the test after every iteration")
     adaptive: AdaptiveConfig = Field(
         AdaptiveConfig(), description="settings of the adaptive curriculum"
     )
@@ -133,6 +148,21 @@ class CurriculumConfig(StrictModel):
         if self.schedule != "custom" and self.values is not None:
             raise FieldProblem.at(
                 ("values",), f"only schedule custom takes values (schedule is {self.schedule})"
+            )
+        unset = {"start", "goal"} - self.adaptive.model_fields_set
+        if self.schedule == "adaptive" and self.parameter != NAMED_PARAMETER and unset:
+            raise FieldProblem.at(
+                ("adaptive", sorted(unset)[0]),
+                f"the adaptive schedule's default start and goal are vertical speeds; give "
+                f"adaptive.start and adaptive.goal as values of {self.parameter!r}",
+            )
+        named = self.schedule not in ("custom", "adaptive")
+        if named and self.parameter != NAMED_PARAMETER:
+            raise FieldProblem.at(
+                ("parameter",),
+                f"the {self.schedule} schedule gives vertical speeds, not values of "
+                f"{self.parameter!r}; use schedule custom with values for it, or parameter "
+                f"{NAMED_PARAMETER}",
             )
         return self
 
@@ -150,7 +180,6 @@ class TrainConfig(StrictModel):
         default_factory=dict, description="PPO fields that differ from the preset"
     )
     curriculum: CurriculumConfig = Field(CurriculumConfig(), description="the curriculum")
-    test: TestConfig = Field(TestConfig(), description="the test protocol")
     seed: int = Field(0, ge=0, description="seed of everything random in the trial")
     trial: int = Field(0, ge=0, description="the trial's number, recorded in the metrics")
     device: str = Field("cpu", description="torch device, e.g. cpu or cuda")

@@ -1,55 +1,71 @@
-"""Testing agents: the paper's test, vectorised, and the agent-version × task matrix.
+"""Testing agents: the paper's test, vectorised, the agent-version × task matrix, competitions.
 
 The paper tests for 5000 steps in one fresh environment with the stochastic policy and reports
 the mean reward of the episodes completed in those steps (a success rate for JDG). Here the same
 5000 steps are spread over ``envs`` fresh environments side by side (25 by default). Their episodes
 are read in an order that does not depend on episode length, so the statistic is the one
-environment's statistic, without favouring short episodes.
+environment's statistic, without favouring short episodes. Success is the task's own
+(``info["is_success"]``), whatever its reward.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ballooncomp.envs.vector import BalloonVectorEnv
+from ballooncomp.envs.rollout import Flight, Pilot, Rollout
+from ballooncomp.envs.simulator import Simulator
+from ballooncomp.pilots.scripted import RandomPilot
 from ballooncomp.scenario import Scenario
-from ballooncomp.train.ppo import NumpyPolicy, flatten_observation
-
-#: a policy for testing: flat observations (E, D) and a generator → actions (E,)
-Actor = Callable[[np.ndarray, np.random.Generator], np.ndarray]
+from ballooncomp.task.scoring import score
+from ballooncomp.train.ppo import Agent, AgentPilot, Policy
 
 
 @dataclass(frozen=True)
 class TestResult:
-    """The mean episode reward over completed episodes, with episode statistics."""
+    """A test: success rate and mean episode reward over the episodes counted, with lengths."""
 
     __test__ = False  # not a pytest test class, despite the name
 
-    reward: float
+    success: float  # the share of counted episodes that succeeded (the task's success)
+    reward: float  # their mean reward (the paper's "test reward"; the success rate for JDG)
     episodes: int
+    successes: int
     mean_length: float
     min_length: int
     max_length: int
-    successes: int  # episodes with a positive reward
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         return asdict(self)
 
+    @classmethod
+    def of(cls, flights: Sequence[Flight]) -> TestResult:
+        if not flights:
+            return cls(0.0, 0.0, 0, 0, 0.0, 0, 0)
+        lengths = np.array([flight.steps for flight in flights])
+        successes = sum(flight.success for flight in flights)
+        return cls(
+            success=successes / len(flights),
+            reward=float(np.mean([flight.reward for flight in flights])),
+            episodes=len(flights),
+            successes=successes,
+            mean_length=float(lengths.mean()),
+            min_length=int(lengths.min()),
+            max_length=int(lengths.max()),
+        )
 
-def actor_of(policy: NumpyPolicy | None, greedy: bool, num_actions: int) -> Actor:
-    """A test actor: the policy (sampled or greedy), or uniform random for ``None`` (version 0)."""
-    if policy is None:
-        return lambda flat, rng: rng.integers(num_actions, size=len(flat))
-    return lambda flat, rng: policy.act(flat, rng, greedy)
+
+def pilot_of(policy: Policy | None, greedy: bool, scenario: Scenario) -> Pilot:
+    """A test pilot: the policy (sampled or greedy), or uniform random for ``None`` (version 0)."""
+    return RandomPilot.of(scenario) if policy is None else AgentPilot(policy, greedy)
 
 
 def run_test(
-    actor: Actor,
+    pilot: Pilot,
     scenario: Scenario,
     *,
     steps: int = 5000,
@@ -57,7 +73,7 @@ def run_test(
     seed: int = 0,
     episodes: int | None = None,
 ) -> TestResult:
-    """Test ``actor`` on ``scenario``: ``steps`` steps in all, or until ``episodes`` episodes end.
+    """Test ``pilot`` on ``scenario``: ``steps`` steps in all, or until ``episodes`` episodes end.
 
     Episodes from the ``envs`` side-by-side environments are put in round-robin order (episode
     ``j`` of environment ``i`` at position ``j * envs + i``), an order that does not depend on how
@@ -65,69 +81,46 @@ def run_test(
     steps count. With ``episodes``, the first that many count, however many steps that takes.
     """
     envs = min(envs, steps) if episodes is None else min(envs, episodes)
-    vector = BalloonVectorEnv(envs, scenario, autoreset_mode="disabled")
-    observation, _ = vector.reset(seed=seed)
-    flat = flatten_observation(observation)
-    rng = np.random.default_rng([seed, 1])
-    reward_sum, length = np.zeros(envs), np.zeros(envs, dtype=np.int64)
-    ended_episodes: list[list[tuple[float, int]]] = [[] for _ in range(envs)]
-    counted: list[tuple[float, int]] = []
+    rollout = Rollout(
+        Simulator(scenario, envs, 1),
+        pilot,
+        seed=seed,
+        rng=np.random.default_rng([seed, 1]),
+        record=False,
+    )
+    ended: list[list[Flight]] = [[] for _ in range(envs)]
+    counted: list[Flight] = []
     steps_used = 0  # steps of the counted episodes, in round-robin order
     while True:
-        observation, reward, terminated, truncated, _ = vector.step(actor(flat, rng))
-        reward_sum += reward
-        length += 1
-        ended = terminated | truncated
-        flat = flatten_observation(observation)
-        if ended.any():
-            for env in np.flatnonzero(ended):
-                ended_episodes[env].append((float(reward_sum[env]), int(length[env])))
-            reward_sum[ended], length[ended] = 0.0, 0
-            observation, _ = vector.reset(options={"reset_mask": ended})
-            flat = flatten_observation(observation)
+        for flight in rollout.step().flights:
+            ended[flight.env].append(flight)
         # advance through the round-robin order as far as episodes have ended
         while True:
             env, index = len(counted) % envs, len(counted) // envs
             if episodes is not None and len(counted) == episodes:
-                return _summary(counted)
-            if index >= len(ended_episodes[env]):
+                return TestResult.of(counted)
+            if index >= len(ended[env]):
                 break
-            episode = ended_episodes[env][index]
-            if episodes is None and steps_used + episode[1] > steps:
-                return _summary(counted)
-            counted.append(episode)
-            steps_used += episode[1]
+            flight = ended[env][index]
+            if episodes is None and steps_used + flight.steps > steps:
+                return TestResult.of(counted)
+            counted.append(flight)
+            steps_used += flight.steps
         # the next episode in order is still running: stop once it can no longer end in time
-        if episodes is None and steps_used + length[env] > steps:
-            return _summary(counted)
-
-
-def _summary(episodes: list[tuple[float, int]]) -> TestResult:
-    if not episodes:
-        return TestResult(0.0, 0, 0.0, 0, 0, 0)
-    rewards = np.array([reward for reward, _ in episodes])
-    lengths = np.array([length for _, length in episodes])
-    return TestResult(
-        reward=float(rewards.mean()),
-        episodes=len(episodes),
-        mean_length=float(lengths.mean()),
-        min_length=int(lengths.min()),
-        max_length=int(lengths.max()),
-        successes=int(np.sum(rewards > 0)),
-    )
+        if episodes is None and steps_used + rollout.length[env, 0] > steps:
+            return TestResult.of(counted)
 
 
 def version_task_matrix(
-    policies: dict[int, NumpyPolicy | None],
+    policies: dict[int, Policy | None],
     tasks: dict[int, Scenario],
     *,
-    num_actions: int,
     steps: int = 5000,
     envs: int = 25,
     seed: int = 0,
     greedy: bool = False,
 ) -> np.ndarray:
-    """Test reward of each agent version (rows, 0 = random) on each task (columns).
+    """Test success rate of each agent version (rows, 0 = random) on each task (columns).
 
     The paper's Figure 5: ``policies`` maps version → policy (``None``: the random agent),
     ``tasks`` maps task number → scenario. Rows and columns follow the keys' sorted order.
@@ -136,18 +129,17 @@ def version_task_matrix(
     numbers: Sequence[int] = sorted(tasks)
     matrix = np.zeros((len(versions), len(numbers)))
     for row, version in enumerate(versions):
-        actor = actor_of(policies[version], greedy, num_actions)
         for column, number in enumerate(numbers):
+            pilot = pilot_of(policies[version], greedy, tasks[number])
             matrix[row, column] = run_test(
-                actor, tasks[number], steps=steps, envs=envs, seed=seed + number
-            ).reward
+                pilot, tasks[number], steps=steps, envs=envs, seed=seed + number
+            ).success
     return matrix
 
 
-def load_policy(run: Path, version: int | None = None) -> tuple[NumpyPolicy, dict[str, Any]]:
+def load_policy(run: Path, version: int | None = None) -> tuple[Policy, dict[str, Any]]:
     """Agent version ``version`` of a run (the last when None) as a policy, and its checkpoint."""
     from ballooncomp.train import rundir
-    from ballooncomp.train.ppo import Agent
 
     run = rundir.require_run(run)
     available = rundir.versions(run)
@@ -161,12 +153,9 @@ def load_policy(run: Path, version: int | None = None) -> tuple[NumpyPolicy, dic
             f"{run} has no agent version {version}; it has {', '.join(map(str, available))}"
         )
     checkpoint = rundir.load_checkpoint(rundir.checkpoint_path(run, version))
-    spec = checkpoint["agent"]
-    agent = Agent(
-        spec["observation_size"], spec["num_actions"], tuple(spec["hidden"]), orthogonal=False
-    )
+    agent = Agent.from_spec(checkpoint["agent"])
     agent.load_state_dict(checkpoint["weights"])
-    return agent.numpy_policy(), checkpoint
+    return agent.policy(), checkpoint
 
 
 def evaluate_run(
@@ -183,8 +172,9 @@ def evaluate_run(
     balloons: int | None = None,
 ) -> dict[str, Any]:
     """Test an agent version of a run (default: the last) on the run's final scenario, that
-    scenario at another vertical speed, or another scenario. For a multi-balloon run (or with
-    ``balloons`` > 1) also fly that many balloons together and score them as a competition."""
+    scenario at another vertical speed, or another scenario: stochastically and greedily, or
+    only greedily with ``greedy``. For a multi-balloon run (or with ``balloons`` > 1) also fly
+    that many balloons together and score them as a competition."""
     from ballooncomp.scenario import load_scenario
     from ballooncomp.train import rundir
 
@@ -193,31 +183,40 @@ def evaluate_run(
     target = load_scenario(config["scenario"] if scenario is None else scenario)
     if vertical_speed is not None:
         target = load_scenario(target, vertical_speed=vertical_speed)
-    num_actions = checkpoint["agent"]["num_actions"]
-    actor = actor_of(policy, greedy, num_actions)
-    result = run_test(actor, target, steps=steps, envs=envs, seed=seed, episodes=episodes)
+    check_fits(policy, target, checkpoint)
+    test = {"steps": steps, "envs": envs, "seed": seed, "episodes": episodes}
     report: dict[str, Any] = {
         "version": checkpoint["task"],
         "scenario": target.name,
-        "result": result,
+        "greedy": run_test(AgentPilot(policy, True), target, **test),
     }
+    if not greedy:
+        report["stochastic"] = run_test(AgentPilot(policy, False), target, **test)
     flying = balloons or config.get("balloons", 1)
     if flying > 1:  # a multi-balloon run: score its balloons as a competition too
         report["competition"] = compete(
-            policy,
-            target,
-            flying,
-            episodes=episodes or 20,
-            greedy=greedy,
-            seed=seed,
-            num_actions=num_actions,
+            AgentPilot(policy, greedy), target, flying, episodes=episodes or 20, seed=seed
         )
     return report
 
 
+def check_fits(policy: Policy, scenario: Scenario, checkpoint: dict[str, Any]) -> None:
+    """The agent's observation and actions must be the scenario's, else a clear error."""
+    from ballooncomp.core.errors import UserError
+
+    sim = Simulator(scenario)
+    size, spec = sim.observation_size, checkpoint["agent"]
+    if spec["observation_size"] != size or tuple(spec["action_nvec"]) != sim.actions.nvec:
+        raise UserError(
+            f"agent version {checkpoint['task']} observes {spec['observation_size']} floats and "
+            f"acts in {spec['action_nvec']}, but scenario {scenario.name!r} gives {size} floats "
+            f"and actions {list(sim.actions.nvec)}; test it on a scenario like its own"
+        )
+
+
 @dataclass(frozen=True)
 class CompetitionResult:
-    """Balloons of one policy flying together: success rate, ranks and points over episodes."""
+    """Balloons of one pilot flying together: success rate, ranks and points over episodes."""
 
     balloons: int
     episodes: int
@@ -229,48 +228,28 @@ class CompetitionResult:
 
 
 def compete(
-    policy: NumpyPolicy | None,
-    scenario: Scenario,
-    balloons: int,
-    *,
-    episodes: int = 20,
-    greedy: bool = False,
-    seed: int = 0,
-    num_actions: int = 2,
+    pilot: Pilot, scenario: Scenario, balloons: int, *, episodes: int = 20, seed: int = 0
 ) -> CompetitionResult:
-    """Fly ``balloons`` balloons with one policy in one world, ``episodes`` times, and score each
-    episode as a competition (see ballooncomp.task.scoring)."""
-    from ballooncomp.envs.parallel import BalloonParallelEnv
-
-    env = BalloonParallelEnv(scenario, num_balloons=balloons)
-    actor = actor_of(policy, greedy, num_actions)
-    rng = np.random.default_rng([seed, 3])
+    """Fly ``balloons`` balloons with one pilot in one world, ``episodes`` times (side by side),
+    and score each episode as a competition (see :mod:`ballooncomp.task.scoring`)."""
+    sim = Simulator(scenario, episodes, balloons)
+    rollout = Rollout(
+        sim, pilot, seed=seed, rng=np.random.default_rng([seed, 3]), restart=False, record=False
+    )
+    flights = rollout.run(episodes * balloons)
+    results = sim.results()
+    better = type(sim.task).better
     all_points: list[int] = []
     ranks: dict[int, int] = {}
-    successes = 0
     for episode in range(episodes):
-        observations, _ = env.reset(seed=seed + episode)
-        flights_rewards = np.zeros(balloons)
-        while env.agents:
-            agents = list(env.agents)
-            flat = flatten_observation(
-                {k: np.stack([observations[a][k] for a in agents]) for k in observations[agents[0]]}
-            )
-            actions = actor(flat, rng)
-            observations, rewards, _, _, _ = env.step(
-                dict(zip(agents, actions.tolist(), strict=True))
-            )
-            for agent, reward in rewards.items():
-                flights_rewards[env.possible_agents.index(agent)] += reward
-        scores = env.scores()
+        scores = score(results[episode], better)
         all_points += scores.points.tolist()
         for rank in scores.rank.tolist():
             ranks[rank] = ranks.get(rank, 0) + 1
-        successes += int((flights_rewards > 0).sum())
     return CompetitionResult(
         balloons=balloons,
         episodes=episodes,
-        success_rate=successes / (balloons * episodes),
+        success_rate=sum(flight.success for flight in flights) / (balloons * episodes),
         mean_points=float(np.mean(all_points)),
         median_points=float(np.median(all_points)),
         rank_counts=dict(sorted(ranks.items())),

@@ -1,153 +1,237 @@
-"""PPO with clipping, separate actor and critic (the paper's Algorithm 1), readable top to bottom.
+"""PPO with clipping, separate actor and critic (the paper's Algorithm 1), read top to bottom.
 
-1. **Networks**: actor and critic, obs → hidden layers (ReLU) → logits / value; no sharing.
-2. **Acting**: during collection and tests the actor runs as a numpy copy of its weights, which
-   for small batches is an order of magnitude cheaper than a torch call per step. The update
-   recomputes log-probabilities in torch, so the maths of the update is torch's alone.
-3. **Rollout**: ``steps_per_iteration`` steps from the native vector env (no per-env loop);
-   finished environments are reset in place (autoreset off), so every stored step is a real
-   transition and the true next observation of a truncated episode is at hand.
+1. **Networks** (:class:`Agent`): an actor and a critic MLP built from the config (hidden
+   sizes, activation), no weights shared unless ``shared_network``. The actor's head is a
+   factorised categorical: one set of logits per part of the action (Discrete: one part;
+   MultiDiscrete ``[vertical, task]``: two), the log-probability of an action the sum of its
+   parts'. Change the network here (or subclass ``Agent``): the update is autograd's.
+2. **Acting** (:class:`Policy`): during collection and tests the actor runs as a numpy copy of
+   its weights when it is a plain MLP, which for small batches is an order of magnitude cheaper
+   than a torch call per step (a test holds it to the torch actor); any other network acts in
+   torch.
+3. **Rollout** (:class:`Collector`): ``steps_per_iteration`` steps of a
+   :class:`~ballooncomp.envs.rollout.Rollout` over E environments × N balloons; episodes run on
+   across iterations, and a truncated episode's true last observation is at hand for its bootstrap.
 4. **GAE** (:func:`gae`): bootstraps on truncation, not on termination.
-5. **Update**: epochs × shuffled minibatches; clipped surrogate for the actor, squared error for
-   the critic, optional entropy bonus and advantage normalisation, gradient clipping by value
-   or norm. The minibatch gradients are written out by hand (:mod:`ballooncomp.train.gradients`,
-   held to autograd's by a test): for networks this small autograd's bookkeeping costs more
-   than the arithmetic.
+5. **Update** (:meth:`PPO.update`): epochs × shuffled minibatches; clipped surrogate for the
+   actor, squared error for the critic, optional entropy bonus and advantage normalisation,
+   gradient clipping by value or by each network's norm; one Adam over both networks, which
+   is element for element one Adam per network, as the paper has it.
 """
 
 from __future__ import annotations
 
 import itertools
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 import torch
-import torch.nn.functional as F
 from torch import nn
-from torch.optim.adam import adam
 
+from ballooncomp.envs.rollout import Rollout, View
+from ballooncomp.envs.simulator import Simulator
 from ballooncomp.train.config import PPOConfig
-from ballooncomp.train.gradients import ppo_loss_and_gradients
+
+ACTIVATIONS: dict[str, type[nn.Module]] = {"relu": nn.ReLU, "tanh": nn.Tanh}
 
 
-def flatten_observation(observation: dict[str, np.ndarray]) -> np.ndarray:
-    """A batch of Dict observations (E, ...) as float32 rows (E, D), keys in their order."""
-    parts = [value.reshape(len(value), -1) for value in observation.values()]
-    return np.concatenate(parts, axis=1, dtype=np.float32)
+def mlp(sizes: Sequence[int], activation: str) -> nn.Sequential:
+    """Linear layers of ``sizes``, the activation between them (none after the last)."""
+    layers: list[nn.Module] = []
+    for number, (size_in, size_out) in enumerate(itertools.pairwise(sizes)):
+        layers.append(nn.Linear(size_in, size_out))
+        if number < len(sizes) - 2:
+            layers.append(ACTIVATIONS[activation]())
+    return nn.Sequential(*layers)
 
 
 class Agent(nn.Module):
-    """Actor and critic for a discrete action space: two MLPs, no weights shared.
+    """Actor and critic: logits of a factorised categorical over ``action_nvec``, and a value.
 
-    Both have the same hidden layers (ReLU), so their weights are stored stacked, index 0 the
-    actor's and 1 the critic's, and one batched matmul per layer evaluates both networks; their
-    heads are separate (logits for the actor, one value for the critic). The networks stay
-    independent: nothing mixes the two halves. (Evaluating them together halves the autograd
-    work of an update, most of its cost for networks this small.)
+    ``shared_network``: one trunk of hidden layers feeds both heads (the paper: separate
+    networks, the default). ``orthogonal``: orthogonal weights with zero biases and a small
+    policy head (CleanRL's); otherwise PyTorch's default initialisation (the paper's).
     """
 
     def __init__(
-        self, observation_size: int, num_actions: int, hidden: tuple[int, ...], orthogonal: bool
+        self,
+        observation_size: int,
+        action_nvec: Sequence[int],
+        hidden: Sequence[int] = (128, 64, 32),
+        activation: str = "relu",
+        shared_network: bool = False,
+        orthogonal: bool = False,
     ) -> None:
         super().__init__()
-        self.observation_size, self.num_actions = observation_size, num_actions
-        self.hidden = tuple(hidden)
-        sizes = [observation_size, *self.hidden]
-        self.weights_ = nn.ParameterList(
-            nn.Parameter(torch.empty(2, size_in, size_out))
-            for size_in, size_out in itertools.pairwise(sizes)
-        )
-        self.biases = nn.ParameterList(
-            nn.Parameter(torch.empty(2, 1, size)) for size in self.hidden
-        )
-        self.actor_head = nn.Linear(self.hidden[-1], num_actions)
-        self.critic_head = nn.Linear(self.hidden[-1], 1)
-        for weight, bias in zip(self.weights_, self.biases, strict=True):
-            for network in range(2):  # each network's layer as nn.Linear would be, (out, in)
-                layer = weight.data[network].T
-                if orthogonal:
-                    nn.init.orthogonal_(layer, np.sqrt(2))
-                    nn.init.zeros_(bias.data[network])
-                else:  # nn.Linear's default: U(±1/sqrt(fan_in)) for weights and biases
-                    bound = 1 / np.sqrt(layer.shape[1])
-                    nn.init.uniform_(layer, -bound, bound)
-                    nn.init.uniform_(bias.data[network], -bound, bound)
+        self.observation_size = int(observation_size)
+        self.action_nvec = tuple(int(n) for n in action_nvec)
+        self.hidden, self.activation = tuple(hidden), activation
+        self.shared_network = shared_network
+        outputs = sum(self.action_nvec)
+        if shared_network:
+            trunk = mlp([self.observation_size, *self.hidden], activation)
+            self.trunk = nn.Sequential(trunk, ACTIVATIONS[activation]())
+            self.actor = nn.Linear(self.hidden[-1], outputs)
+            self.critic = nn.Linear(self.hidden[-1], 1)
+        else:
+            self.trunk = nn.Identity()
+            self.actor = mlp([self.observation_size, *self.hidden, outputs], activation)
+            self.critic = mlp([self.observation_size, *self.hidden, 1], activation)
         if orthogonal:
-            for head, gain in ((self.actor_head, 0.01), (self.critic_head, 1.0)):
+            for module in self.modules():
+                if isinstance(module, nn.Linear):
+                    nn.init.orthogonal_(module.weight, np.sqrt(2))
+                    nn.init.zeros_(module.bias)
+            for head, gain in ((_last_linear(self.actor), 0.01), (_last_linear(self.critic), 1.0)):
                 nn.init.orthogonal_(head.weight, gain)
-                nn.init.zeros_(head.bias)
-        # (weight, bias) per layer as a plain list: slicing a ParameterList costs more than
-        # the layer's maths.
-        self._layers = list(zip(self.weights_, self.biases, strict=True))
 
     def forward(self, observations: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """Logits (B, A) and values (B,) for flat observations (B, D)."""
-        (first_weight, first_bias), *rest = self._layers
-        hidden = torch.relu(torch.matmul(observations, first_weight) + first_bias)
-        for weight, bias in rest:
-            hidden = torch.relu(torch.baddbmm(bias, hidden, weight))
-        actor, critic = self.actor_head, self.critic_head
-        return (
-            F.linear(hidden[0], actor.weight, actor.bias),
-            F.linear(hidden[1], critic.weight, critic.bias).squeeze(-1),
-        )
+        """Logits (B, sum of nvec) and values (B,) for flat observations (B, D)."""
+        features = self.trunk(observations)
+        return self.actor(features), self.critic(features).squeeze(-1)
 
-    def weights(self) -> dict[str, torch.Tensor]:
-        """A copy of the state dict, detached from any shared buffer."""
-        return {key: value.detach().clone() for key, value in self.state_dict().items()}
+    def log_prob_and_entropy(
+        self, logits: torch.Tensor, actions: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """log π(a|s) (B,) of actions (B, K), and the entropy (B,): sums over the K parts."""
+        log_prob, entropy = 0.0, 0.0
+        for part, logit in enumerate(torch.split(logits, self.action_nvec, dim=-1)):
+            log_probs = torch.log_softmax(logit, dim=-1)
+            log_prob = log_prob + log_probs.gather(1, actions[:, part : part + 1]).squeeze(1)
+            entropy = entropy - (log_probs.exp() * log_probs).sum(-1)
+        return log_prob, entropy
 
     def spec(self) -> dict[str, Any]:
         """What it takes to rebuild this agent (plain data: loads with weights_only=True)."""
         return {
             "observation_size": self.observation_size,
-            "num_actions": self.num_actions,
+            "action_nvec": list(self.action_nvec),
             "hidden": list(self.hidden),
+            "activation": self.activation,
+            "shared_network": self.shared_network,
         }
 
-    def numpy_policy(self) -> NumpyPolicy:
-        """A numpy copy of the actor, for fast acting; refresh it after every update."""
-        layers = [
-            (weight.detach()[0].cpu().numpy().copy(), bias.detach()[0, 0].cpu().numpy().copy())
-            for weight, bias in zip(self.weights_, self.biases, strict=True)
-        ]
-        head = self.actor_head
-        layers.append(
-            (head.weight.detach().cpu().numpy().T.copy(), head.bias.detach().cpu().numpy().copy())
+    @classmethod
+    def from_spec(cls, spec: dict[str, Any]) -> Agent:
+        return cls(
+            spec["observation_size"],
+            spec["action_nvec"],
+            spec["hidden"],
+            spec["activation"],
+            spec["shared_network"],
         )
-        return NumpyPolicy(layers)
+
+    def weights(self) -> dict[str, torch.Tensor]:
+        """A copy of the state dict, detached from the optimizer's parameters."""
+        return {key: value.detach().clone() for key, value in self.state_dict().items()}
+
+    def policy(self) -> Policy:
+        """The actor for acting: a numpy copy when it is a plain MLP, else the torch actor."""
+        layers = _numpy_layers(self)
+        if layers is not None:
+            return NumpyPolicy(layers, self.activation, self.action_nvec)
+        return TorchPolicy(self)
+
+
+def _last_linear(module: nn.Module) -> nn.Linear:
+    return [m for m in module.modules() if isinstance(m, nn.Linear)][-1]
+
+
+def _numpy_layers(agent: Agent) -> list[tuple[np.ndarray, np.ndarray]] | None:
+    """The actor's (weight (in, out), bias) per layer, if it is Linear layers with the agent's
+    activation between them; None for any other network."""
+    modules = [*agent.trunk.modules(), *agent.actor.modules()]
+    linears = [m for m in modules if isinstance(m, nn.Linear)]
+    others = [
+        m
+        for m in modules
+        if not isinstance(
+            m, nn.Linear | nn.Sequential | nn.Identity | ACTIVATIONS[agent.activation]
+        )
+    ]
+    if others or type(agent).forward is not Agent.forward:
+        return None
+    return [
+        (linear.weight.detach().cpu().numpy().T.copy(), linear.bias.detach().cpu().numpy().copy())
+        for linear in linears
+    ]
+
+
+class Policy:
+    """The actor, acting on flat observations (B, D): sampled or most likely actions."""
+
+    action_nvec: tuple[int, ...]
+
+    def logits(self, flat: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def act(self, flat: np.ndarray, rng: np.random.Generator, greedy: bool = False) -> np.ndarray:
+        """Actions (B,) for one part, (B, K) for K parts: inverse-CDF sampling, one uniform per
+        part and row (or the most likely part values when ``greedy``)."""
+        logits = self.logits(flat)
+        draws = None if greedy else rng.random((len(flat), len(self.action_nvec)))
+        chosen = []
+        start = 0
+        for part, count in enumerate(self.action_nvec):
+            logit = logits[:, start : start + count]
+            start += count
+            if greedy:
+                chosen.append(logit.argmax(axis=1))
+                continue
+            probabilities = np.exp(logit - logit.max(axis=1, keepdims=True))
+            cumulative = np.cumsum(probabilities, axis=1)
+            threshold = draws[:, part : part + 1] * cumulative[:, -1:]
+            chosen.append(np.minimum((cumulative < threshold).sum(axis=1), count - 1))
+        return chosen[0] if len(chosen) == 1 else np.stack(chosen, axis=1)
 
 
 @dataclass
-class NumpyPolicy:
-    """The actor's forward pass in numpy (float32): logits for a batch of flat observations."""
+class NumpyPolicy(Policy):
+    """The actor's forward pass in numpy (float32), for plain MLP actors."""
 
     layers: list[tuple[np.ndarray, np.ndarray]]
+    activation: str
+    action_nvec: tuple[int, ...]
 
     def logits(self, flat: np.ndarray) -> np.ndarray:
         x = flat
         for weight, bias in self.layers[:-1]:
             x = x @ weight
             x += bias
-            np.maximum(x, 0.0, out=x)
+            if self.activation == "relu":
+                np.maximum(x, 0.0, out=x)
+            else:
+                np.tanh(x, out=x)
         weight, bias = self.layers[-1]
         return x @ weight + bias
 
-    def act(
-        self, flat: np.ndarray, rng: np.random.Generator | None, greedy: bool = False
-    ) -> np.ndarray:
-        """Sampled actions (or the most likely ones when ``greedy``), shape (E,)."""
-        logits = self.logits(flat)
-        if greedy:
-            return logits.argmax(axis=1)
-        # Inverse-CDF sampling: one uniform per environment.
-        logits = logits - logits.max(axis=1, keepdims=True)
-        probabilities = np.exp(logits)
-        cumulative = np.cumsum(probabilities, axis=1)
-        draws = rng.random(len(flat))[:, None] * cumulative[:, -1:]
-        return np.minimum((cumulative < draws).sum(axis=1), probabilities.shape[1] - 1)
+
+class TorchPolicy(Policy):
+    """The actor of any network, run in torch without gradients."""
+
+    def __init__(self, agent: Agent) -> None:
+        self.agent, self.action_nvec = agent, agent.action_nvec
+
+    @torch.no_grad()
+    def logits(self, flat: np.ndarray) -> np.ndarray:
+        device = next(self.agent.parameters()).device
+        logits, _ = self.agent(torch.from_numpy(np.asarray(flat, np.float32)).to(device))
+        return logits.cpu().numpy()
 
 
+class AgentPilot:
+    """A policy as a pilot of a rollout: it sees the flat observations."""
+
+    def __init__(self, policy: Policy, greedy: bool = False) -> None:
+        self.policy, self.greedy = policy, greedy
+
+    def act(self, view: View, rng: np.random.Generator) -> np.ndarray:
+        return self.policy.act(view.flat, rng, self.greedy)
+
+
+# ------------------------------------------------------------------------------ GAE
 def gae(
     rewards: np.ndarray,
     values: np.ndarray,
@@ -173,251 +257,151 @@ def gae(
     return advantages, advantages + values
 
 
+# ------------------------------------------------------------------------ collection
 @dataclass
-class Rollout:
-    """One iteration's samples, (T, E, ...), and the finished training episodes in it."""
+class Samples:
+    """One iteration's samples, (T, B, ...) for B slots, and the training episodes that ended."""
 
     observations: np.ndarray
-    actions: np.ndarray
+    actions: np.ndarray  # (T, B, K) the K parts of each action
     rewards: np.ndarray
     next_observations: np.ndarray
     terminated: np.ndarray
     ended: np.ndarray
-    valid: np.ndarray  # (T, E) the slot was flying at the step's start: a real transition
-    episodes: list[tuple[float, int, int]] = field(default_factory=list)  # reward, steps, row
+    valid: np.ndarray  # (T, B) the slot was flying at the step's start: a real transition
+    episodes: list[tuple[float, int, int, bool]] = field(default_factory=list)
+    """(reward, steps, row, success) of each training episode that ended, in order."""
 
 
 class Collector:
-    """Steps a vector env with autoreset off, carrying episodes across iterations."""
+    """Collects PPO's samples from a rollout of E environments × N balloons (one policy flies
+    every balloon), carrying episodes across iterations."""
 
-    def __init__(self, envs: Any, seed: int) -> None:
-        self.envs = envs
-        observation, _ = envs.reset(seed=seed)
-        self.observation = flatten_observation(observation)
-        self.episode_reward = np.zeros(envs.num_envs)
-        self.episode_steps = np.zeros(envs.num_envs, dtype=np.int64)
+    def __init__(self, sim: Simulator, seed: int) -> None:
+        self.pilot = AgentPilot(None)  # its policy is set at each collection
+        self.rollout = Rollout(sim, self.pilot, seed=seed, record=False)
 
-    def collect(self, policy: NumpyPolicy, steps: int, rng: np.random.Generator) -> Rollout:
-        count = self.envs.num_envs
-        rows = steps // count
-        size = self.observation.shape[1]
-        rollout = Rollout(
+    def collect(self, policy: Policy, steps: int, rng: np.random.Generator) -> Samples:
+        rollout = self.rollout
+        self.pilot.policy, rollout.rng = policy, rng
+        count = rollout.sim.num_envs * rollout.sim.num_balloons
+        rows, size = steps // count, rollout.observation.shape[1]
+        parts = len(rollout.sim.actions.nvec)
+        samples = Samples(
             observations=np.empty((rows, count, size), dtype=np.float32),
-            actions=np.empty((rows, count), dtype=np.int64),
+            actions=np.empty((rows, count, parts), dtype=np.int64),
             rewards=np.empty((rows, count)),
             next_observations=np.empty((rows, count, size), dtype=np.float32),
             terminated=np.empty((rows, count)),
             ended=np.empty((rows, count)),
-            valid=np.ones((rows, count), dtype=bool),
+            valid=np.empty((rows, count), dtype=bool),
         )
         for row in range(rows):
-            actions = policy.act(self.observation, rng)
-            observation, reward, terminated, truncated, info = self.envs.step(actions)
-            flat = flatten_observation(observation)
-            # Slots that were not flying (a multi-balloon world's finished balloons, waiting for
-            # the others) are no transitions: ended, so that GAE does not run through them.
-            active = info.get("active")
-            ended = terminated | truncated if active is None else terminated | truncated | ~active
-            rollout.observations[row] = self.observation
-            rollout.actions[row] = actions
-            rollout.rewards[row] = reward
-            rollout.next_observations[row] = flat
-            rollout.terminated[row] = terminated
-            rollout.ended[row] = ended
-            if active is not None:
-                rollout.valid[row] = active
-            self.episode_reward += reward
-            # a waiting slot's steps belong to no episode (not to its next one either)
-            self.episode_steps += 1 if active is None else active
-            finished = terminated | truncated
-            if finished.any():
-                done = np.flatnonzero(finished)
-                rewards, lengths = (
-                    self.episode_reward[done].tolist(),
-                    self.episode_steps[done].tolist(),
-                )
-                rollout.episodes += [(r, n, row) for r, n in zip(rewards, lengths, strict=True)]
-                self.episode_reward[done] = 0.0
-                self.episode_steps[done] = 0
-                fresh, _ = self.envs.reset(options={"reset_mask": finished})
-                flat = flatten_observation(fresh)
-            self.observation = flat
-        return rollout
+            step = rollout.step()
+            outcome = step.outcome
+            samples.observations[row] = step.observation
+            samples.actions[row] = step.actions.reshape(count, parts)
+            samples.rewards[row] = outcome.reward.reshape(-1)
+            samples.next_observations[row] = step.next_observation
+            samples.terminated[row] = outcome.terminated.reshape(-1)
+            # Slots that were not flying (a finished balloon waiting for the others of its
+            # world) are no transitions: ended, so that GAE does not run through them.
+            samples.ended[row] = (outcome.terminated | outcome.truncated).reshape(-1) | ~step.active
+            samples.valid[row] = step.active
+            samples.episodes += [(f.reward, f.steps, row, f.success) for f in step.flights]
+        return samples
 
 
-def _actor_part(agent: Agent, name: str, parameter: torch.Tensor) -> torch.Tensor:
-    """A bool mask of ``parameter``'s elements that belong to the actor."""
-    if name.startswith("actor_head"):
-        return torch.ones_like(parameter, dtype=torch.bool)
-    if name.startswith("critic_head"):
-        return torch.zeros_like(parameter, dtype=torch.bool)
-    mask = torch.zeros_like(parameter, dtype=torch.bool)
-    mask[0] = True  # stacked layers: index 0 is the actor
-    return mask
-
-
-def make_adam(parameters: nn.Parameter, learning_rate: float) -> torch.optim.Adam:
+# ---------------------------------------------------------------------------- update
+def make_adam(parameters: Any, learning_rate: float) -> torch.optim.Adam:
     """Adam, with the fused kernel where this torch has it (several times faster on the CPU)."""
     try:
-        return torch.optim.Adam([parameters], lr=learning_rate, fused=True)
+        return torch.optim.Adam(parameters, lr=learning_rate, fused=True)
     except (RuntimeError, TypeError):
-        return torch.optim.Adam([parameters], lr=learning_rate)
-
-
-@torch.no_grad()
-def adam_step(optimizer: torch.optim.Adam) -> None:
-    """One step of ``optimizer``, which holds one parameter, through torch's functional Adam.
-
-    The same kernel with the same arguments as ``optimizer.step()``, without the method's
-    per-call bookkeeping (hooks, profiling, state set-up): for one tensor of 38,000 floats that
-    bookkeeping costs more than the kernel (here a step took 134 µs that way, 77 µs this way,
-    in the update's loop). The optimizer keeps the state, so it saves and loads as usual.
-    """
-    group = optimizer.param_groups[0]
-    (parameter,) = group["params"]
-    state = optimizer.state.get(parameter)
-    if not state:  # the first step sets the state up
-        optimizer.step()
-        return
-    beta1, beta2 = group["betas"]
-    adam(
-        [parameter],
-        [parameter.grad],
-        [state["exp_avg"]],
-        [state["exp_avg_sq"]],
-        [],
-        [state["step"]],
-        foreach=group["foreach"],
-        fused=group["fused"],
-        capturable=group["capturable"],
-        differentiable=group["differentiable"],
-        decoupled_weight_decay=group.get("decoupled_weight_decay", False),
-        amsgrad=group["amsgrad"],
-        beta1=beta1,
-        beta2=beta2,
-        lr=group["lr"],
-        weight_decay=group["weight_decay"],
-        eps=group["eps"],
-        maximize=group["maximize"],
-    )
+        return torch.optim.Adam(parameters, lr=learning_rate)
 
 
 class PPO:
-    """The learner: an agent, its optimizer, and the update.
-
-    Both networks' parameters (and gradients) live in one flat buffer, the parameters being
-    views of it, and Adam steps that buffer. Adam works element by element,
-    so this is the same as one Adam per network, as the paper has it, with one step per
-    minibatch instead of one per parameter tensor: for networks this small, per-call overhead
-    is most of the cost.
-    """
+    """The learner: an agent, its optimizer, and the update."""
 
     def __init__(self, agent: Agent, config: PPOConfig, device: str = "cpu") -> None:
         self.agent = agent.to(device)
         self.config = config
         self.device = device
-        parameters = list(agent.parameters())
-        flat = torch.cat([p.detach().reshape(-1) for p in parameters])
-        self.gradient = torch.zeros_like(flat)
-        offset = 0
-        for parameter in parameters:
-            size = parameter.numel()
-            parameter.data = flat[offset : offset + size].view_as(parameter)
-            parameter.grad = self.gradient[offset : offset + size].view_as(parameter)
-            offset += size
-        # Which elements of the flat buffer are the actor's and which the critic's (stacked
-        # layers hold both, index 0 the actor's): for clipping each network's gradient norm.
-        self.actor_mask = torch.cat(
-            [_actor_part(agent, name, p).reshape(-1) for name, p in agent.named_parameters()]
-        )
-        self.parameters = nn.Parameter(flat)
-        self.parameters.grad = self.gradient
-        self._gradient_views = {name: p.grad for name, p in agent.named_parameters()}
-        self.optimizer = make_adam(self.parameters, config.learning_rate)
+        self.optimizer = make_adam(list(agent.parameters()), config.learning_rate)
 
     def _clip_gradients(self) -> None:
-        config = self.config
-        if config.grad_clip_value is not None:
-            self.gradient.clamp_(-config.grad_clip_value, config.grad_clip_value)
-        if config.grad_clip_norm is not None:
-            for mask in (self.actor_mask, ~self.actor_mask):
-                norm = torch.linalg.vector_norm(self.gradient[mask])
-                scale = torch.clamp(config.grad_clip_norm / (norm + 1e-6), max=1.0)
-                self.gradient.mul_(torch.where(mask, scale, 1.0))
-
-    def update(self, rollout: Rollout, rng: np.random.Generator) -> dict[str, float]:
         config, agent = self.config, self.agent
+        if config.grad_clip_value is not None:
+            nn.utils.clip_grad_value_(agent.parameters(), config.grad_clip_value)
+        if config.grad_clip_norm is not None:
+            for network in (agent.actor, agent.critic):
+                nn.utils.clip_grad_norm_(network.parameters(), config.grad_clip_norm)
+
+    def update(self, samples: Samples, rng: np.random.Generator) -> dict[str, float]:
+        config, agent = self.config, self.agent
+        tensor = lambda array: torch.from_numpy(np.ascontiguousarray(array)).to(self.device)  # noqa: E731
+        size = samples.observations.shape[-1]
+        observations = tensor(samples.observations.reshape(-1, size))
+        actions = tensor(samples.actions.reshape(len(observations), -1))
         with torch.no_grad():
-            observations = torch.from_numpy(
-                rollout.observations.reshape(-1, rollout.observations.shape[-1])
-            ).to(self.device)
-            nexts = torch.from_numpy(rollout.next_observations.reshape(observations.shape)).to(
-                self.device
-            )
             logits, values = agent(observations)
-            _, next_values = agent(nexts)
-            actions = torch.from_numpy(rollout.actions.reshape(-1)).to(self.device)
-            old_log_probs = -F.cross_entropy(logits, actions, reduction="none")
-        shape = rollout.rewards.shape
+            _, next_values = agent(tensor(samples.next_observations.reshape(-1, size)))
+            old_log_probs, _ = agent.log_prob_and_entropy(logits, actions)
+        shape = samples.rewards.shape
         advantages, returns = gae(
-            rollout.rewards,
+            samples.rewards,
             values.cpu().numpy().reshape(shape),
             next_values.cpu().numpy().reshape(shape),
-            rollout.terminated,
-            rollout.ended,
+            samples.terminated,
+            samples.ended,
             config.gamma,
             config.gae_lambda,
         )
-        advantages_t = torch.from_numpy(advantages.reshape(-1).astype(np.float32)).to(self.device)
-        returns_t = torch.from_numpy(returns.reshape(-1).astype(np.float32)).to(self.device)
-        real = rollout.valid.reshape(-1)
-        if not real.all():  # learn from real transitions only
-            keep = torch.from_numpy(np.flatnonzero(real)).to(self.device)
-            observations, actions, old_log_probs = (
-                observations[keep],
-                actions[keep],
-                old_log_probs[keep],
-            )
-            advantages_t, returns_t = advantages_t[keep], returns_t[keep]
-        count = len(advantages_t)
+        real = np.flatnonzero(samples.valid.reshape(-1))  # learn from real transitions only
+        data = [
+            observations[tensor(real)],
+            actions[tensor(real)],
+            old_log_probs[tensor(real)],
+            tensor(advantages.reshape(-1)[real].astype(np.float32)),
+            tensor(returns.reshape(-1)[real].astype(np.float32)),
+        ]
         policy_losses, value_losses, entropies = [], [], []
         for _ in range(config.epochs):
             # One gather per epoch; the minibatches are then slices (views) of it.
-            order = torch.from_numpy(rng.permutation(count)).to(self.device)
-            epoch = [
-                t[order] for t in (observations, actions, old_log_probs, advantages_t, returns_t)
-            ]
-            for start in range(0, count, config.minibatch_size):
+            order = tensor(rng.permutation(len(real)))
+            epoch = [t[order] for t in data]
+            for start in range(0, len(real), config.minibatch_size):
                 part = slice(start, start + config.minibatch_size)
                 batch_obs, batch_actions, batch_old, advantage, batch_returns = (
                     t[part] for t in epoch
                 )
                 if config.normalize_advantages and len(advantage) > 1:
                     advantage = (advantage - advantage.mean()) / (advantage.std() + 1e-8)
-                loss = ppo_loss_and_gradients(
-                    agent,
-                    batch_obs,
-                    batch_actions,
-                    batch_old,
-                    advantage,
-                    batch_returns,
-                    config.clip,
-                    config.entropy_coef,
-                    out=self._gradient_views,  # straight into the flat buffer Adam steps
-                )
+                logits, values = agent(batch_obs)
+                log_prob, entropy = agent.log_prob_and_entropy(logits, batch_actions)
+                ratio = torch.exp(log_prob - batch_old)
+                clipped = torch.clamp(ratio, 1 - config.clip, 1 + config.clip)
+                policy_loss = -torch.minimum(ratio * advantage, clipped * advantage).mean()
+                value_loss = torch.square(values - batch_returns).mean()
+                entropy = entropy.mean()
+                loss = policy_loss + value_loss - config.entropy_coef * entropy
+                self.optimizer.zero_grad(set_to_none=False)
+                loss.backward()
                 self._clip_gradients()
-                adam_step(self.optimizer)
-                policy_losses.append(loss.policy_loss)
-                value_losses.append(loss.value_loss)
-                if loss.entropy is not None:  # computed when the loss weighs it
-                    entropies.append(loss.entropy)
+                self.optimizer.step()
+                policy_losses.append(policy_loss.detach())
+                value_losses.append(value_loss.detach())
+                entropies.append(entropy.detach())
         with torch.no_grad():  # how far the update moved the policy, over all samples
-            logits, _ = agent(observations)
-            ratio = torch.exp(-F.cross_entropy(logits, actions, reduction="none") - old_log_probs)
-            clip_fraction = float(((ratio - 1).abs() > config.clip).float().mean())
+            logits, _ = agent(data[0])
+            log_prob, _ = agent.log_prob_and_entropy(logits, data[1])
+            clip_fraction = float(
+                ((torch.exp(log_prob - data[2]) - 1).abs() > config.clip).float().mean()
+            )
         return {
             "policy_loss": float(torch.stack(policy_losses).mean()),
             "value_loss": float(torch.stack(value_losses).mean()),
             "clip_fraction": clip_fraction,
-            "entropy": float(torch.stack(entropies).mean()) if entropies else 0.0,
+            "entropy": float(torch.stack(entropies).mean()),
         }

@@ -11,7 +11,6 @@ final agent) and ``done``.
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
@@ -22,15 +21,14 @@ import numpy as np
 import torch
 
 from ballooncomp.core.errors import UserError
-from ballooncomp.envs.batch import BalloonBatch
-from ballooncomp.envs.single import action_space
-from ballooncomp.envs.vector import BalloonVectorEnv
+from ballooncomp.envs.simulator import Simulator
 from ballooncomp.scenario import Scenario, load_scenario
 from ballooncomp.train import curriculum as schedules
 from ballooncomp.train import rundir
 from ballooncomp.train.config import TestConfig, TrainConfig, config_changes
-from ballooncomp.train.evaluate import TestResult, actor_of, run_test
-from ballooncomp.train.ppo import PPO, Agent, Collector, flatten_observation
+from ballooncomp.train.evaluate import TestResult, pilot_of, run_test
+from ballooncomp.train.ppo import PPO, Agent, Collector
+from ballooncomp.train.summary import GoalTest, RunSummary, TaskSummary
 
 Progress = Callable[[dict[str, Any]], None]
 
@@ -52,9 +50,9 @@ class TaskRecord:
     value: Any
     iterations: int = 0
     steps: int = 0
-    best_reward: float = -math.inf
+    best_success: float = -1.0  # below any success rate: no test yet
     best_iteration: int = 0
-    last_reward: float = 0.0
+    last_success: float = 0.0
     mastered: bool = False
 
 
@@ -67,7 +65,7 @@ class TrialState:
     total_steps: int = 0
     episodes: int = 0
     sampling_iteration: int = 1
-    goal_rewards: list[dict[str, Any]] = field(default_factory=list)
+    goal_tests: list[dict[str, Any]] = field(default_factory=list)
     final: dict[str, Any] = field(default_factory=dict)
     wall_seconds: float = 0.0
     offsets: dict[str, int] = field(default_factory=dict)
@@ -138,7 +136,7 @@ class Trial:
         )
 
     # --------------------------------------------------------------- run
-    def run(self, resume: bool = False) -> dict[str, Any]:
+    def run(self, resume: bool = False) -> RunSummary:
         """Run (or resume) the trial; returns the summary also written to summary.json."""
         # What this machine lacks is bad input: said before anything is written.
         check_device(self.config.device)
@@ -150,7 +148,7 @@ class Trial:
         if resume and made:
             self._require_same_config()
         if resume and summary_path.exists():
-            return rundir.read_json(summary_path)
+            return RunSummary.read(summary_path)
         if not resume and (made or summary_path.exists()):
             raise RunExistsError(
                 f"{self.out} already holds a run; pass --resume to continue it or choose another --out"
@@ -175,13 +173,19 @@ class Trial:
                 "--resume continues a run as it was made: drop what differs or choose another --out"
             )
 
-    def _run(self, resuming: bool) -> dict[str, Any]:
+    def _run(self, resuming: bool) -> RunSummary:
         self.train_log = rundir.JsonLines(self.out / rundir.TRAIN)
         self.test_log = rundir.JsonLines(self.out / rundir.TEST)
-        observation_size, num_actions = self._sizes()
+        probe = Simulator(self.final_scenario)
+        ppo = self.ppo_config
         torch.manual_seed(self.config.seed)
         self.agent = Agent(
-            observation_size, num_actions, self.ppo_config.hidden, self.ppo_config.orthogonal_init
+            probe.observation_size,
+            probe.actions.nvec,
+            ppo.hidden,
+            ppo.activation,
+            ppo.shared_network,
+            ppo.orthogonal_init,
         )
         self.learner = PPO(self.agent, self.ppo_config, self.config.device)
         if resuming:
@@ -198,7 +202,7 @@ class Trial:
             state = self._fresh_state()
         self.state = state
         self.writer = self._tensorboard(state.total_steps)
-        self.policy = self.agent.numpy_policy()
+        self.policy = self.agent.policy()
         started = time.perf_counter()
         try:
             while state.phase != "done":
@@ -210,15 +214,9 @@ class Trial:
             if self.writer is not None:
                 self.writer.close()
         summary = self._summary()
-        rundir.write_json(self.out / rundir.SUMMARY, summary)
+        rundir.write_json(self.out / rundir.SUMMARY, summary.to_json())
         (self.out / rundir.STATE).unlink(missing_ok=True)
         return summary
-
-    def _sizes(self) -> tuple[int, int]:
-        probe = BalloonVectorEnv(1, self.final_scenario)
-        observation, _ = probe.reset(seed=0)
-        space = action_space(probe.sim)
-        return flatten_observation(observation).shape[1], int(space.n)
 
     def _save(self) -> None:
         state = self.state
@@ -249,13 +247,13 @@ class Trial:
     ) -> TestResult:
         """Test the current policy on a task; ``protocol``: the paper's test (5000 steps) rather
         than the configured one (which may be shorter, e.g. one greedy episode)."""
-        test = TestConfig() if protocol else self.config.test
+        test = TestConfig() if protocol else self.curriculum.test
         greedy = test.greedy if greedy is None else greedy
-        actor = actor_of(self.policy, greedy, self.agent.num_actions)
+        scenario = self.scenario_for(value)
         seed = derive_seed(self.config.seed, kind, *keys)
         result = run_test(
-            actor,
-            self.scenario_for(value),
+            pilot_of(self.policy, greedy, scenario),
+            scenario,
             steps=test.steps,
             envs=test.envs,
             seed=seed,
@@ -282,20 +280,21 @@ class Trial:
         state, task, ppo = self.state, self.state.tasks[-1], self.ppo_config
         scenario = self.scenario_for(task.value)
         if state.collector is None or state.collector_task != task.number:
+            simulator = Simulator(scenario, ppo.num_envs, self.config.balloons)
             state.collector = Collector(
-                self._training_envs(scenario), derive_seed(self.config.seed, "train", task.number)
+                simulator, derive_seed(self.config.seed, "train", task.number)
             )
             state.collector_task = task.number
-        rollout = state.collector.collect(self.policy, ppo.steps_per_iteration, state.rng)
-        losses = self.learner.update(rollout, state.rng)
-        self.policy = self.agent.numpy_policy()
-        steps = int(rollout.valid.sum())  # real transitions (a waiting balloon's are not)
+        samples = state.collector.collect(self.policy, ppo.steps_per_iteration, state.rng)
+        losses = self.learner.update(samples, state.rng)
+        self.policy = self.agent.policy()
+        steps = int(samples.valid.sum())  # real transitions (a waiting balloon's are not)
         task.iterations += 1
         task.steps += steps
         state.total_steps += steps
         rows = []
-        start, width = state.total_steps - steps, rollout.valid.shape[1]
-        for reward, length, row in rollout.episodes:
+        start, width = state.total_steps - steps, samples.valid.shape[1]
+        for reward, length, row, success in samples.episodes:
             state.episodes += 1
             rows.append(
                 {
@@ -304,6 +303,7 @@ class Trial:
                     "iteration": task.iterations,
                     "episode": state.episodes,
                     "reward": reward,
+                    "success": success,
                     "steps": length,
                     # Training steps when the episode ended (every environment's, so far).
                     "total_steps": min(start + (row + 1) * width, state.total_steps),
@@ -311,18 +311,20 @@ class Trial:
             )
         self.train_log.append(rows)
         result = self._test(task.value, "task", task.number, task.iterations)
-        task.last_reward = result.reward
-        if result.reward > task.best_reward:
-            task.best_reward, task.best_iteration = result.reward, task.iterations
+        task.last_success = result.success
+        if result.success > task.best_success:
+            task.best_success, task.best_iteration = result.success, task.iterations
             self._checkpoint(task, result)
-        mean_reward = (
-            float(np.mean([r for r, _, _ in rollout.episodes])) if rollout.episodes else 0.0
-        )
+        episodes = samples.episodes
+        mean_reward = float(np.mean([e[0] for e in episodes])) if episodes else 0.0
+        mean_success = float(np.mean([e[3] for e in episodes])) if episodes else 0.0
         self._scalars(
             {
                 "train/episode_reward": mean_reward,
-                "train/episodes": len(rollout.episodes),
+                "train/success": mean_success,
+                "train/episodes": len(episodes),
                 **{f"train/{k}": v for k, v in losses.items()},
+                "test/success": result.success,
                 "test/reward": result.reward,
                 "test/mean_length": result.mean_length,
                 "curriculum/task": task.number,
@@ -336,11 +338,11 @@ class Trial:
                 "tasks": None if self.adaptive else len(self.values),
                 "value": task.value,
                 "iteration": task.iterations,
-                "test_reward": result.reward,
+                "test_success": result.success,
                 "total_steps": state.total_steps,
             }
         )
-        task.mastered = result.reward >= self.curriculum.threshold
+        task.mastered = result.success >= self.curriculum.threshold
         if not (task.mastered or task.iterations >= self.curriculum.max_iterations):
             return
         if self.adaptive:
@@ -349,14 +351,6 @@ class Trial:
             state.tasks.append(TaskRecord(task.number + 1, self.values[task.number]))
         else:
             state.phase = "final"
-
-    def _training_envs(self, scenario: Scenario) -> BalloonVectorEnv | BalloonBatch:
-        """The environments to collect from: one balloon each, or ``balloons`` per world, the
-        trainer sharing one policy across all (environments × balloons are one batch)."""
-        balloons, envs = self.config.balloons, self.ppo_config.num_envs
-        if balloons == 1:
-            return BalloonVectorEnv(envs, scenario, autoreset_mode="disabled")
-        return BalloonBatch(envs, balloons, scenario)
 
     def _checkpoint(self, task: TaskRecord, result: TestResult) -> None:
         rundir.save_checkpoint(
@@ -367,7 +361,7 @@ class Trial:
                 "task": task.number,
                 "value": task.value,
                 "iteration": task.iterations,
-                "test_reward": result.reward,
+                "test_success": result.success,
                 "scenario": self.scenario_for(task.value).to_dict(),
             },
         )
@@ -376,14 +370,15 @@ class Trial:
         """Adaptive: test on the goal task after training; stop or sample the next task."""
         state, task = self.state, self.state.tasks[-1]
         result = self._test(self.goal_value, "goal", state.sampling_iteration, protocol=True)
-        state.goal_rewards.append(
+        state.goal_tests.append(
             {
                 "sampling_iteration": state.sampling_iteration,
                 "value": task.value,
-                "goal_reward": result.reward,
+                "success": result.success,
+                "reward": result.reward,
             }
         )
-        self._scalars({"curriculum/goal_reward": result.reward})
+        self._scalars({"curriculum/goal_success": result.success})
         self.progress(
             {
                 "phase": "goal",
@@ -391,13 +386,13 @@ class Trial:
                 "tasks": None,
                 "value": task.value,
                 "iteration": task.iterations,
-                "test_reward": result.reward,
+                "test_success": result.success,
                 "total_steps": state.total_steps,
             }
         )
         at_goal = schedules.near_goal(task.value, self.goal_value, 1.0)
         if (
-            result.reward >= self.curriculum.threshold
+            result.success >= self.curriculum.threshold
             or at_goal
             or state.sampling_iteration >= self.curriculum.adaptive.sampling_iterations
         ):
@@ -412,7 +407,7 @@ class Trial:
         current = state.tasks[-1].value
         candidates = schedules.draw_candidates(settings, current, state.rng)
         rewards = [
-            self._test(c, "sample", state.sampling_iteration, i, protocol=True).reward
+            self._test(c, "sample", state.sampling_iteration, i, protocol=True).success
             for i, c in enumerate(candidates)
         ]
         chosen = candidates[schedules.choose_candidate(candidates, rewards, settings)]
@@ -426,39 +421,43 @@ class Trial:
         if not self.adaptive:
             checkpoint = rundir.load_checkpoint(rundir.checkpoint_path(self.out, task.number))
             self.agent.load_state_dict(checkpoint["weights"])
-            self.policy = self.agent.numpy_policy()
+            self.policy = self.agent.policy()
         goal = self.goal_value
-        state.final["test_reward"] = self._test(
-            goal, "final", 0, greedy=False, protocol=True
-        ).reward
-        state.final["greedy_reward"] = self._test(
-            goal, "final", 1, greedy=True, protocol=True
-        ).reward
+        stochastic = self._test(goal, "final", 0, greedy=False, protocol=True)
+        greedy = self._test(goal, "final", 1, greedy=True, protocol=True)
+        state.final = {
+            "reward": stochastic.reward,
+            "success": stochastic.success,
+            "greedy_reward": greedy.reward,
+            "greedy_success": greedy.success,
+        }
         state.phase = "done"
 
     # ----------------------------------------------------------- summary
-    def _summary(self) -> dict[str, Any]:
-        state = self.state
-        final_reward = state.final["test_reward"]
-        if self.adaptive and state.goal_rewards:
-            # REFERENCE §3: adaptive runs report the goal-task test after the last sampling
-            # iteration; the fresh retest of the same agent stays in the summary beside it.
-            final_reward = state.goal_rewards[-1]["goal_reward"]
-        return {
-            "trial": self.config.trial,
-            "seed": self.config.seed,
-            "preset": self.config.preset,
-            "curriculum": self.curriculum.schedule,
-            "parameter": self.curriculum.parameter,
-            "training_steps": state.total_steps,
-            "tasks": len(state.tasks),
-            "final_test_reward": final_reward,
-            "final_retest_reward": state.final["test_reward"],
-            "final_greedy_reward": state.final["greedy_reward"],
-            "solved": final_reward >= self.curriculum.threshold,
-            "episodes": state.episodes,
-            "wall_seconds": round(state.wall_seconds, 3),
-            "finished_at": time.time(),  # when the trial ended (reproductions time presets by it)
-            "task_list": [asdict(task) for task in state.tasks],
-            "goal_rewards": state.goal_rewards,
-        }
+    def _summary(self) -> RunSummary:
+        state, final = self.state, self.state.final
+        reward, success = final["reward"], final["success"]
+        if self.adaptive and state.goal_tests:
+            # As the paper reports it: the goal-task test after the last sampling iteration;
+            # the fresh retest of the same agent stays in the summary beside it.
+            reward, success = state.goal_tests[-1]["reward"], state.goal_tests[-1]["success"]
+        return RunSummary(
+            trial=self.config.trial,
+            seed=self.config.seed,
+            preset=self.config.preset,
+            curriculum=self.curriculum.schedule,
+            parameter=self.curriculum.parameter,
+            training_steps=state.total_steps,
+            tasks=len(state.tasks),
+            episodes=state.episodes,
+            final_test_reward=reward,
+            final_success=success,
+            final_retest_reward=final["reward"],
+            final_greedy_success=final["greedy_success"],
+            final_greedy_reward=final["greedy_reward"],
+            solved=success >= self.curriculum.threshold,
+            wall_seconds=round(state.wall_seconds, 3),
+            finished_at=time.time(),  # when the trial ended (reproductions time presets by it)
+            task_list=[TaskSummary(**asdict(task)) for task in state.tasks],
+            goal_tests=[GoalTest(**entry) for entry in state.goal_tests],
+        )

@@ -28,6 +28,7 @@ from ballooncomp.core.errors import UserError
 from ballooncomp.scenario.overrides import changed_fields
 from ballooncomp.train import rundir
 from ballooncomp.train.config import CURRICULA, PRESETS, TrainConfig
+from ballooncomp.train.summary import RunSummary
 
 EXPERIMENTS = CURRICULA  # fast, slow, linear, two_steps, from_scratch, adaptive
 MANIFEST = "reproduction.json"
@@ -166,7 +167,7 @@ def reproduce(
     for index, job in enumerate(jobs_list):
         summary = Path(job.out) / rundir.SUMMARY
         if summary.exists():
-            results[index] = rundir.read_json(summary)
+            results[index] = RunSummary.read(summary)
         else:
             pending.append(index)
     report = progress or (lambda _: None)

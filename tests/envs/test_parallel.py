@@ -9,7 +9,8 @@ from pettingzoo.utils import parallel_to_aec
 
 import ballooncomp
 from ballooncomp.envs.parallel import BalloonParallelEnv
-from ballooncomp.envs.single import BalloonEnv, InvalidActionError
+from ballooncomp.envs.conventions import InvalidActionError
+from ballooncomp.envs.single import BalloonEnv
 
 TASK_SCENARIOS = ["paper", "hwz", "xdt"]
 
@@ -137,7 +138,7 @@ def test_early_leavers_get_their_result_and_a_place_in_the_final_ranking():
 def test_actions_that_are_not_integers_are_refused(bad):
     env = BalloonParallelEnv("paper", num_balloons=2)
     env.reset(seed=0)
-    with pytest.raises(InvalidActionError, match="one per agent"):
+    with pytest.raises(InvalidActionError, match=r"of balloon_0 is not in the action space"):
         env.step({"balloon_0": bad, "balloon_1": 1})
 
 
@@ -173,7 +174,9 @@ def test_bad_actions_are_refused():
     env.reset(seed=0)
     with pytest.raises(InvalidActionError, match="no action for 'balloon_1'"):
         env.step({"balloon_0": 1})
-    with pytest.raises(InvalidActionError, match="each in Discrete"):
+    with pytest.raises(
+        InvalidActionError, match=r"action 5 of balloon_1 is not in the action space Discrete\(2\)"
+    ):
         env.step({"balloon_0": 1, "balloon_1": 5})
 
 
@@ -190,7 +193,7 @@ def test_observed_winds_follow_a_changing_wind():
     seen = []
     for step in range(40):
         observations, *_ = env.step({agent: 1 - step % 2 for agent in env.agents})  # hover
-        expected = env.sim.world.station_winds()[0].astype(np.float32)
+        expected = env.sim.world.station_winds()[0].astype(np.float32).reshape(-1)
         for observation in observations.values():
             np.testing.assert_array_equal(observation["station_winds"], expected)
         seen.append(expected)

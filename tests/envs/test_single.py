@@ -12,7 +12,7 @@ from gymnasium.utils.env_checker import check_env
 from gymnasium.wrappers import FlattenObservation
 
 import ballooncomp
-from ballooncomp.envs.single import InvalidActionError
+from ballooncomp.envs.conventions import InvalidActionError
 
 IDS = [*ballooncomp.ENV_IDS, ballooncomp.GENERIC_ID]
 
@@ -111,7 +111,10 @@ def test_step_after_the_episode_ended_says_what_to_do():
 def test_an_action_outside_the_space_is_refused(action):
     env = ballooncomp.envs.single.BalloonEnv()
     env.reset(seed=0)
-    with pytest.raises(InvalidActionError, match=r"use 0 \(descend\) or 1 \(ascend\)"):
+    with pytest.raises(
+        InvalidActionError,
+        match=r"is not in the action space Discrete\(2\); use 0 descend, 1 ascend",
+    ):
         env.step(action)
     assert env.step(np.int64(1))[2] is False  # the refused action changed nothing
 
@@ -177,7 +180,7 @@ def test_the_wind_can_be_replaced_mid_episode():
     env.set_wind(calm)
     obs, *_, info = env.step(1)
     assert info["position"][0] == pytest.approx(0.53)
-    assert obs["station_winds"][0, 0] == pytest.approx(0.02)
+    assert obs["station_winds"][0] == pytest.approx(0.02)  # station 0, u
     calm["speed"][0][0][0] = -1
     with pytest.raises(
         ballooncomp.ConfigError, match=r"wind.speed\[0\]\[0\]\[0\]: must be at least 0.0"

@@ -9,7 +9,7 @@ from gymnasium.error import ResetNeeded
 from gymnasium.vector import AutoresetMode
 
 import ballooncomp
-from ballooncomp.envs.single import InvalidActionError
+from ballooncomp.envs.conventions import InvalidActionError
 from ballooncomp.envs.vector import BalloonVectorEnv
 from ballooncomp.scenario.builtin import builtin
 
@@ -155,9 +155,9 @@ def test_next_step_autoreset_returns_the_first_observation_after_an_end():
 @pytest.mark.parametrize(
     ("actions", "message"),
     [
-        (np.array([0, 2, 1]), r"actions\[1\] = 2 is outside the action space"),
-        (np.array([0, 1]), r"integer array of shape \(3,\)"),
-        (np.array([0.0, 1.0, 1.0]), r"integer array of shape \(3,\)"),
+        (np.array([0, 2, 1]), r"action 2 of environment 1 is not in the action space"),
+        (np.array([0, 1]), r"integers shaped \(3,\)"),
+        (np.array([0.0, 1.0, 1.0]), r"action 0.0 of environment 0 is not in the action space"),
     ],
 )
 def test_bad_actions_are_refused_with_the_reason(actions, message):

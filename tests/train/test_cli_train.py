@@ -9,6 +9,7 @@ from typer.testing import CliRunner
 
 from ballooncomp.cli import app
 from ballooncomp.train import rundir
+from ballooncomp.train.summary import RunSummary
 
 runner = CliRunner()
 
@@ -20,9 +21,9 @@ TINY = [
     "--set",
     "curriculum.max_iterations=2",
     "--set",
-    "test.steps=400",
+    "curriculum.test.steps=400",
     "--set",
-    "test.envs=4",
+    "curriculum.test.envs=4",
 ]
 
 
@@ -43,8 +44,8 @@ def trained(tmp_path_factory):
 def test_train_writes_a_run_and_reports_it(trained):
     out, output = trained
     assert "two_steps curriculum, paper preset, seed 1" in output and "2 tasks" in output
-    summary = rundir.read_json(out / rundir.SUMMARY)
-    assert summary["tasks"] == 2 and summary["curriculum"] == "two_steps"
+    summary = RunSummary.read(out / rundir.SUMMARY)
+    assert summary.tasks == 2 and summary.curriculum == "two_steps"
     assert rundir.versions(out) == [1, 2]
 
 
@@ -59,12 +60,12 @@ def test_eval_reports_the_test_reward(trained):
     out, _ = trained
     result = run("eval", out, "--episodes", "10", "--greedy")
     assert result.exit_code == 0, result.output
-    assert (
-        "agent version 2 on paper (greedy)" in result.output and "over 10 episodes" in result.output
-    )
+    assert "agent version 2 on paper (greedy)" in result.output
+    assert "of 10 episodes" in result.output and "(stochastic)" not in result.output
     result = run("eval", out, "--vertical-speed", "0.25", "--version", "1")
     assert result.exit_code == 0, result.output
-    assert "agent version 1" in result.output
+    assert "agent version 1 on paper (stochastic): success rate" in result.output
+    assert "agent version 1 on paper (greedy): success rate" in result.output
 
 
 def test_render_draws_flights(trained, tmp_path):
@@ -129,7 +130,7 @@ def test_tensorboard_logs_namespaced_scalars(tmp_path):
     events = EventAccumulator(str(logs))
     events.Reload()
     tags = set(events.Tags()["scalars"])
-    assert {"train/episode_reward", "test/reward", "curriculum/task"} <= tags
+    assert {"train/episode_reward", "train/success", "test/success", "curriculum/task"} <= tags
 
 
 @pytest.mark.parametrize(

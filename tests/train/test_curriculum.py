@@ -128,34 +128,34 @@ def test_adaptive_curriculum_follows_algorithm_3(tmp_path: Path, monkeypatch):
                 }
             ]
         )
-        return TestResult(reward, 10, 10.0, 1, 20, int(reward * 10))
+        return TestResult(reward, reward, 10, int(reward * 10), 10.0, 1, 20)
 
     monkeypatch.setattr(runner.Trial, "_train", fake_train)
     monkeypatch.setattr(runner.Trial, "_test", fake_test)
     config = TrainConfig(curriculum={"schedule": "adaptive"}, seed=3)
     summary = runner.Trial(config, tmp_path / "run").run()
     tests = rundir.read_jsonl(tmp_path / "run" / rundir.TEST)
-    tasks = summary["task_list"]
-    assert tasks[0]["value"] == 0.25
+    tasks = summary.task_list
+    assert tasks[0].value == 0.25
     # Each sampling round: 20 candidates in [goal, current]; the lowest with 0.2 ≤ R < 0.5 wins.
     for round_number in range(2, len(tasks) + 1):
         samples = [
             t for t in tests if t["kind"] == "sample" and t["sampling_iteration"] == round_number
         ]
         assert len(samples) == 20
-        previous = tasks[round_number - 2]["value"]
+        previous = tasks[round_number - 2].value
         assert all(0.025 <= s["value"] <= previous for s in samples)
         band = [s["value"] for s in samples if 0.2 <= s["reward"] < 0.5]
         expected = min(band) if band else max(samples, key=lambda s: s["reward"])["value"]
-        assert tasks[round_number - 1]["value"] == expected
+        assert tasks[round_number - 1].value == expected
     # It stops once the goal task is mastered or trained on, within 10 iterations.
-    assert summary["tasks"] == len(tasks) <= 10
+    assert summary.tasks == len(tasks) <= 10
     last_goal_test = [t for t in tests if t["kind"] == "goal"][-1]
-    assert last_goal_test["reward"] >= 0.75 or tasks[-1]["value"] == 0.025
+    assert last_goal_test["reward"] >= 0.75 or tasks[-1].value == 0.025
     final = [t for t in tests if t["kind"] == "final"]
-    # REFERENCE §3: the reported reward is the goal test after the last sampling iteration; the
-    # retest of the agent after the last training is kept beside it
-    assert summary["final_test_reward"] == last_goal_test["reward"]
-    assert summary["final_retest_reward"] == final[0]["reward"]
+    # As the paper reports it: the goal test after the last sampling iteration; the retest of
+    # the agent after the last training is kept beside it
+    assert summary.final_test_reward == summary.final_success == last_goal_test["reward"]
+    assert summary.final_retest_reward == final[0]["reward"]
     # goal and candidate tests are always the paper's test, whatever the configured test is
     assert all(t["protocol"] for t in tests if t["kind"] in ("goal", "sample"))

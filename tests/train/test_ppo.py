@@ -1,4 +1,4 @@
-"""PPO's parts: GAE by hand, Adam on the flat buffer, the numpy policy, one update."""
+"""PPO's parts: GAE by hand, the factorised head, the numpy seam, one update, the collector."""
 
 from __future__ import annotations
 
@@ -7,9 +7,9 @@ import pytest
 import torch
 
 import ballooncomp
-from ballooncomp.envs.vector import BalloonVectorEnv
+from ballooncomp.envs.simulator import Simulator
 from ballooncomp.train.config import PPOConfig
-from ballooncomp.train.ppo import PPO, Agent, Collector, flatten_observation, gae
+from ballooncomp.train.ppo import PPO, Agent, Collector, NumpyPolicy, TorchPolicy, gae
 
 
 def test_gae_by_hand_with_a_truncation_and_a_termination():
@@ -31,15 +31,68 @@ def test_gae_by_hand_with_a_truncation_and_a_termination():
     assert returns[:, 0] == pytest.approx(np.array(expected) + values[:, 0])
 
 
-def test_one_adam_over_the_flat_buffer_equals_one_adam_per_network():
+def test_the_factorised_head_sums_its_parts_log_probabilities_and_entropies():
     torch.manual_seed(0)
-    agent = Agent(12, 2, (8, 4), orthogonal=False)
-    reference = Agent(12, 2, (8, 4), orthogonal=False)
+    agent = Agent(5, (2, 3), (8,))
+    observations = torch.randn(4, 5)
+    actions = torch.tensor([[0, 2], [1, 0], [1, 1], [0, 0]])
+    logits, _ = agent(observations)
+    assert logits.shape == (4, 5)
+    log_prob, entropy = agent.log_prob_and_entropy(logits, actions)
+    vertical = torch.distributions.Categorical(logits=logits[:, :2])
+    task = torch.distributions.Categorical(logits=logits[:, 2:])
+    expected = vertical.log_prob(actions[:, 0]) + task.log_prob(actions[:, 1])
+    assert torch.allclose(log_prob, expected)
+    assert torch.allclose(entropy, vertical.entropy() + task.entropy())
+
+
+@pytest.mark.parametrize(
+    ("nvec", "activation", "shared"), [((2,), "relu", False), ((3, 2), "tanh", True)]
+)
+def test_the_numpy_policy_is_the_torch_actor(nvec, activation, shared):
+    torch.manual_seed(0)
+    agent = Agent(67, nvec, (32, 16), activation, shared)
+    policy = agent.policy()
+    assert isinstance(policy, NumpyPolicy)
+    observations = np.random.default_rng(0).standard_normal((50, 67)).astype(np.float32)
+    reference = TorchPolicy(agent)
+    assert np.allclose(policy.logits(observations), reference.logits(observations), atol=1e-5)
+    # The same draws give the same actions (ties between parts aside, which float32 makes rare).
+    ours = policy.act(observations, np.random.default_rng(1))
+    theirs = reference.act(observations, np.random.default_rng(1))
+    assert np.array_equal(ours, theirs)
+    assert ours.shape == ((50,) if len(nvec) == 1 else (50, len(nvec)))
+    assert np.array_equal(
+        policy.act(observations, None, greedy=True), reference.act(observations, None, greedy=True)
+    )
+
+
+def test_a_network_that_is_not_a_plain_mlp_acts_in_torch():
+    class Normalised(Agent):
+        def forward(self, observations):
+            return super().forward(torch.nn.functional.normalize(observations, dim=-1))
+
+    agent = Normalised(67, (2,), (8,))
+    assert isinstance(agent.policy(), TorchPolicy)
+
+
+def test_actor_and_critic_share_no_weights():
+    agent = Agent(67, (2,), (16, 8), orthogonal=True)
+    logits, _values = agent(torch.randn(4, 67))
+    logits.sum().backward()  # the actor's loss reaches no critic weight
+    assert all(p.grad is None for p in agent.critic.parameters())
+    assert all(p.grad is not None and p.grad.any() for p in agent.actor.parameters())
+
+
+def test_one_adam_over_both_networks_equals_one_adam_per_network():
+    torch.manual_seed(0)
+    agent = Agent(12, (2,), (8, 4))
+    reference = Agent(12, (2,), (8, 4))
     reference.load_state_dict(agent.state_dict())
     learner = PPO(agent, PPOConfig(hidden=(8, 4), learning_rate=0.01))
     per_network = [
-        torch.optim.Adam(p, lr=0.01)
-        for p in (list(reference.parameters())[::2], list(reference.parameters())[1::2])
+        torch.optim.Adam(network.parameters(), lr=0.01)
+        for network in (reference.actor, reference.critic)
     ]
     for _ in range(20):
         observations = torch.randn(16, 12)
@@ -47,7 +100,7 @@ def test_one_adam_over_the_flat_buffer_equals_one_adam_per_network():
             logits, values = model(observations)
             loss = logits.square().mean() + values.square().mean()
             if model is agent:
-                learner.gradient.zero_()
+                learner.optimizer.zero_grad()
                 loss.backward()
                 learner.optimizer.step()
             else:
@@ -60,124 +113,42 @@ def test_one_adam_over_the_flat_buffer_equals_one_adam_per_network():
         assert torch.allclose(agent.state_dict()[key], value, atol=1e-6), key
 
 
-def test_numpy_policy_is_the_actor():
-    agent = Agent(67, 2, (128, 64, 32), orthogonal=False)
-    observations = torch.randn(10, 67)
-    logits, _ = agent(observations)
-    assert np.allclose(
-        agent.numpy_policy().logits(observations.numpy()), logits.detach().numpy(), atol=1e-5
-    )
-
-
-def test_actor_and_critic_share_no_weights():
-    agent = Agent(67, 2, (16, 8), orthogonal=True)
-    observations = torch.randn(4, 67)
-    logits, _values = agent(observations)
-    logits.sum().backward()  # the actor's loss reaches no critic weight
-    assert agent.critic_head.weight.grad is None or not agent.critic_head.weight.grad.any()
-    for weight in agent.weights_:
-        assert not weight.grad[1].any() and weight.grad[0].any()
-
-
-def test_an_update_moves_the_policy_and_keeps_the_views():
+def test_an_update_moves_the_policy():
     scenario = ballooncomp.load_scenario("paper", vertical_speed=0.25)
-    agent = Agent(67, 2, (32, 32), orthogonal=False)
+    agent = Agent(67, (2,), (32, 32))
     learner = PPO(
         agent, PPOConfig(steps_per_iteration=200, epochs=2, minibatch_size=50, hidden=(32, 32))
     )
     before = agent.weights()
-    collector = Collector(BalloonVectorEnv(1, scenario, autoreset_mode="disabled"), seed=0)
-    rollout = collector.collect(agent.numpy_policy(), 200, np.random.default_rng(0))
-    stats = learner.update(rollout, np.random.default_rng(0))
+    collector = Collector(Simulator(scenario), seed=0)
+    samples = collector.collect(agent.policy(), 200, np.random.default_rng(0))
+    stats = learner.update(samples, np.random.default_rng(0))
     assert set(stats) == {"policy_loss", "value_loss", "clip_fraction", "entropy"}
     after = agent.weights()
     assert any(not torch.equal(before[k], after[k]) for k in before)
-    assert agent.weights_[0].data_ptr() == learner.parameters.data_ptr()  # still views
 
 
-def test_collector_carries_episodes_across_iterations():
+def test_the_collector_carries_episodes_across_iterations():
     scenario = ballooncomp.load_scenario("paper")
-    envs = BalloonVectorEnv(3, scenario, autoreset_mode="disabled")
-    collector = Collector(envs, seed=0)
-    policy = Agent(67, 2, (8,), orthogonal=False).numpy_policy()
+    collector = Collector(Simulator(scenario, 3, 1), seed=0)
+    policy = Agent(67, (2,), (8,)).policy()
     rng = np.random.default_rng(0)
     first = collector.collect(policy, 30, rng)
     second = collector.collect(policy, 30, rng)
-    assert first.observations.shape == (10, 3, 67)
-    # The rollout's next observations continue into the next rollout's observations.
-    assert np.array_equal(
-        second.observations[0][~first.ended[-1].astype(bool)],
-        first.next_observations[-1][~first.ended[-1].astype(bool)],
-    )
-    assert flatten_observation(envs.reset(seed=0)[0]).shape == (3, 67)
+    assert first.observations.shape == (10, 3, 67) and first.actions.shape == (10, 3, 1)
+    # The samples' next observations continue into the next samples' observations.
+    going_on = ~first.ended[-1].astype(bool)
+    assert np.array_equal(second.observations[0][going_on], first.next_observations[-1][going_on])
 
 
-@pytest.mark.parametrize("entropy_coef", [0.0, 0.05])
-@pytest.mark.parametrize("hidden", [(128, 64, 32), (16,), (8, 8)])
-def test_hand_written_gradients_equal_autograd(entropy_coef, hidden):
-    import torch.nn.functional as F
-
-    from ballooncomp.train.gradients import ppo_loss_and_gradients
-
-    torch.manual_seed(1)
-    agent = Agent(67, 3, hidden, orthogonal=True)
-    observations = torch.randn(32, 67)
-    actions = torch.randint(0, 3, (32,))
-    with torch.no_grad():
-        logits, _ = agent(observations)
-        # Old log-probabilities near the current ones, so that some ratios fall inside the
-        # clip range and some outside.
-        old = -F.cross_entropy(logits, actions, reduction="none") + 0.2 * torch.randn(32)
-    advantages, returns, clip = torch.randn(32), torch.randn(32), 0.1
-    ours = ppo_loss_and_gradients(
-        agent, observations, actions, old, advantages, returns, clip, entropy_coef
-    )
-
-    logits, values = agent(observations)
-    log_probs_all = torch.log_softmax(logits, -1)
-    ratio = torch.exp(log_probs_all.gather(1, actions[:, None]).squeeze(1) - old)
-    policy_loss = -torch.min(
-        ratio * advantages, torch.clamp(ratio, 1 - clip, 1 + clip) * advantages
-    ).mean()
-    value_loss = F.mse_loss(values, returns)
-    entropy = -(log_probs_all.exp() * log_probs_all).sum(-1).mean()
-    (policy_loss + value_loss - entropy_coef * entropy).backward()
-    assert torch.allclose(ours.policy_loss, policy_loss) and torch.allclose(
-        ours.value_loss, value_loss
-    )
-    clipped = ((ratio - 1).abs() > clip).float().mean()
-    assert 0 < clipped < 1  # both branches of the clipped objective were exercised
-    for name, parameter in agent.named_parameters():
-        assert torch.allclose(ours.gradients[name], parameter.grad, atol=1e-6), name
-    assert (ours.entropy is None) == (entropy_coef == 0)
-    if entropy_coef:
-        assert torch.allclose(ours.entropy, entropy)
-
-    # Into given tensors (the optimizer's flat buffer): the same values, in those tensors.
-    slots = {name: torch.full_like(p, float("nan")) for name, p in agent.named_parameters()}
-    into = ppo_loss_and_gradients(
-        agent, observations, actions, old, advantages, returns, clip, entropy_coef, out=slots
-    )
-    for name, slot in slots.items():
-        assert into.gradients[name] is slot
-        assert torch.equal(slot, ours.gradients[name]), name
-
-
-def test_adam_step_equals_the_optimizers_own_step():
-    import copy
-
-    from ballooncomp.train.ppo import adam_step, make_adam
-
+def test_gradients_are_clipped_per_element_and_per_network():
     torch.manual_seed(0)
-    ours, theirs = (torch.nn.Parameter(torch.randn(1000)) for _ in range(2))
-    theirs.data.copy_(ours.data)
-    ours_adam, their_adam = make_adam(ours, 1e-3), make_adam(theirs, 1e-3)
-    for step in range(5):
-        gradient = torch.randn(1000)
-        ours.grad, theirs.grad = gradient.clone(), gradient.clone()
-        adam_step(ours_adam)
-        their_adam.step()
-        assert torch.equal(ours, theirs), step
-        if step == 2:  # a resumed optimizer: its state loaded from a copy (as from a file)
-            ours_adam.load_state_dict(copy.deepcopy(their_adam.state_dict()))
-    assert float(ours_adam.state[ours]["step"]) == 5
+    agent = Agent(6, (2,), (4,))
+    learner = PPO(agent, PPOConfig(hidden=(4,), grad_clip_value=0.01, grad_clip_norm=0.005))
+    logits, values = agent(torch.randn(8, 6) * 100)
+    (logits.square().sum() + values.square().sum()).backward()
+    learner._clip_gradients()
+    for network in (agent.actor, agent.critic):
+        gradients = torch.cat([p.grad.reshape(-1) for p in network.parameters()])
+        assert gradients.abs().max() <= 0.01
+        assert torch.linalg.vector_norm(gradients) <= 0.005 + 1e-6

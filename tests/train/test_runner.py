@@ -17,19 +17,24 @@ from ballooncomp.train import rundir
 from ballooncomp.train.config import TrainConfig, load_train_config
 from ballooncomp.train.evaluate import evaluate_run, load_policy
 from ballooncomp.train.runner import RunExistsError, Trial
+from ballooncomp.train.summary import RunSummary
 
 # A short trial: the paper's PPO with 250-step iterations, three fast-curriculum tasks.
 SHORT = {
     "preset": "paper",
     "ppo": {"steps_per_iteration": 250, "epochs": 4},
-    "curriculum": {"schedule": "custom", "values": [0.25, 0.125, 0.0833], "max_iterations": 4},
-    "test": {"steps": 1000, "envs": 10},
+    "curriculum": {
+        "schedule": "custom",
+        "values": [0.25, 0.125, 0.0833],
+        "max_iterations": 4,
+        "test": {"steps": 1000, "envs": 10},
+    },
     "seed": 5,
 }
 
 
-def comparable(summary: dict) -> dict:
-    return {k: v for k, v in summary.items() if k not in ("wall_seconds", "finished_at")}
+def comparable(summary: RunSummary) -> dict:
+    return summary.model_dump(exclude={"wall_seconds", "finished_at"})
 
 
 def test_a_trial_writes_its_run_directory(tmp_path):
@@ -38,11 +43,9 @@ def test_a_trial_writes_its_run_directory(tmp_path):
     for name in (rundir.CONFIG, rundir.TRAIN, rundir.TEST, rundir.SUMMARY):
         assert (run / name).exists(), name
     assert not (run / rundir.STATE).exists()  # removed once the trial ended
-    assert {"training_steps", "tasks", "final_test_reward", "wall_seconds", "solved"} <= set(
-        summary
-    )
-    assert summary["tasks"] == 3
-    assert summary["training_steps"] == sum(t["iterations"] for t in summary["task_list"]) * 250
+    assert summary == RunSummary.read(run / rundir.SUMMARY)
+    assert summary.tasks == 3
+    assert summary.training_steps == sum(t.iterations for t in summary.task_list) * 250
     episodes = rundir.read_jsonl(run / rundir.TRAIN)
     assert set(episodes[0]) == {
         "trial",
@@ -50,6 +53,7 @@ def test_a_trial_writes_its_run_directory(tmp_path):
         "iteration",
         "episode",
         "reward",
+        "success",
         "steps",
         "total_steps",
     }
@@ -60,8 +64,8 @@ def test_a_trial_writes_its_run_directory(tmp_path):
     assert rundir.versions(run) == [1, 2, 3]
     _policy, checkpoint = load_policy(run, 2)
     assert checkpoint["task"] == 2 and checkpoint["value"] == 0.125
-    result = evaluate_run(run, version=1, episodes=20, seed=1)["result"]
-    assert result.episodes == 20
+    report = evaluate_run(run, version=1, episodes=20, seed=1)
+    assert report["stochastic"].episodes == report["greedy"].episodes == 20
     config = rundir.read_yaml(run / rundir.CONFIG)
     assert config["ppo"]["minibatch_size"] == 32 and config["scenario"]["task"]["id"] == "jdg"
 
@@ -81,8 +85,8 @@ def test_ppo_masters_the_fast_task_within_a_small_budget(tmp_path):
         seed=0,
     )
     summary = Trial(config, tmp_path / "run").run()
-    assert summary["solved"], summary["task_list"]
-    assert summary["final_test_reward"] >= 0.75
+    assert summary.solved, summary.task_list
+    assert summary.final_success >= 0.75 and summary.final_test_reward == summary.final_success
 
 
 def test_an_existing_run_is_not_overwritten(tmp_path):
@@ -101,9 +105,10 @@ def test_an_existing_run_is_not_overwritten(tmp_path):
 
 def test_resume_after_sigkill_ends_as_an_uninterrupted_run(tmp_path):
     config_file = tmp_path / "short.json"
-    # Never mastered (threshold 2): every task runs its 4 iterations, 14 tests in all.
+    # Not mastered (threshold 1, which these short tasks do not reach): every task runs its 4
+    # iterations, 14 tests in all.
     config_file.write_text(
-        json.dumps({**SHORT, "curriculum": {**SHORT["curriculum"], "threshold": 2.0}})
+        json.dumps({**SHORT, "curriculum": {**SHORT["curriculum"], "threshold": 1.0}})
     )
     command = [sys.executable, "-m", "ballooncomp", "train", str(config_file), "--quiet"]
     tensorboard = importlib.util.find_spec("tensorboard") is not None
@@ -128,8 +133,8 @@ def test_resume_after_sigkill_ends_as_an_uninterrupted_run(tmp_path):
     process.wait()
     assert not (killed / rundir.SUMMARY).exists(), "the trial ended before it could be killed"
     subprocess.run([*command, *logging_to(killed), "--resume"], check=True, capture_output=True)
-    assert comparable(rundir.read_json(killed / rundir.SUMMARY)) == comparable(
-        rundir.read_json(reference / rundir.SUMMARY)
+    assert comparable(RunSummary.read(killed / rundir.SUMMARY)) == comparable(
+        RunSummary.read(reference / rundir.SUMMARY)
     )
     for name in (rundir.TRAIN, rundir.TEST):
         assert (killed / name).read_text() == (reference / name).read_text()
@@ -145,7 +150,7 @@ def scalars(logs: str) -> dict[str, list[tuple[int, float]]]:
     events.Reload()
     return {
         tag: [(event.step, event.value) for event in events.Scalars(tag)]
-        for tag in ("test/reward", "curriculum/task", "train/episodes")
+        for tag in ("test/success", "curriculum/task", "train/episodes")
     }
 
 

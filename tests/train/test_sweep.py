@@ -13,19 +13,20 @@ import pytest
 
 from ballooncomp.core.errors import UserError
 from ballooncomp.train import rundir
+from ballooncomp.train.summary import RunSummary
 from ballooncomp.train.sweep import MANIFEST, plan, reproduce
 
 TINY = {
     "ppo.steps_per_iteration": 200,
     "ppo.epochs": 2,
     "curriculum.max_iterations": 2,
-    "test.steps": 400,
-    "test.envs": 4,
+    "curriculum.test.steps": 400,
+    "curriculum.test.envs": 4,
 }
 
 
-def comparable(summary: dict) -> dict:
-    return {k: v for k, v in summary.items() if k not in ("wall_seconds", "finished_at")}
+def comparable(summary) -> dict:
+    return summary.model_dump(exclude={"wall_seconds", "finished_at"})
 
 
 def test_the_plan_gives_each_trial_its_seed_and_directory(tmp_path):
@@ -107,7 +108,7 @@ def test_an_interrupted_reproduction_resumes_and_loses_no_finished_trial(tmp_pat
         overrides={**TINY, "curriculum.max_iterations": 6},
     )
     resumed = [
-        rundir.read_json(out / "paper" / "from_scratch" / f"trial-{n:02d}" / rundir.SUMMARY)
+        RunSummary.read(out / "paper" / "from_scratch" / f"trial-{n:02d}" / rundir.SUMMARY)
         for n in range(3)
     ]
     assert [comparable(s) for s in resumed] == [comparable(s) for s in clean]

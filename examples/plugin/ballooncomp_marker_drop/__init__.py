@@ -14,6 +14,7 @@ from pydantic import Field
 
 from ballooncomp.task import (
     Batch,
+    Drawing,
     ObservationKey,
     Point,
     Task,
@@ -66,6 +67,7 @@ class MarkerDrop(Task):
     better = "smaller"
     task_actions = 2
     name = "Judge Declared Goal (marker drop)"
+    aliases = {"goal": "task.goal", "radius": "task.radius"}
 
     def __init__(self, config: MarkerDropConfig, batch: Batch) -> None:
         super().__init__(config, batch)
@@ -113,5 +115,5 @@ class MarkerDrop(Task):
         # NaN markers (never dropped: left the cube, out of time, still flying) give NaN.
         return distance(self.marker, self.goal, horizontal=True)
 
-    def goal_points(self) -> np.ndarray:
-        return self.goal.reshape(1, 3)
+    def drawing(self) -> Drawing:
+        return Drawing(self.goal.reshape(1, 3), np.array([self.config.radius]))

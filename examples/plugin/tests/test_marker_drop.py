@@ -164,19 +164,19 @@ def test_truncated_without_dropping_has_no_result() -> None:
 
 def test_batched_state_and_partial_resets() -> None:
     sim = Simulator(load_scenario(scenario(), vertical_speed=0.25), num_envs=3, num_balloons=2)
-    sim.reset(slice(None), [])
+    sim.reset(seed=0)
     ascend = np.ones((3, 2), dtype=np.intp)
     drops = np.array([[DROP, NOTHING], [NOTHING, NOTHING], [DROP, DROP]])
-    outcome = sim.step(ascend, drops)
+    outcome = sim.advance(ascend, drops)
     assert np.array_equal(outcome.terminated, drops == DROP)
     results = sim.task.results(sim.world)
     assert np.array_equal(np.isnan(results), drops == NOTHING)
     assert np.allclose(results[drops == DROP], 0.1)
     # Dropped balloons are finished: later drops and moves change nothing for them.
-    sim.step(ascend, np.full((3, 2), DROP))
+    sim.advance(ascend, np.full((3, 2), DROP))
     assert np.allclose(sim.task.results(sim.world)[drops == DROP], 0.1)
     # Resetting env 2 alone (an index array) clears only its markers.
-    sim.reset(np.array([2]), [])
+    sim.reset(np.array([2]))
     assert not sim.task.dropped[2].any() and np.isnan(sim.task.results(sim.world)[2]).all()
     assert sim.task.dropped[0, 0] and sim.task.dropped[1].all()
 
@@ -184,8 +184,8 @@ def test_batched_state_and_partial_resets() -> None:
 def test_no_task_action_drops_nothing() -> None:
     # A caller flying vertical actions only (e.g. a planner) passes no task action.
     sim = Simulator(load_scenario(scenario(), vertical_speed=0.25), num_envs=2, num_balloons=1)
-    sim.reset(slice(None), [])
-    outcome = sim.step(np.ones((2, 1), dtype=np.intp))
+    sim.reset(seed=0)
+    outcome = sim.advance(np.ones((2, 1), dtype=np.intp))
     assert not outcome.terminated.any()
     assert np.isnan(sim.task.results(sim.world)).all()
 

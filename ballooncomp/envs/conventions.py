@@ -1,0 +1,139 @@
+"""What every front end shares: the action space and its validation, seeding, episode info.
+
+Gymnasium and PettingZoo check actions, seeds and orders once, in one place; so does this
+module, for the single, vector and parallel environments, the trainer and the rollouts.
+"""
+
+from __future__ import annotations
+
+import numbers
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.error import InvalidAction
+from gymnasium.utils import seeding
+
+from ballooncomp.core.errors import UserError
+
+_VERTICAL_NAMES = {2: "0 descend, 1 ascend", 3: "0 descend, 1 hold, 2 ascend"}
+
+
+class InvalidActionError(InvalidAction, ValueError):
+    """An action outside the action space."""
+
+
+class InvalidSeedError(UserError):
+    """A seed that is not a non-negative integer (or None)."""
+
+
+class ActionSpec:
+    """One balloon's action: the vertical choice, and the task's own when it has one.
+
+    ``Discrete(vertical)`` for a task without an action of its own, else
+    ``MultiDiscrete([vertical, task])``: 0 means "nothing" for the task part.
+    """
+
+    def __init__(self, vertical: int, task: int = 1) -> None:
+        self.vertical, self.task = int(vertical), int(task)
+        if self.task > 1:
+            self.space: spaces.Space = spaces.MultiDiscrete([self.vertical, self.task])
+            self.nvec: tuple[int, ...] = (self.vertical, self.task)
+        else:
+            self.space = spaces.Discrete(self.vertical)
+            self.nvec = (self.vertical,)
+        self._limits = np.array(self.nvec) if self.task > 1 else self.vertical
+        self._tail = (2,) if self.task > 1 else ()
+
+    def describe(self) -> str:
+        vertical = _VERTICAL_NAMES.get(self.vertical, f"0..{self.vertical - 1}")
+        if self.task > 1:
+            return f"[vertical, task] with vertical {vertical} and task 0..{self.task - 1}"
+        return vertical
+
+    def refuse(self, value: Any, where: str = "") -> InvalidActionError:
+        """The one message for a bad action: its value, where it was, the space and the fix."""
+        shown = value.tolist() if isinstance(value, np.ndarray | np.generic) else value
+        return InvalidActionError(
+            f"action {shown!r}{where} is not in the action space {self.space}; use {self.describe()}"
+        )
+
+    def split(
+        self,
+        actions: Any,
+        batch_shape: tuple[int, ...],
+        name: Callable[[tuple[int, ...]], str] = lambda index: f" at {list(index)}",
+    ) -> tuple[np.ndarray, np.ndarray | None]:
+        """Validated actions of a batch: (vertical, task part or None), each ``batch_shape``.
+
+        ``actions`` holds one action per balloon of the batch (integers; a bool or a float is
+        refused, not rounded). ``name(index)`` says where a bad one sits, for the message.
+        """
+        values = np.asarray(actions)
+        expected = (*batch_shape, *self._tail)
+        if values.dtype.kind not in "iu" or values.shape != expected:
+            if not batch_shape:  # one action: it is the bad value
+                raise self.refuse(actions, name(()))
+            if values.shape == expected:  # the right shape: name the first element
+                index = (0,) * len(batch_shape)
+                raise self.refuse(values[index], name(index))
+            raise InvalidActionError(
+                f"actions must be integers shaped {expected} (one per balloon), got "
+                f"{values.dtype} {values.shape}; each is {self.describe()} of {self.space}"
+            )
+        outside = (values < 0) | (values >= self._limits)
+        if outside.any():
+            if self.task > 1:
+                outside = outside.any(axis=-1)
+            index = tuple(int(i) for i in np.argwhere(outside)[0])
+            raise self.refuse(values[index], name(index))
+        if self.task > 1:
+            return values[..., 0], values[..., 1]
+        return values, None
+
+    def one(self, action: Any) -> tuple[int, int]:
+        """One balloon's validated action as (vertical, task); 0 for a task without one."""
+        if type(action) is int and self.task == 1 and 0 <= action < self.vertical:
+            return action, 0  # the common case, without numpy's per-call cost
+        vertical, task = self.split(action, (), name=lambda _: "")
+        return int(vertical), 0 if task is None else int(task)
+
+
+# ----------------------------------------------------------------------------- seeding
+def check_seed(seed: Any, what: str = "seed") -> int | None:
+    """``seed`` as a Python int (numpy integers too), or None; anything else is refused."""
+    if seed is None:
+        return None
+    if isinstance(seed, numbers.Integral) and not isinstance(seed, bool) and seed >= 0:
+        return int(seed)
+    raise InvalidSeedError(f"{what} must be a non-negative integer or None, got {seed!r}")
+
+
+def generators(
+    seed: int | Sequence[int | None] | None, count: int
+) -> list[np.random.Generator | None]:
+    """Generators for ``count`` environments, as ``count`` single environments would be seeded:
+    ``seed`` gives environment i ``seed + i``; a sequence gives each its own (None: keep the
+    current one, returned as None); no seed gives fresh generators from the OS's entropy."""
+    if seed is None or isinstance(seed, numbers.Integral):
+        first = check_seed(seed)
+        return [seeding.np_random(None if first is None else first + i)[0] for i in range(count)]
+    seeds = list(seed)
+    if len(seeds) != count:
+        raise InvalidSeedError(f"got {len(seeds)} seeds for {count} environments; give one each")
+    return [None if s is None else seeding.np_random(check_seed(s))[0] for s in seeds]
+
+
+# ------------------------------------------------------------------------ episode info
+OUTCOMES = ("finished", "left_cube", "time_limit")
+
+
+def outcome_names(left: np.ndarray, truncated: np.ndarray) -> np.ndarray:
+    """How each ended flight ended: left the cube, out of time, or finished by the task."""
+    return np.where(truncated, "time_limit", np.where(left, "left_cube", "finished"))
+
+
+def result_value(value: float) -> float | None:
+    """A result for an info dict: None for "no result" (NaN breaks equality of infos)."""
+    return None if np.isnan(value) else float(value)
