@@ -8,8 +8,8 @@ from pettingzoo.test import api_test, parallel_api_test
 from pettingzoo.utils import parallel_to_aec
 
 import ballooncomp
-from ballooncomp.envs.parallel import BalloonParallelEnv
 from ballooncomp.envs.conventions import InvalidActionError
+from ballooncomp.envs.parallel import BalloonParallelEnv
 from ballooncomp.envs.single import BalloonEnv
 
 TASK_SCENARIOS = ["paper", "hwz", "xdt"]

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 import ballooncomp
-from ballooncomp.train import evaluate
 from ballooncomp.envs.rollout import Flight
 from ballooncomp.pilots.scripted import RandomPilot
+from ballooncomp.train import evaluate
 from ballooncomp.train.evaluate import run_test
 
 
