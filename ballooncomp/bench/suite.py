@@ -18,7 +18,6 @@ from typing import Any
 import gymnasium
 import numpy as np
 
-import ballooncomp
 from ballooncomp.scenario import load_scenario
 from ballooncomp.world import World
 
@@ -99,7 +98,9 @@ def bench_env(
 
     for size in sizes:
         say(f"native vector env, N = {size}")
-        ours_vec = ballooncomp.make_vec("ballooncomp/JDG-v0", num_envs=size)
+        ours_vec = gymnasium.make_vec(
+            "ballooncomp/JDG-v0", num_envs=size, vectorization_mode="vector_entry_point"
+        )
         peer_vec = gymnasium.make_vec(PEER, num_envs=size, vectorization_mode="vector_entry_point")
         ours, peer = _paired(
             lambda v=ours_vec: _vector_rate(v, seconds, seed),

@@ -20,6 +20,14 @@ from ballooncomp.core.errors import UserError
 _VERTICAL_NAMES = {2: "0 descend, 1 ascend", 3: "0 descend, 1 hold, 2 ascend"}
 
 
+# The unsigned integer type of each signed one (same size): a view, not a copy.
+_UNSIGNED = {
+    np.dtype(name).char: np.dtype(name.replace("int", "uint"))
+    for name in ("int8", "int16", "int32", "int64")
+}
+_UNSIGNED[np.dtype(np.intp).char] = np.dtype(np.uintp)
+
+
 class InvalidActionError(InvalidAction, ValueError):
     """An action outside the action space."""
 
@@ -82,7 +90,8 @@ class ActionSpec:
                 f"actions must be integers shaped {expected} (one per balloon), got "
                 f"{values.dtype} {values.shape}; each is {self.describe()} of {self.space}"
             )
-        outside = (values < 0) | (values >= self._limits)
+        # Seen as unsigned, a negative action is huge: one comparison checks both ends.
+        outside = values.view(_UNSIGNED.get(values.dtype.char, values.dtype)) >= self._limits
         if outside.any():
             if self.task > 1:
                 outside = outside.any(axis=-1)
@@ -116,7 +125,7 @@ def generators(
     """Generators for ``count`` environments, as ``count`` single environments would be seeded:
     ``seed`` gives environment i ``seed + i``; a sequence gives each its own (None: keep the
     current one, returned as None); no seed gives fresh generators from the OS's entropy."""
-    if seed is None or isinstance(seed, numbers.Integral):
+    if not isinstance(seed, list | tuple):
         first = check_seed(seed)
         return [seeding.np_random(None if first is None else first + i)[0] for i in range(count)]
     seeds = list(seed)
@@ -129,9 +138,12 @@ def generators(
 OUTCOMES = ("finished", "left_cube", "time_limit")
 
 
+_OUTCOMES = np.array(OUTCOMES)
+
+
 def outcome_names(left: np.ndarray, truncated: np.ndarray) -> np.ndarray:
     """How each ended flight ended: left the cube, out of time, or finished by the task."""
-    return np.where(truncated, "time_limit", np.where(left, "left_cube", "finished"))
+    return _OUTCOMES[np.where(truncated, 2, left.astype(np.intp))]
 
 
 def result_value(value: float) -> float | None:

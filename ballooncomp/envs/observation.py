@@ -22,15 +22,12 @@ On the reference scenario this is 3 + 3 + 36 + 24 + 1 = 67 floats: the paper's o
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 import numpy as np
 from gymnasium import spaces
 
-from ballooncomp.task import ObservationKey
-
-if TYPE_CHECKING:
-    from ballooncomp.envs.simulator import Simulator
+from ballooncomp.task import ObservationKey, Task
+from ballooncomp.world import World
 
 # Positions can be seen at most one step outside the cube, and a step is at most 1 long (wind
 # and vertical speed are both validated to be at most 1 cube unit per step).
@@ -38,11 +35,11 @@ POSITION_BOUNDS = (-1.0, 2.0)
 WORLD_KEYS = ("position", "station_positions", "station_winds", "vertical_speed", "others")
 
 
-def observation_keys(sim: Simulator, others: bool = False) -> dict[str, ObservationKey]:
+def observation_keys(world: World, task: Task, others: bool = False) -> dict[str, ObservationKey]:
     """Every entry of one balloon's observation, in order, each 1-D."""
-    stations = sim.world.wind.num_stations
+    stations = world.wind.num_stations
     keys = {"position": ObservationKey((3,), *POSITION_BOUNDS, "the balloon's position")}
-    for name, key in sim.task.observation_keys().items():
+    for name, key in task.observation_keys().items():
         if name in WORLD_KEYS:
             raise ValueError(f"task observation key {name!r} clashes with a world key; rename it")
         keys[name] = ObservationKey((math.prod(key.shape),), key.low, key.high, key.description)
@@ -50,7 +47,7 @@ def observation_keys(sim: Simulator, others: bool = False) -> dict[str, Observat
     keys["station_winds"] = ObservationKey((2 * stations,), -1.0, 1.0, "station winds (u, v)")
     keys["vertical_speed"] = ObservationKey((1,), 0.0, 1.0, "vertical speed per step")
     if others:
-        count = 4 * (sim.world.num_balloons - 1)
+        count = 4 * (world.num_balloons - 1)
         keys["others"] = ObservationKey((count,), *POSITION_BOUNDS, "other balloons, flying")
     return keys
 
@@ -70,13 +67,12 @@ def observation_space(keys: dict[str, ObservationKey], flat: bool) -> spaces.Spa
 
 
 class Observer:
-    """Builds observations from a simulator's state: for the whole batch, or for one balloon."""
+    """Builds observations from a world and its task: for the whole batch, or for one balloon."""
 
-    def __init__(self, sim: Simulator, others: bool = False) -> None:
-        self.sim = sim
-        self.keys = observation_keys(sim, others)
+    def __init__(self, world: World, task: Task, others: bool = False) -> None:
+        self.world, self.task = world, task
+        self.keys = observation_keys(world, task, others)
         self.others = others
-        world = sim.world
         self._shape = (world.num_envs, world.num_balloons)
         self._stations = world.wind.stations.astype(np.float32).reshape(-1)
         self._stations_batch = np.broadcast_to(self._stations, (*self._shape, len(self._stations)))
@@ -90,9 +86,9 @@ class Observer:
 
     def _station_winds(self) -> np.ndarray:
         """(E, 2 S) float32, recomputed only when the world's wind tables changed."""
-        tables = self.sim.world.tables
+        tables = self.world.tables
         if tables is not self._winds_source:
-            winds = self.sim.world.station_winds().astype(np.float32)
+            winds = self.world.station_winds().astype(np.float32)
             self._winds = winds.reshape(len(winds), -1)
             self._winds_batch = np.broadcast_to(
                 self._winds[:, None], (*self._shape, self._winds.shape[1])
@@ -107,9 +103,9 @@ class Observer:
         read-only arrays, replaced (never changed in place) when their values change: cheap for
         large batches, and an observation kept from an earlier step keeps its values.
         """
-        world = self.sim.world
+        world = self.world
         values = {"position": world.coords.transpose(1, 2, 0).astype(np.float32)}
-        for name, value in self.sim.task.observe(world).items():
+        for name, value in self.task.observe(world).items():
             # Read-only values are the task's constants: shared. Writable ones may be the
             # task's own state, which changes: copied.
             value = value.astype(np.float32, copy=value.flags.writeable)
@@ -135,9 +131,9 @@ class Observer:
 
     def one(self, env: int = 0, balloon: int = 0) -> dict[str, np.ndarray]:
         """The observation of one balloon, every entry a fresh 1-D array."""
-        world = self.sim.world
+        world = self.world
         values = {"position": world.coords[:, env, balloon].astype(np.float32)}
-        for name, value in self.sim.task.observe(world).items():
+        for name, value in self.task.observe(world).items():
             values[name] = value[env, balloon].astype(np.float32).reshape(-1)
         values["station_positions"] = self._stations.copy()
         values["station_winds"] = self._station_winds()[env].copy()

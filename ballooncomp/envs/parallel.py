@@ -31,10 +31,11 @@ class BalloonParallelEnv(ParallelEnv):
     Rewards: each agent's own from the task (``reward="task"``); or, with ``reward="rank"``, the
     competition's normalised points (winner 1, see :mod:`ballooncomp.task.scoring`) at the end
     of the episode, 0 before. An agent whose balloon lands, reaches its goal or leaves the cube
-    leaves ``agents`` (with ``reward="rank"`` it stays, frozen, until the episode ends, to
-    receive its points). The episode ends when every balloon is done, or at ``max_steps``
-    (truncation). SuperSuit's ``black_death_v3`` keeps departed agents in place (with
-    ``observation="flat"``), for tools that need a fixed set of agents.
+    leaves ``agents``; with ``keep_agents=True`` (implied by ``reward="rank"``, to receive the
+    points) it stays, frozen with reward 0, until the episode ends, and is terminated (or
+    truncated, if it was still flying) then: for tools that need a fixed set of agents, such
+    as SuperSuit's ``pettingzoo_env_to_vec_env_v1``. The episode ends when every balloon is
+    done, or at ``max_steps`` (truncation).
 
     An agent that leaves finds ``is_success`` and ``result`` (None: no result) in the info of
     its last step. When the episode ends, every agent still in ``agents`` finds ``rank``,
@@ -50,6 +51,7 @@ class BalloonParallelEnv(ParallelEnv):
         num_balloons: int = 8,
         observe_others: bool = False,
         reward: Literal["task", "rank"] = "task",
+        keep_agents: bool = False,
         render_mode: str | None = None,
         **overrides: Any,
     ) -> None:
@@ -64,6 +66,8 @@ class BalloonParallelEnv(ParallelEnv):
         self.sim = Simulator(self.scenario, 1, self.num_balloons, others=bool(observe_others))
         self.observe_others = bool(observe_others)
         self.reward_mode = reward
+        # With rank rewards everyone waits for the points, which come at the end.
+        self.keep_agents = bool(keep_agents) or reward == "rank"
         self.render_mode = render_mode
         self.possible_agents = [f"balloon_{i}" for i in range(self.num_balloons)]
         self.agents: list[str] = []
@@ -122,10 +126,11 @@ class BalloonParallelEnv(ParallelEnv):
         acting = self._indices(agents)
         self._done |= terminated
         over = bool(self._done.all() or truncated[acting].any())
-        if self.reward_mode == "rank":
-            # Everyone waits for the end: then the normalised points are the only reward.
+        if self.reward_mode == "rank":  # the normalised points at the end are the only reward
             reward = self.scores().normalised() if over else np.zeros(self.num_balloons)
-            terminated = np.full(self.num_balloons, over) & ~truncated
+        if self.keep_agents:  # everyone stays until the end, then learns how its flight ended
+            terminated = self._done & over
+            truncated = ~self._done & over
         ending, cut = terminated[acting], truncated[acting]
         rewards = dict(zip(agents, reward[acting].tolist(), strict=True))
         terminations = dict(zip(agents, ending.tolist(), strict=True))

@@ -31,6 +31,11 @@ from ballooncomp.scenario import Scenario, WindConfig
 from ballooncomp.task import Batch, Task, registry
 from ballooncomp.world import WindField, WindSchedule, World
 
+# Read-only (1, 1) flags for the path of a batch of one.
+_FLAGS = {flag: np.full((1, 1), flag) for flag in (False, True)}
+for _flag in _FLAGS.values():
+    _flag.flags.writeable = False
+
 
 class _WindHolder(BaseModel):
     """Lets error messages name fields below ``wind``."""
@@ -79,7 +84,7 @@ class Simulator:
         self.start = np.array(scenario.balloon.start, dtype=np.float64)
         self.vertical_speed = float(scenario.balloon.vertical_speed)
         self.actions = ActionSpec(self.world.num_actions, task_class.task_actions)
-        self.observer = Observer(self, others)
+        self.observer = Observer(self.world, self.task, others)
         self.flat = scenario.observation == "flat"
         #: one balloon's observation and action spaces
         self.observation_space = observation_space(self.observer.keys, self.flat)
@@ -93,6 +98,9 @@ class Simulator:
         self._no_task_action = (
             np.zeros(self.shape, dtype=np.intp) if self.actions.task > 1 else None
         )
+        # The one seam of the batch of one: its step in Python scalars (held to the batched
+        # step by a test), since numpy's per-call cost is most of a single balloon's step.
+        self.advance = self._advance_one if self.world.one_balloon else self._advance_batch
 
     @property
     def num_envs(self) -> int:
@@ -151,17 +159,42 @@ class Simulator:
 
     def advance(self, vertical: np.ndarray, task_action: np.ndarray | None = None) -> Outcome:
         """Step with validated actions: ``vertical`` (E, N) climb-action indices and the task's
-        own action (E, N), ``None`` sending 0 ("nothing") to a task that has one."""
+        own action (E, N), ``None`` sending 0 ("nothing") to a task that has one.
+
+        Set per instance in ``__init__``: the batched step, or the same for a batch of one.
+        """
+        raise NotImplementedError  # replaced per instance
+
+    def _advance_batch(
+        self, vertical: np.ndarray, task_action: np.ndarray | None = None
+    ) -> Outcome:
         if task_action is None:
             task_action = self._no_task_action
         moved = self.world.step(vertical)
         verdict = self.task.step(self.world, moved.left, task_action)
         finished = verdict.finished
         alive = self.world.alive
-        np.logical_and(alive, ~finished, out=alive)
-        truncated = moved.truncated[:, None] & alive
+        np.greater(alive, finished, out=alive)  # alive and not finished, in one operation
+        truncated = np.logical_and(moved.truncated[:, None], alive)
         self.episode_reward += verdict.reward
         return Outcome(verdict.reward, moved.left | finished, truncated, moved.left, finished)
+
+    def _advance_one(self, vertical: np.ndarray, task_action: np.ndarray | None = None) -> Outcome:
+        """:meth:`_advance_batch` for a batch of one, its bookkeeping in Python scalars."""
+        if task_action is None:
+            task_action = self._no_task_action
+        left, out_of_time = self.world.step_one(vertical.item())
+        left_flag = _FLAGS[left]
+        verdict = self.task.step(self.world, left_flag, task_action)
+        done = verdict.finished.item()
+        alive = self.world.alive
+        if done:
+            alive[0, 0] = False
+        self.episode_reward[0, 0] += verdict.reward.item()
+        truncated = out_of_time and alive.item()
+        return Outcome(
+            verdict.reward, _FLAGS[left or done], _FLAGS[truncated], left_flag, verdict.finished
+        )
 
     # -------------------------------------------------------------------------- reading
     def observe(self) -> dict[str, np.ndarray] | np.ndarray:

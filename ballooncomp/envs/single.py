@@ -93,6 +93,7 @@ class BalloonEnv(gym.Env):
             )
         self.render_mode = render_mode
         self._spec: EnvSpec | None = None
+        self._wrappers_seen = False
         self._build(load_scenario(scenario, **overrides))
         self._ended: bool | None = None  # None: never reset
         self._figure = None
@@ -156,7 +157,9 @@ class BalloonEnv(gym.Env):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[Any, dict[str, Any]]:
         seed = check_seed(seed)
-        self._follow_time_limit()
+        if not self._wrappers_seen:  # the first reset comes through the wrappers, if any
+            self._follow_time_limit()
+            self._wrappers_seen = True
         super().reset(seed=seed)
         self.sim.rngs = [self.np_random]
         self.sim.reset()

@@ -15,6 +15,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from ballooncomp.core.errors import UserError
+from ballooncomp.envs.conventions import check_seed
 from ballooncomp.envs.simulator import Simulator
 from ballooncomp.envs.tracks import Tracks
 from ballooncomp.scenario import Scenario, load_scenario
@@ -52,9 +53,9 @@ class BalloonVectorEnv(VectorEnv):
     on) sets the scenario's ``max_steps``.
 
     Infos, in Gymnasium's vector layout (an array per key and a ``_key`` mask of the
-    environments it holds for): ``position`` (E, 3) float64 and ``step`` (E,) always; at the
-    step an episode ends, ``is_success``, ``result`` (NaN: no result) and ``outcome``.
-    :meth:`results` gives the competition results at any time.
+    environments it holds for): ``position`` (E, 3) float64 and ``step`` (E,) always, and
+    ``is_success`` at the step an episode ends. :meth:`results` gives the competition results
+    (NaN: no result) at any time: read them when an episode ends.
 
     Observation entries that do not change between steps (station positions, static winds,
     the task's fixed goals, and the vertical speeds, which change only at a launch) are
@@ -98,6 +99,8 @@ class BalloonVectorEnv(VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self._done = np.zeros(self.num_envs, dtype=bool)
+        self._every = np.ones(self.num_envs, dtype=bool)  # the mask of keys every env has
+        self._every.flags.writeable = False
         self._reset_once = False
         self._tracks = Tracks(self.sim.world) if render_mode else None
         self._figure = None
@@ -122,6 +125,8 @@ class BalloonVectorEnv(VectorEnv):
         ``seed``: an int seeds env i with seed + i (as a single env would be seeded); a list
         gives each env its own seed, None keeping an env's current generator.
         """
+        if not isinstance(seed, list | tuple):
+            seed = check_seed(seed)
         super().reset(seed=seed if isinstance(seed, int) else None)
         mask = None if options is None else options.get("reset_mask")
         if mask is None:
@@ -143,7 +148,7 @@ class BalloonVectorEnv(VectorEnv):
         self._done[ids] = False
         if self._tracks is not None:
             self._tracks.launch(ids)
-        return self._observe(), self._info(None, None)
+        return self._observe(), self._info(None)
 
     def step(self, actions: Any) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         if not self._reset_once:
@@ -165,22 +170,23 @@ class BalloonVectorEnv(VectorEnv):
             outcome.terminated[:, 0],
             outcome.truncated[:, 0],
         )
-        restarted = self._done if autoreset else np.zeros(self.num_envs, dtype=bool)
+        restarted = self._done if autoreset else None
         ended = terminated | truncated
-        info = self._info(ended & ~restarted, outcome.truncated)
-        if restarted.any():
+        # Success belongs to the episode that ended, so it is read before any restart.
+        success = self.sim.success()[:, 0] if ended.any() else None
+        if restarted is not None and restarted.any():
             ids = np.flatnonzero(restarted)
             self.sim.reset(ids)
             reward = np.where(restarted, 0.0, reward)
             terminated = terminated & ~restarted
             truncated = truncated & ~restarted
-            info["position"] = self.sim.world.coords[:, :, 0].T.copy()
-            info["step"] = self.sim.world.steps.copy()
+            ended = terminated | truncated
+        info = self._info(None if success is None else (ended, success))
         if self._tracks is not None:
             self._tracks.step(outcome.terminated | outcome.truncated, vertical[:, None])
-            if restarted.any():
+            if restarted is not None and restarted.any():
                 self._tracks.launch(np.flatnonzero(restarted))
-        self._done = terminated | truncated
+        self._done = ended
         return self._observe(), reward, terminated, truncated, info
 
     def _observe(self) -> Any:
@@ -189,19 +195,19 @@ class BalloonVectorEnv(VectorEnv):
             return {name: value[:, 0] for name, value in observation.items()}
         return observation[:, 0]
 
-    def _info(self, ended: np.ndarray | None, truncated: np.ndarray | None) -> dict[str, Any]:
+    def _info(self, ends: tuple[np.ndarray, np.ndarray] | None) -> dict[str, Any]:
+        """Position and step of every env; ``ends``: (the envs whose episode ended, success)."""
         world = self.sim.world
-        every = np.ones(self.num_envs, dtype=bool)
         info: dict[str, Any] = {
             "position": world.coords[:, :, 0].T.copy(),
-            "_position": every,
+            "_position": self._every,
             "step": world.steps.copy(),
-            "_step": every,
+            "_step": self._every,
         }
-        if ended is not None and ended.any():
-            for key, value in self.sim.episode_ends(truncated).items():
-                info[key] = value[:, 0]
-                info[f"_{key}"] = ended
+        if ends is not None and ends[0].any():
+            # Success only: the results (and how flights ended) cost as much again as a
+            # step of a large batch; results() gives them when wanted.
+            info["is_success"], info["_is_success"] = ends[1], ends[0]
         return info
 
     def results(self) -> np.ndarray:

@@ -10,7 +10,7 @@ from pydantic import ValidationError
 
 from ballooncomp.core.errors import ConfigError, UnknownOptionError, explain
 from ballooncomp.core.files import read_config_file
-from ballooncomp.scenario import builtin as scenarios
+from ballooncomp.scenario.builtin import BUILTIN, builtin
 from ballooncomp.scenario.models import Scenario
 from ballooncomp.scenario.overrides import apply_overrides
 from ballooncomp.task import registry
@@ -26,14 +26,14 @@ def scenario_data(source: str | Path | Mapping[str, Any] | Scenario) -> tuple[di
         return source.to_dict(), f"scenario {source.name!r}"
     if isinstance(source, Mapping):
         return dict(source), "the given mapping"
-    if isinstance(source, str) and source in scenarios.BUILTIN:
-        return scenarios.builtin(source), f"built-in scenario {source!r}"
+    if isinstance(source, str) and source in BUILTIN:
+        return builtin(source), f"built-in scenario {source!r}"
     path = Path(source)
     if not path.exists():
         raise ConfigError(
             [
                 f"no scenario file {str(source)!r} and no built-in scenario of that name; "
-                f"built-ins: {', '.join(scenarios.BUILTIN)}"
+                f"built-ins: {', '.join(BUILTIN)}"
             ]
         )
     data = read_config_file(path)

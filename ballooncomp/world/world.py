@@ -21,12 +21,6 @@ CLIMB = {
 }
 
 
-# Read-only (1, 1) flags for the scalar path (the batched path's are read-only too).
-_FLAGS = {flag: np.full((1, 1), flag) for flag in (False, True)}
-for _flag in _FLAGS.values():
-    _flag.flags.writeable = False
-
-
 class WorldStep(NamedTuple):
     """What one step changed: balloons that left the cube (E, N) and envs out of time (E,)."""
 
@@ -103,8 +97,8 @@ class World:
                 "space depends on them); build a new environment for a different layout"
             )
         self.wind = geometry
-        # A batch of one with a single-station lookup takes the scalar path in step().
-        self._single = (
+        #: a batch of one with a single-station lookup: :meth:`step_one` can step it
+        self.one_balloon = (
             self.num_envs * self.num_balloons == 1
             and geometry.nearest_one(0.5, 0.5, 0.5) is not None
         )
@@ -134,7 +128,7 @@ class World:
             base = self._factor[:, None] * base + self._noise
         self.tables = np.ascontiguousarray(np.broadcast_to(base, (self.num_envs, len(self._base))))
         self._flat_table = self.tables.reshape(-1)
-        self._table_list = self._flat_table.tolist() if self._single else None
+        self._table_list = self._flat_table.tolist() if self.one_balloon else None
 
     def set_wind(self, wind: WindField | WindSchedule) -> None:
         """Replace the wind for every environment, effective from the next step.
@@ -195,8 +189,6 @@ class World:
 
         The returned arrays are read-only: copy them to change them.
         """
-        if self._single:
-            return self._step_one(actions)
         # A view made per step rather than kept: views do not survive pickling (resume).
         flat = self.coords.reshape(3, -1)
         np.copyto(self.previous_coords, self.coords)
@@ -222,14 +214,16 @@ class World:
         self.alive &= ~left
         self.left_cube |= left
         truncated = self.steps >= self.max_steps
-        left.flags.writeable = truncated.flags.writeable = False  # as on the scalar path
+        left.flags.writeable = truncated.flags.writeable = False
         return WorldStep(left, truncated)
 
-    def _step_one(self, actions: np.ndarray) -> WorldStep:
-        """The same step for a batch of one, in Python floats.
+    def step_one(self, action: int) -> tuple[bool, bool]:
+        """:meth:`step` for a batch of one (``one_balloon``), in Python floats: whether the
+        balloon left the cube, and whether the env is out of time.
 
         For one balloon numpy's per-call overhead is most of the cost; IEEE double arithmetic
-        in the same order gives bit-identical results (the tests compare both paths).
+        in the same order gives bit-identical results. The simulator takes this path for a
+        batch of one (its one seam), and a test holds it to the batched path.
         """
         flat = self.coords.reshape(3, -1)
         left = False
@@ -240,7 +234,7 @@ class World:
             wind = self._table_list[self.wind.nearest_one(x, y, z)]
             x += wind.real
             y += wind.imag
-            z += self._climb_list[actions.item()] * self.vertical_speed.item()
+            z += self._climb_list[action] * self.vertical_speed.item()
             flat[0, 0], flat[1, 0], flat[2, 0] = x, y, z
             low, high = self._low, self._high
             if not (low <= x <= high and low <= y <= high and low <= z <= high):
@@ -251,7 +245,7 @@ class World:
         self.steps[0] = steps
         if self.schedule is not None:
             self._refresh_tables()
-        return WorldStep(_FLAGS[left], _FLAGS[steps >= self.max_steps][0])
+        return left, steps >= self.max_steps
 
     # --------------------------------------------------------------- memory
     def state_nbytes(self) -> int:

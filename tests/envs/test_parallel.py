@@ -198,3 +198,24 @@ def test_observed_winds_follow_a_changing_wind():
             np.testing.assert_array_equal(observation["station_winds"], expected)
         seen.append(expected)
     assert not np.array_equal(seen[0], seen[-1])  # the wind did change
+
+
+def test_kept_agents_stay_frozen_until_the_episode_ends():
+    env = BalloonParallelEnv("paper", num_balloons=2, vertical_speed=0.25, keep_agents=True)
+    env.reset(seed=0)
+    plan = [1, 1, 1, 0, 0, 0]
+    for step, action in enumerate(plan):
+        _, rewards, terminations, truncations, infos = env.step(
+            {"balloon_0": action, "balloon_1": 0}
+        )
+        if step < len(plan) - 1:  # balloon 1 left the cube at once, and stays, with reward 0
+            assert env.agents == ["balloon_0", "balloon_1"] and rewards["balloon_1"] == 0.0
+            assert not terminations["balloon_1"]
+    assert env.agents == []
+    assert terminations == {"balloon_0": True, "balloon_1": True} and not any(truncations.values())
+    assert rewards["balloon_0"] == 1.0
+    assert infos["balloon_0"]["is_success"] and not infos["balloon_1"]["is_success"]
+
+
+def test_the_api_holds_with_kept_agents():
+    parallel_api_test(BalloonParallelEnv("paper", num_balloons=3, keep_agents=True), num_cycles=60)

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
 
 import ballooncomp
 from ballooncomp.world import GridWind, World
@@ -83,29 +81,7 @@ def test_balloons_that_stopped_flying_stay_put(wind):
     assert world.coords[2, 0, 0] == pytest.approx(0.525)
 
 
-@settings(max_examples=60, deadline=None)
-@given(
-    start=st.tuples(st.floats(0, 1), st.floats(0, 1), st.floats(0, 1)),
-    vertical_speed=st.sampled_from([0.025, 0.05, 0.1, 0.25, 1 / 3]),
-    actions=st.lists(st.integers(0, 1), min_size=1, max_size=40),
-)
-def test_scalar_path_equals_batched_path_bit_for_bit(start, vertical_speed, actions):
-    wind = PAPER_WIND
-    one = launch(wind, start, vertical_speed)  # a batch of one takes the scalar path
-    many = launch(wind, start, vertical_speed, envs=2)  # the numpy path
-    assert one._single and not many._single
-    for action in actions:  # on past the end of the flight: dead balloons must agree too
-        moved_one = one.step(np.array([[action]]))
-        moved_many = many.step(np.full((2, 1), action))
-        assert moved_one.left[0, 0] == moved_many.left[0, 0]
-        assert moved_one.truncated[0] == moved_many.truncated[0]
-        for name in ("coords", "previous_coords", "alive", "left_cube"):
-            env_zero = [np.take(getattr(world, name), 0, axis=-2).tolist() for world in (one, many)]
-            assert env_zero[0] == env_zero[1], name
-        assert one.steps[0] == many.steps[0]
-
-
-def test_step_flags_are_read_only_on_both_paths(wind):
+def test_step_flags_are_read_only(wind):
     for envs in (1, 2):
         moved = launch(wind, [0.5, 0.5, 0.5], envs=envs).step(np.ones((envs, 1), dtype=int))
         assert not moved.left.flags.writeable and not moved.truncated.flags.writeable

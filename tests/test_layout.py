@@ -1,0 +1,143 @@
+"""The package's layers: each imports only the layers below it, and nothing imports in a cycle
+(not even inside functions or under TYPE_CHECKING)."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).parents[1]
+PACKAGE = ROOT / "ballooncomp"
+
+#: each layer may import only lower ones (and its own package)
+LAYERS = {
+    "ballooncomp.core": 0,
+    "ballooncomp.world": 1,
+    "ballooncomp.task": 2,
+    "ballooncomp.tasks": 3,  # the built-in plug-ins: the contract and the world only
+    "ballooncomp.scenario": 4,
+    "ballooncomp.envs": 5,
+    "ballooncomp.pilots": 6,
+    "ballooncomp.testing": 7,
+    "ballooncomp.train": 8,
+    "ballooncomp.report": 9,
+    "ballooncomp.bench": 10,
+    "ballooncomp.cli": 11,
+    "ballooncomp": 12,  # the public façade, __init__.py
+    "ballooncomp.__main__": 13,
+}
+
+
+def module_name(path: Path) -> str:
+    if path.is_relative_to(ROOT / "tasks"):
+        parts = ("ballooncomp", "tasks", *path.relative_to(ROOT / "tasks").with_suffix("").parts)
+    else:
+        parts = ("ballooncomp", *path.relative_to(PACKAGE).with_suffix("").parts)
+    return ".".join(parts).removesuffix(".__init__")
+
+
+def modules() -> dict[str, Path]:
+    found = {
+        module_name(path): path
+        for path in PACKAGE.rglob("*.py")
+        if not path.is_relative_to(PACKAGE / "tasks")  # a link to tasks/
+    }
+    found.update({module_name(path): path for path in (ROOT / "tasks").rglob("*.py")})
+    return found
+
+
+def imports(path: Path, known: set[str]) -> set[str]:
+    """Every ballooncomp module ``path`` imports, wherever in the file."""
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            names = [alias.name for alias in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            # `from a import b` imports a, and a.b if that is a module
+            names = [node.module, *(f"{node.module}.{alias.name}" for alias in node.names)]
+        else:
+            continue
+        found |= {name for name in names if name in known}
+    return found
+
+
+def layer(module: str) -> int:
+    best = max(
+        (prefix for prefix in LAYERS if module == prefix or module.startswith(prefix + ".")),
+        key=len,
+    )
+    return LAYERS[best]
+
+
+def package(module: str) -> str:
+    return ".".join(module.split(".")[:2])
+
+
+def graph() -> dict[str, set[str]]:
+    known = modules()
+    return {name: imports(path, set(known)) - {name} for name, path in known.items()}
+
+
+def test_every_import_goes_down_the_layers():
+    wrong = [
+        f"{module} imports {target}"
+        for module, targets in graph().items()
+        for target in targets
+        if package(target) != package(module) and layer(target) >= layer(module)
+    ]
+    assert not wrong, "\n".join(wrong)
+
+
+def test_there_is_no_import_cycle():
+    edges = graph()
+    state: dict[str, str] = {}
+    stack: list[str] = []
+
+    def visit(module: str) -> None:
+        state[module] = "open"
+        stack.append(module)
+        for target in sorted(edges[module]):
+            if state.get(target) == "open":
+                cycle = [*stack[stack.index(target) :], target]
+                pytest.fail("import cycle: " + " → ".join(cycle))
+            if target not in state:
+                visit(target)
+        stack.pop()
+        state[module] = "done"
+
+    for module in sorted(edges):
+        if module not in state:
+            visit(module)
+
+
+def test_the_world_imports_numpy_only_and_tasks_only_the_contract():
+    for module, path in modules().items():
+        tree = ast.parse(path.read_text())
+        external = {
+            (alias.name if isinstance(node, ast.Import) else node.module).split(".")[0]
+            for node in ast.walk(tree)
+            if isinstance(node, ast.Import | ast.ImportFrom) and getattr(node, "level", 0) == 0
+            for alias in (node.names if isinstance(node, ast.Import) else [node])
+        }
+        if module.startswith("ballooncomp.world"):
+            assert external <= {
+                "ballooncomp",
+                "numpy",
+                "__future__",
+                "abc",
+                "bisect",
+                "math",
+                "fractions",
+                "typing",
+                "collections",
+                "dataclasses",
+            }, module
+        if module.startswith("ballooncomp.tasks."):
+            assert not external & {"gymnasium", "pettingzoo", "torch", "typer"}, module
+
+
+def test_few_top_level_modules():
+    top = sorted(path.name for path in PACKAGE.glob("*.py"))
+    assert top == ["__init__.py", "__main__.py", "testing.py"]
