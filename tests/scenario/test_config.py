@@ -12,7 +12,7 @@ import ballooncomp
 from ballooncomp import ConfigError, load_scenario
 from ballooncomp.scenario.builtin import builtin
 
-EXAMPLES = Path(__file__).parent.parent / "examples" / "scenarios"
+EXAMPLES = Path(__file__).parents[2] / "examples" / "scenarios"
 
 # The form the issue requires to be accepted as written.
 AS_WRITTEN = """
@@ -251,7 +251,7 @@ def test_every_documented_field_is_in_docs():
     """docs/scenarios.md stays true to the pydantic models: every field is documented."""
     from ballooncomp.scenario import models as config
 
-    text = (Path(__file__).parent.parent / "docs" / "scenarios.md").read_text()
+    text = (Path(__file__).parents[2] / "docs" / "scenarios.md").read_text()
     models = [
         config.Scenario,
         config.BalloonConfig,
