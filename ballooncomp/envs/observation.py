@@ -78,6 +78,8 @@ class Observer:
         self._stations_batch = np.broadcast_to(self._stations, (*self._shape, len(self._stations)))
         self._winds_source: np.ndarray | None = None
         self._speed_launch: int | None = None
+        self._task_sources: dict[str, np.ndarray] = {}
+        self._task_views: dict[str, np.ndarray] = {}
         if others:
             count = world.num_balloons
             columns = np.arange(count - 1)[None, :]
@@ -106,10 +108,15 @@ class Observer:
         world = self.world
         values = {"position": world.coords.transpose(1, 2, 0).astype(np.float32)}
         for name, value in self.task.observe(world).items():
+            if not value.flags.writeable and value is self._task_sources.get(name):
+                values[name] = self._task_views[name]  # the same constant as last time
+                continue
             # Read-only values are the task's constants: shared. Writable ones may be the
             # task's own state, which changes: copied.
-            value = value.astype(np.float32, copy=value.flags.writeable)
-            values[name] = value.reshape(*self._shape, -1)  # a view, for broadcast values too
+            flat = value.astype(np.float32, copy=value.flags.writeable).reshape(*self._shape, -1)
+            if not value.flags.writeable:  # one view per constant: observers compare by identity
+                self._task_sources[name], self._task_views[name] = value, flat
+            values[name] = flat
         self._station_winds()
         values["station_positions"] = self._stations_batch
         values["station_winds"] = self._winds_batch

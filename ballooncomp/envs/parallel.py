@@ -75,8 +75,9 @@ class BalloonParallelEnv(ParallelEnv):
         self._observation_space = self.sim.observation_space
         self._action_space = self.sim.action_space
         self._reset_once = False
-        self._actions = np.zeros(
-            (1, self.num_balloons, *((2,) if self.sim.actions.task > 1 else ())), dtype=np.int64
+        self._vertical = np.zeros((1, self.num_balloons), dtype=np.intp)
+        self._task_action = (
+            np.zeros((1, self.num_balloons), dtype=np.intp) if self.sim.actions.task > 1 else None
         )
         self._done = np.zeros(self.num_balloons, dtype=bool)
         self._indexed_agents: list[str] | None = None
@@ -116,7 +117,7 @@ class BalloonParallelEnv(ParallelEnv):
                 else "step() called before reset(): call env.reset(seed=...) first"
             )
         self._set_actions(actions)
-        outcome = self.sim.step(self._actions)
+        outcome = self.sim.advance(self._vertical, self._task_action)
         reward, terminated, truncated = (
             outcome.reward[0],
             outcome.terminated[0],
@@ -137,40 +138,44 @@ class BalloonParallelEnv(ParallelEnv):
         truncations = dict(zip(agents, (cut | (over & ~ending)).tolist(), strict=True))
         observations, infos = self._observations_and_infos(agents)
         gone = ending | cut | over
-        if gone.any():
-            ends = self.sim.episode_ends(outcome.truncated)
+        if gone.any():  # leaving now: their success and result are settled, so say them
+            success, results = self.sim.success()[0], self.sim.results()[0]
             for position in np.flatnonzero(gone).tolist():
                 balloon = acting[position]
                 infos[agents[position]].update(
-                    is_success=bool(ends["is_success"][0, balloon]),
-                    result=result_value(ends["result"][0, balloon]),
+                    is_success=bool(success[balloon]), result=result_value(results[balloon])
                 )
         if over:
             self.final_ranking = ranking = self.ranking()
             for agent in agents:
                 infos[agent].update(ranking[agent], ranking=ranking)
         if self._tracks is not None:
-            self._tracks.step(outcome.terminated | outcome.truncated, self._actions)
+            actions = (
+                self._vertical
+                if self._task_action is None
+                else np.stack([self._vertical, self._task_action], axis=-1)
+            )
+            self._tracks.step(outcome.terminated | outcome.truncated, actions)
         if gone.any():
             self.agents = [a for a, done in zip(agents, gone.tolist(), strict=True) if not done]
         return observations, rewards, terminations, truncations, infos
 
     def _set_actions(self, actions: dict[str, Any]) -> None:
-        unknown = [agent for agent in actions if agent not in self._index]
-        if unknown:
-            raise InvalidActionError(
-                f"actions for unknown agents {unknown}; the agents are balloon_0 … "
-                f"balloon_{self.num_balloons - 1}"
-            )
-        missing = [agent for agent in self.agents if agent not in actions]
-        if missing:
-            raise InvalidActionError(
-                f"no action for {missing[0]!r}; give one per agent in env.agents"
-            )
         agents, acting = self.agents, self._indices(self.agents)
+        if len(actions) != len(agents):  # more (or fewer) than the live agents: say which
+            unknown = [agent for agent in actions if agent not in self._index]
+            if unknown:
+                raise InvalidActionError(
+                    f"actions for unknown agents {unknown}; the agents are balloon_0 … "
+                    f"balloon_{self.num_balloons - 1}"
+                )
         try:
             chosen = np.asarray([actions[agent] for agent in agents])
             vertical, task = self.sim.actions.split(chosen, (len(agents),))
+        except KeyError as error:
+            raise InvalidActionError(
+                f"no action for {error.args[0]!r}; give one per agent in env.agents"
+            ) from None
         except (InvalidActionError, ValueError):
             # Find the agent whose action is bad, validated as every front end validates one.
             for agent in agents:
@@ -178,7 +183,9 @@ class BalloonParallelEnv(ParallelEnv):
                     np.asarray(actions[agent]), (), name=lambda _, a=agent: f" of {a}"
                 )
             raise
-        self._actions[0, acting] = vertical if task is None else np.stack([vertical, task], axis=-1)
+        self._vertical[0, acting] = vertical
+        if task is not None:
+            self._task_action[0, acting] = task
 
     def _observations_and_infos(
         self, agents: list[str]
@@ -194,12 +201,14 @@ class BalloonParallelEnv(ParallelEnv):
         live = self._indices(agents)
         positions = list(world.coords[:, 0][:, live].T.copy())  # float64, for the infos
         step = int(world.steps[0])
-        infos = {
-            agent: {"position": p, "step": step} for agent, p in zip(agents, positions, strict=True)
-        }
         observation = self.sim.observe()
         if not isinstance(observation, dict):  # flat: one fresh row per agent
-            return dict(zip(agents, list(observation[0][live]), strict=True)), infos
+            rows = list(observation[0][live])
+            infos = {
+                agent: {"position": p, "step": step}
+                for agent, p in zip(agents, positions, strict=True)
+            }
+            return dict(zip(agents, rows, strict=True)), infos
         constant = {name: value for name, value in observation.items() if not value.flags.writeable}
         if not self._templates:  # every key in the space's order; fresh ones filled per step
             self._templates = [dict.fromkeys(observation) for _ in range(self.num_balloons)]
@@ -210,17 +219,32 @@ class BalloonParallelEnv(ParallelEnv):
                 self._constant_ids[name] = id(value)
         # Kept alive, so that no other array can take their ids while they are compared with.
         self._constant_arrays = constant
+        # Rows become views in C (list of an array); the loop only puts them together.
         fresh = [
             (name, list(value[0][live]))
             for name, value in observation.items()
             if value.flags.writeable
         ]
-        observations = {}
-        for number, (agent, index) in enumerate(zip(agents, live.tolist(), strict=True)):
-            values = self._templates[index].copy()
-            for name, rows in fresh:
-                values[name] = rows[number]
+        templates, observations, infos = self._templates, {}, {}
+        if len(fresh) == 1:  # the common case: only the position is new
+            name, rows = fresh[0]
+            for agent, index, row, position in zip(
+                agents, live.tolist(), rows, positions, strict=True
+            ):
+                values = templates[index].copy()
+                values[name] = row
+                observations[agent] = values
+                infos[agent] = {"position": position, "step": step}
+            return observations, infos
+        names = [name for name, _ in fresh]
+        per_agent = zip(*(rows for _, rows in fresh), strict=True)
+        for agent, index, rows, position in zip(
+            agents, live.tolist(), per_agent, positions, strict=True
+        ):
+            values = templates[index].copy()
+            values.update(zip(names, rows, strict=True))
             observations[agent] = values
+            infos[agent] = {"position": position, "step": step}
         return observations, infos
 
     def _indices(self, agents: list[str]) -> np.ndarray:

@@ -1,4 +1,4 @@
-"""The paper's claims (REFERENCE.md §3), checked against a reproduction's run directories.
+"""The paper's claims (docs/paper.md §3), checked against a reproduction's run directories.
 
 Each claim gets the numbers that bear on it and a verdict — reproduced, partly, or not — by the
 stated rule, so that docs/reproduction.md can quote them. The rules are deliberately simple and

@@ -293,7 +293,7 @@ HEATMAP_GRIDS = {
 
 @dataclass(frozen=True)
 class HeatmapBudget:
-    """The test behind each Figure 5 cell (default: the paper's, REFERENCE.md §2)."""
+    """The test behind each Figure 5 cell (default: the paper's, docs/paper.md §2)."""
 
     steps: int = 5000
     envs: int = 25

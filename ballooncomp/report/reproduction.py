@@ -6,7 +6,7 @@ wrote, and writes, for each preset present, into ``OUT/<preset>/`` (``OUT`` = ``
     table1.md, table1.csv     Table 1: our mean over trials, its spread, the paper's number beside
     figure1.png … figure6.png the paper's figures (see ballooncomp.report.figures)
     figure5.json              the agent-version × task test rewards, also a cache (the costly part)
-    claims.md                 each claim of REFERENCE.md §3 with our numbers and a verdict
+    claims.md                 each claim of docs/paper.md §3 with our numbers and a verdict
 
 With several presets, ``OUT/table1.md`` and ``OUT/table1.csv`` set them side by side; ``OUT/report.md``
 gathers everything with the notes. Missing data (an experiment not run, a trial unfinished, no
@@ -30,7 +30,7 @@ from ballooncomp.report.runs import PresetRuns, Reproduction, find_runs
 from ballooncomp.train import rundir
 from ballooncomp.train.sweep import EXPERIMENTS
 
-#: REFERENCE.md §3, Table 1: means over the paper's 10 trials (it has no row for from scratch).
+#: docs/paper.md §3, Table 1: means over the paper's 10 trials (it has no row for from scratch).
 PAPER_TABLE1: dict[str, dict[str, float]] = {
     "fast": {"training_steps": 142_274.4, "tasks": 10.0, "final_test_reward": 0.84},
     "slow": {"training_steps": 128_851.9, "tasks": 10.0, "final_test_reward": 0.52},
@@ -181,7 +181,7 @@ def comparison_markdown(rows: dict[str, Sequence[TableRow]]) -> str:
 def _legend() -> list[str]:
     return [
         "Ours: mean ± sample standard deviation (min–max) over the finished trials. The paper's:",
-        "means over 10 trials (REFERENCE.md §3). Test reward: the trial's final test",
+        "means over 10 trials (docs/paper.md §3). Test reward: the trial's final test",
         "(`final_test_reward` in summary.json): fixed curricula, the final agent on the last task;",
         "adaptive, the goal-task test after the last sampling iteration.",
     ]
@@ -312,7 +312,7 @@ def _figures(
 def claims_report(
     runs: PresetRuns, rows: Sequence[Any], heatmaps: Mapping[str, Mapping[str, Any]]
 ) -> str:
-    """claims.md: each claim of REFERENCE.md §3 with our numbers and a verdict.
+    """claims.md: each claim of docs/paper.md §3 with our numbers and a verdict.
 
     ``heatmaps``: Figure 5's matrices of this report (see :func:`heatmap_matrices`).
     """

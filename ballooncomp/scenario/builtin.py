@@ -1,4 +1,4 @@
-"""Built-in scenarios, by name. ``paper`` is REFERENCE.md §1 exactly (examples/scenarios/paper.yaml
+"""Built-in scenarios, by name. ``paper`` is docs/paper.md §1 exactly (examples/scenarios/paper.yaml
 holds the same scenario as a file; a test keeps the two equal)."""
 
 from __future__ import annotations

@@ -12,7 +12,7 @@ def distance(coords: np.ndarray, point: np.ndarray, horizontal: bool = False) ->
     """Euclidean distance between coordinates (3, ...) and a point broadcastable to them.
 
     Pass a single point shaped (3, 1, 1) for (3, E, N) coordinates (see :func:`as_point`).
-    Summed as (dx² + dy²) + dz², the order of REFERENCE.md's brute-force search.
+    Summed as (dx² + dy²) + dz², the order of docs/paper.md §1's exhaustive search.
     """
     # New arrays rather than in-place updates: for the small batches of a single environment,
     # numpy's in-place operations cost about twice as much.

@@ -1,6 +1,6 @@
 """Competition scoring: rank the balloons' results and turn ranks into points.
 
-After the FAI rules' scoring formula, as public scorers implement it (REFERENCE.md §6). With P
+After the FAI rules' scoring formula, as public scorers implement it (docs/paper.md §6). With P
 competitors: group A flew and has a valid result, group B flew without one, group C did not fly.
 
 - Ranks L = 1, 2, ... by result within group A, best first; ties share the best rank of their

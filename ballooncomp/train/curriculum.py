@@ -20,7 +20,7 @@ START, GOAL, TASKS = 0.25, 0.025, 10
 
 
 def fixed_schedule(name: str) -> list[float]:
-    """The vertical speed per task of a named fixed curriculum (REFERENCE.md §2)."""
+    """The vertical speed per task of a named fixed curriculum (docs/paper.md §2)."""
     fast = [START / t for t in range(1, TASKS + 1)]
     if name == "fast":
         return fast

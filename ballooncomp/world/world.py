@@ -31,7 +31,7 @@ class WorldStep(NamedTuple):
 class World:
     """The state of E environments with N balloons each, and one vectorised ``step``.
 
-    One step, in order (REFERENCE.md §1): read the wind of each balloon's position *before* the
+    One step, in order (docs/paper.md §1): read the wind of each balloon's position *before* the
     move; move by (u, v, ±vertical_speed) in float64; a balloon with any coordinate outside
     [0, 1] by more than ``bounds_tolerance`` has left the cube. An environment whose step count
     reaches ``max_steps`` is out of time (a truncation, not a termination).

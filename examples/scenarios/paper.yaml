@@ -1,4 +1,4 @@
-# The reference scenario of the paper (REFERENCE.md §1), exactly.
+# The reference scenario of the paper (docs/paper.md §1), exactly.
 max_steps: 200
 wind:
   kind: grid

@@ -1,4 +1,4 @@
-# The paper's adaptive curriculum on the reference scenario (REFERENCE.md §2), with the paper's PPO.
+# The paper's adaptive curriculum on the reference scenario (docs/paper.md §2), with the paper's PPO.
 # ballooncomp train examples/train/adaptive.yaml --out runs/adaptive
 scenario: paper
 preset: paper

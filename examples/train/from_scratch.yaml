@@ -1,4 +1,4 @@
-# The paper's from_scratch curriculum on the reference scenario (REFERENCE.md §2), with the paper's PPO.
+# The paper's from_scratch curriculum on the reference scenario (docs/paper.md §2), with the paper's PPO.
 # ballooncomp train examples/train/from_scratch.yaml --out runs/from_scratch
 scenario: paper
 preset: paper

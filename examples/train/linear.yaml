@@ -1,4 +1,4 @@
-# The paper's linear curriculum on the reference scenario (REFERENCE.md §2), with the paper's PPO.
+# The paper's linear curriculum on the reference scenario (docs/paper.md §2), with the paper's PPO.
 # ballooncomp train examples/train/linear.yaml --out runs/linear
 scenario: paper
 preset: paper

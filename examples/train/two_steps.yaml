@@ -1,4 +1,4 @@
-# The paper's two_steps curriculum on the reference scenario (REFERENCE.md §2), with the paper's PPO.
+# The paper's two_steps curriculum on the reference scenario (docs/paper.md §2), with the paper's PPO.
 # ballooncomp train examples/train/two_steps.yaml --out runs/two_steps
 scenario: paper
 preset: paper

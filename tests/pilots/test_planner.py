@@ -1,4 +1,4 @@
-"""The shortest successful flights of REFERENCE.md §1, found by searching action sequences."""
+"""The shortest successful flights of docs/paper.md §1, found by searching action sequences."""
 
 from __future__ import annotations
 

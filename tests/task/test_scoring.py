@@ -1,4 +1,4 @@
-"""Competition scoring on hand-computed fields (REFERENCE.md §6)."""
+"""Competition scoring on hand-computed fields (docs/paper.md §6)."""
 
 from __future__ import annotations
 

@@ -12,8 +12,8 @@ from ballooncomp.train import rundir
 from ballooncomp.train.config import AdaptiveConfig, TrainConfig
 from ballooncomp.train.evaluate import TestResult
 
-# REFERENCE.md §2, as printed (5 decimals).
-REFERENCE = {
+# docs/paper.md §2, as printed (5 decimals).
+PAPER = {
     "fast": [
         0.25000,
         0.12500,
@@ -55,9 +55,9 @@ REFERENCE = {
 }
 
 
-@pytest.mark.parametrize("name", list(REFERENCE))
+@pytest.mark.parametrize("name", list(PAPER))
 def test_fixed_curricula_equal_the_reference(name):
-    assert schedules.fixed_schedule(name) == pytest.approx(REFERENCE[name], abs=5e-6)
+    assert schedules.fixed_schedule(name) == pytest.approx(PAPER[name], abs=5e-6)
 
 
 def test_candidates_lie_between_goal_and_current_and_snap_to_the_goal():

@@ -1,4 +1,4 @@
-"""The batched world: one step exactly as REFERENCE.md §1 orders it."""
+"""The batched world: one step exactly as docs/paper.md §1 orders it."""
 
 from __future__ import annotations
 
