@@ -93,15 +93,20 @@ class Agent(nn.Module):
         return self.actor(features), self.critic(features).squeeze(-1)
 
     def log_prob_and_entropy(
-        self, logits: torch.Tensor, actions: torch.Tensor
-    ) -> tuple[torch.Tensor, torch.Tensor]:
-        """log π(a|s) (B,) of actions (B, K), and the entropy (B,): sums over the K parts."""
-        log_prob, entropy = 0.0, 0.0
-        for part, logit in enumerate(torch.split(logits, self.action_nvec, dim=-1)):
+        self, logits: torch.Tensor, actions: torch.Tensor, entropy: bool = True
+    ) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """log π(a|s) (B,) of actions (B, K), and the entropy (B,) (None without ``entropy``):
+        sums over the K parts."""
+        log_prob, total = 0.0, 0.0
+        parts = (
+            torch.split(logits, self.action_nvec, dim=-1) if len(self.action_nvec) > 1 else [logits]
+        )
+        for part, logit in enumerate(parts):
             log_probs = torch.log_softmax(logit, dim=-1)
             log_prob = log_prob + log_probs.gather(1, actions[:, part : part + 1]).squeeze(1)
-            entropy = entropy - (log_probs.exp() * log_probs).sum(-1)
-        return log_prob, entropy
+            if entropy:
+                total = total - (log_probs.exp() * log_probs).sum(-1)
+        return log_prob, total if entropy else None
 
     def spec(self) -> dict[str, Any]:
         """What it takes to rebuild this agent (plain data: loads with weights_only=True)."""
@@ -322,18 +327,36 @@ def make_adam(parameters: Any, learning_rate: float) -> torch.optim.Adam:
 
 
 class PPO:
-    """The learner: an agent, its optimizer, and the update."""
+    """The learner: an agent, its optimizer, and the update.
+
+    Every parameter of the agent is a view of one flat buffer, and its gradient a view of
+    another: Adam steps the one buffer, and clearing or clipping gradients is one operation,
+    whatever the network (for networks this small, per-tensor overhead is most of an
+    optimizer step). Adam works element by element, so this is the same as one Adam per
+    network, as the paper has it (a test holds it to that).
+    """
 
     def __init__(self, agent: Agent, config: PPOConfig, device: str = "cpu") -> None:
         self.agent = agent.to(device)
         self.config = config
         self.device = device
-        self.optimizer = make_adam(list(agent.parameters()), config.learning_rate)
+        parameters = list(agent.parameters())
+        flat = torch.cat([p.detach().reshape(-1) for p in parameters])
+        self.gradient = torch.zeros_like(flat)
+        offset = 0
+        for parameter in parameters:
+            size = parameter.numel()
+            parameter.data = flat[offset : offset + size].view_as(parameter)
+            parameter.grad = self.gradient[offset : offset + size].view_as(parameter)
+            offset += size
+        self.flat = nn.Parameter(flat)
+        self.flat.grad = self.gradient
+        self.optimizer = make_adam([self.flat], config.learning_rate)
 
     def _clip_gradients(self) -> None:
         config, agent = self.config, self.agent
         if config.grad_clip_value is not None:
-            nn.utils.clip_grad_value_(agent.parameters(), config.grad_clip_value)
+            self.gradient.clamp_(-config.grad_clip_value, config.grad_clip_value)
         if config.grad_clip_norm is not None:
             for network in (agent.actor, agent.critic):
                 nn.utils.clip_grad_norm_(network.parameters(), config.grad_clip_norm)
@@ -347,7 +370,7 @@ class PPO:
         with torch.no_grad():
             logits, values = agent(observations)
             _, next_values = agent(tensor(samples.next_observations.reshape(-1, size)))
-            old_log_probs, _ = agent.log_prob_and_entropy(logits, actions)
+            old_log_probs, _ = agent.log_prob_and_entropy(logits, actions, entropy=False)
         shape = samples.rewards.shape
         advantages, returns = gae(
             samples.rewards,
@@ -379,23 +402,28 @@ class PPO:
                 if config.normalize_advantages and len(advantage) > 1:
                     advantage = (advantage - advantage.mean()) / (advantage.std() + 1e-8)
                 logits, values = agent(batch_obs)
-                log_prob, entropy = agent.log_prob_and_entropy(logits, batch_actions)
+                weighed = config.entropy_coef > 0  # the entropy costs a backward pass of its own
+                log_prob, entropy = agent.log_prob_and_entropy(logits, batch_actions, weighed)
                 ratio = torch.exp(log_prob - batch_old)
                 clipped = torch.clamp(ratio, 1 - config.clip, 1 + config.clip)
                 policy_loss = -torch.minimum(ratio * advantage, clipped * advantage).mean()
                 value_loss = torch.square(values - batch_returns).mean()
-                entropy = entropy.mean()
-                loss = policy_loss + value_loss - config.entropy_coef * entropy
-                self.optimizer.zero_grad(set_to_none=False)
+                loss = policy_loss + value_loss
+                if weighed:
+                    entropy = entropy.mean()
+                    loss = loss - config.entropy_coef * entropy
+                    entropies.append(entropy.detach())
+                self.gradient.zero_()
                 loss.backward()
                 self._clip_gradients()
                 self.optimizer.step()
                 policy_losses.append(policy_loss.detach())
                 value_losses.append(value_loss.detach())
-                entropies.append(entropy.detach())
         with torch.no_grad():  # how far the update moved the policy, over all samples
             logits, _ = agent(data[0])
-            log_prob, _ = agent.log_prob_and_entropy(logits, data[1])
+            log_prob, entropy = agent.log_prob_and_entropy(logits, data[1])
+            if not entropies:
+                entropies.append(entropy.mean())
             clip_fraction = float(
                 ((torch.exp(log_prob - data[2]) - 1).abs() > config.clip).float().mean()
             )

@@ -100,7 +100,7 @@ def test_one_adam_over_both_networks_equals_one_adam_per_network():
             logits, values = model(observations)
             loss = logits.square().mean() + values.square().mean()
             if model is agent:
-                learner.optimizer.zero_grad()
+                learner.gradient.zero_()
                 loss.backward()
                 learner.optimizer.step()
             else:

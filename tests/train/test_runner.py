@@ -198,3 +198,31 @@ def test_a_run_resumes_only_with_its_own_settings(tmp_path):
         RunExistsError, match="ppo.learning_rate: the run has 0.00025, this asks for 0.001"
     ):
         Trial(TrainConfig(**other), out).run(resume=True)
+
+
+def test_the_network_is_config_and_any_one_trains_evaluates_and_reloads(tmp_path):
+    ppo = {**SHORT["ppo"], "hidden": [16, 16], "activation": "tanh", "shared_network": True}
+    one_task = {
+        **SHORT,
+        "ppo": ppo,
+        "curriculum": {**SHORT["curriculum"], "values": [0.25], "max_iterations": 2},
+    }
+    Trial(TrainConfig(**one_task), tmp_path / "run").run()
+    policy, checkpoint = load_policy(tmp_path / "run")
+    assert checkpoint["agent"]["hidden"] == [16, 16] and checkpoint["agent"]["shared_network"]
+    report = evaluate_run(tmp_path / "run", episodes=5)
+    assert report["greedy"].episodes == 5 and policy.layers[0][0].shape == (67, 16)
+
+
+def test_a_flat_observation_scenario_trains_as_the_dict_one(tmp_path):
+    # The trainer flattens the Dict in the documented order: the flat mode is the same vector.
+    from ballooncomp.scenario.builtin import builtin
+
+    one_task = {
+        **SHORT,
+        "curriculum": {**SHORT["curriculum"], "values": [0.25], "max_iterations": 2},
+    }
+    flat = {**one_task, "scenario": {**builtin("paper"), "observation": "flat"}}
+    first = Trial(TrainConfig(**one_task), tmp_path / "dict").run()
+    second = Trial(TrainConfig(**flat), tmp_path / "flat").run()
+    assert comparable(first) == comparable(second)

@@ -198,3 +198,43 @@ def test_vector_env_results() -> None:
     results = envs.results()
     assert results[0] == pytest.approx(0.1) and math.isnan(results[1])
     envs.close()
+
+
+@pytest.mark.parametrize("balloons", [1, 3])
+def test_the_task_trains_and_evaluates_from_the_command_line(tmp_path, balloons):
+    """ballooncomp's trainer takes the task's MultiDiscrete action (vertical, drop) as it is."""
+    import json
+
+    from typer.testing import CliRunner
+
+    from ballooncomp.cli import app
+
+    file = tmp_path / "jdm.json"
+    file.write_text(json.dumps(scenario()))
+    run = tmp_path / "run"
+    result = CliRunner().invoke(
+        app,
+        [
+            "train",
+            "--scenario", str(file),
+            "--preset", "fast",
+            "--balloons", str(balloons),
+            "--curriculum", "custom",
+            "--set", "curriculum.values=[0.25]",
+            "--set", "curriculum.max_iterations=2",
+            "--set", f"ppo.steps_per_iteration={300 * balloons}",
+            "--set", "curriculum.test.steps=500",
+            "--out", str(run),
+            "--quiet",
+        ],
+        env={"COLUMNS": "200"},
+    )  # fmt: skip
+    assert result.exit_code == 0, result.output
+    assert "final success" in result.output
+    evaluated = CliRunner().invoke(
+        app, ["eval", str(run), "--episodes", "4"], env={"COLUMNS": "200"}
+    )
+    assert evaluated.exit_code == 0, evaluated.output
+    assert "success rate" in evaluated.output and "of 4 episodes" in evaluated.output
+    if balloons > 1:
+        assert f"{balloons} balloons together" in evaluated.output
