@@ -158,16 +158,18 @@ def train_command(
         "balloons": balloons,
         **parse_settings(settings),
     }
-    # Resuming without a config file starts from the run's own (the trial refuses changes).
-    stored = out / rundir.CONFIG
-    source = stored if resume and config is None and stored.exists() else config
+    # Resuming without a config file takes the run's own (the trial refuses changes); resuming
+    # a folder that holds no run is refused rather than started afresh.
+    if resume:
+        rundir.require_run(out)
+    source = out / rundir.CONFIG if resume and config is None else config
     loaded = load_train_config(source, **overrides)
     trial = Trial(loaded, out, tensorboard=tensorboard)
     summary = run_with_progress(trial, resume, quiet)
     print_summary(loaded, summary, out)
 
 
-def print_summary(config: Any, summary: dict[str, Any], run: Path) -> None:
+def print_summary(config: Any, summary: Any, run: Path) -> None:
     solved = "solved" if summary.solved else "not solved"
     console.print(
         f"{config.curriculum.schedule} curriculum, {config.preset} preset, seed {config.seed}: "

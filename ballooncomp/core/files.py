@@ -1,8 +1,18 @@
-"""Reading configuration files users share: YAML, TOML or JSON, one clear error otherwise."""
+"""Reading the files users share — scenarios, configs, run directories — safely.
+
+Every file is read within limits that a real configuration never reaches and a runaway or
+malicious one does at once (refused in well under a second): its size, how deeply its lists and
+mappings nest, and how many values it holds with YAML aliases expanded (an "alias bomb" of a few
+hundred bytes expands to billions). YAML is parsed by the safe loader (no objects are built, no
+code runs), and a key given twice in a mapping is an error rather than a silent overwrite. Any
+problem is one :class:`ConfigError` naming the file and what is wrong.
+"""
 
 from __future__ import annotations
 
 import json
+import os
+import tempfile
 import tomllib
 from pathlib import Path
 from typing import Any
@@ -11,36 +21,171 @@ import yaml
 
 from ballooncomp.core.errors import ConfigError, UserError
 
+#: the largest file read, in bytes (a scenario with 10,000 stations is about 1 MB)
+MAX_BYTES = 8_000_000
+#: the deepest nesting of lists and mappings
+MAX_DEPTH = 32
+#: the most values a file may hold (numbers, strings, lists, mappings), aliases expanded
+MAX_NODES = 200_000
 
-def read_config_file(path: Path) -> Any:
-    """Parse a YAML, TOML or JSON file; syntax errors become a one-line ConfigError."""
+KINDS = {".yaml": "yaml", ".yml": "yaml", ".toml": "toml", ".json": "json"}
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, refusing a key given twice in one mapping."""
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict:
+        seen: dict[Any, Any] = {}
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if key in seen:
+                line = key_node.start_mark.line + 1
+                raise yaml.constructor.ConstructorError(
+                    None,
+                    None,
+                    f"the key {key!r} is given twice (line {line}); give it once",
+                    key_node.start_mark,
+                )
+            seen[key] = True
+        return super().construct_mapping(node, deep=deep)
+
+
+def _unique_pairs(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    keys = [key for key, _ in pairs]
+    twice = sorted({key for key in keys if keys.count(key) > 1})
+    if twice:
+        raise ValueError(f"the key {twice[0]!r} is given twice; give it once")
+    return dict(pairs)
+
+
+def check_size(data: Any, label: str) -> Any:
+    """``data`` if it nests at most MAX_DEPTH deep and holds at most MAX_NODES values (shared
+    values counted each time they appear, as anything reading it would meet them)."""
+    count, stack = 0, [(data, 1)]
+    while stack:
+        value, depth = stack.pop()
+        count += 1
+        if count > MAX_NODES:
+            raise ConfigError(
+                [
+                    f"{label} holds more than {MAX_NODES:,} values (aliases expanded); no configuration is that large"
+                ]
+            )
+        if depth > MAX_DEPTH:
+            raise ConfigError(
+                [
+                    f"{label} nests lists or mappings more than {MAX_DEPTH} deep; no configuration is that deep"
+                ]
+            )
+        if isinstance(value, dict):
+            stack.extend((item, depth + 1) for pair in value.items() for item in pair)
+        elif isinstance(value, list | tuple):
+            stack.extend((item, depth + 1) for item in value)
+    return data
+
+
+def parse_text(text: str, kind: str, label: str) -> Any:
+    """Parse YAML, TOML or JSON text within the limits; problems are one ConfigError."""
+    if len(text) > MAX_BYTES:
+        raise ConfigError(
+            [f"{label} is larger than {MAX_BYTES:,} bytes; no configuration is that large"]
+        )
     try:
-        text = path.read_text(encoding="utf-8")
+        if kind == "yaml":
+            data = yaml.load(text, Loader=_UniqueKeyLoader)
+        elif kind == "toml":
+            data = tomllib.loads(text)
+        elif kind == "json":
+            data = json.loads(text, object_pairs_hook=_unique_pairs)
+        else:
+            raise ValueError(f"unknown kind {kind!r}")
+    except RecursionError:
+        raise ConfigError([f"{label} nests lists or mappings too deeply to read"]) from None
+    except (yaml.YAMLError, tomllib.TOMLDecodeError, ValueError) as error:
+        detail = " ".join(str(error).split())
+        raise ConfigError([f"{label} is not valid {kind.upper()}: {detail}"]) from None
+    return check_size(data, label)
+
+
+def read_text(path: Path, what: str = "file") -> str:
+    """A UTF-8 text file within the size limit; problems are one ConfigError naming it."""
+    path = Path(path)
+    try:
+        size = path.stat().st_size
+        if size > MAX_BYTES:
+            raise ConfigError(
+                [f"{path} is {size:,} bytes, larger than the {MAX_BYTES:,} a {what} may be"]
+            )
+        return path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise ConfigError([f"file not found: {path}"]) from None
+    except IsADirectoryError:
+        raise ConfigError([f"{path} is a directory, not a {what}"]) from None
     except UnicodeDecodeError:
         raise ConfigError(
-            [f"{path} is not a text file (not UTF-8); give a YAML, TOML or JSON scenario"]
+            [f"{path} is not a text file (not UTF-8); give a YAML, TOML or JSON {what}"]
         ) from None
     except OSError as error:
         raise ConfigError([f"cannot read {path}: {error.strerror}"]) from None
-    suffix = path.suffix.lower()
+
+
+def read_config_file(path: Path, what: str = "configuration") -> Any:
+    """Parse a YAML, TOML or JSON file by its suffix, safely and within the limits."""
+    path = Path(path)
+    kind = KINDS.get(path.suffix.lower())
+    if kind is None:
+        raise ConfigError(
+            [f"{path}: unknown file type {path.suffix!r}; use .yaml, .yml, .toml or .json"]
+        )
+    return parse_text(read_text(path, what), kind, str(path))
+
+
+def read_json_lines(path: Path) -> list[dict[str, Any]]:
+    """Every line of a JSON-lines file as a mapping; a damaged line is named by its number."""
+    rows = []
+    for number, line in enumerate(read_text(path, "JSON-lines file").splitlines(), start=1):
+        if not line.strip():
+            continue
+        row = parse_text(line, "json", f"{path}, line {number},")
+        if not isinstance(row, dict):
+            raise ConfigError([f"{path}, line {number}, is not a JSON object"])
+        rows.append(row)
+    return rows
+
+
+# ------------------------------------------------------------------------------ writing
+def _default_mode() -> int:
+    """The mode a new file gets under this process's umask, as open() would give it."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+_MODE = _default_mode()
+
+
+def atomic_write(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` so that readers see the old file or the new one, never a part,
+    with the permissions an ordinary new file gets (readable by others under the usual umask)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
     try:
-        if suffix in (".yaml", ".yml"):
-            return yaml.safe_load(text)
-        if suffix == ".toml":
-            return tomllib.loads(text)
-        if suffix == ".json":
-            return json.loads(text)
-    except (yaml.YAMLError, tomllib.TOMLDecodeError, json.JSONDecodeError) as error:
-        detail = " ".join(str(error).split())
-        raise ConfigError([f"{path} is not valid {suffix[1:].upper()}: {detail}"]) from None
-    raise ConfigError([f"{path}: unknown file type {suffix!r}; use .yaml, .yml, .toml or .json"])
+        with os.fdopen(handle, "wb") as stream:
+            stream.write(data)
+            stream.flush()
+            os.fsync(stream.fileno())
+        os.chmod(temporary, _MODE)
+        os.replace(temporary, path)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise
 
 
 def output_path(path: str | Path, suffix: str) -> Path:
-    """Where an output file will be written: ``suffix`` added when the name has none; checked
-    (and its folder made) first, so that a bad path fails before any work is done."""
+    """Where an output file will be written: ``suffix`` added when the name has none. Checked
+    first — not a directory, in a folder that exists or can be made — so that a bad path fails
+    before any work is done; nothing is created until the file is written."""
     path = Path(path)
     if not path.suffix and not path.is_dir():
         path = path.with_suffix(suffix)
@@ -48,8 +193,16 @@ def output_path(path: str | Path, suffix: str) -> Path:
         raise UserError(
             f"--out {path} is a directory; give a file name such as {path / ('flight' + suffix)}"
         )
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as error:
-        raise UserError(f"cannot write {path}: {error.strerror} ({error.filename})") from None
+    writable_folder(path.parent, "--out")
     return path
+
+
+def writable_folder(folder: Path, what: str) -> None:
+    """A UserError unless ``folder`` is, or can be made as, a writable directory."""
+    existing = Path(folder).absolute()
+    while not existing.exists():
+        existing = existing.parent
+    if not existing.is_dir():
+        raise UserError(f"{what} {folder}: {existing} is a file, not a folder")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise UserError(f"{what} {folder}: {existing} is not writable")

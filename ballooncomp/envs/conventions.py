@@ -134,6 +134,19 @@ def generators(
     return [None if s is None else seeding.np_random(check_seed(s))[0] for s in seeds]
 
 
+def generator_from(state: dict) -> np.random.Generator:
+    """A generator in the state ``Generator.bit_generator.state`` gave (plain data, as JSON keeps
+    it); a state of another kind is a ValueError."""
+    if not isinstance(state, dict) or state.get("bit_generator") != "PCG64":
+        raise ValueError(f"not a PCG64 generator state: {str(state)[:60]}")
+    rng = np.random.Generator(np.random.PCG64())
+    try:
+        rng.bit_generator.state = state
+    except (TypeError, ValueError, KeyError) as error:
+        raise ValueError(f"a damaged generator state ({error})") from None
+    return rng
+
+
 # ------------------------------------------------------------------------ episode info
 OUTCOMES = ("finished", "left_cube", "time_limit")
 

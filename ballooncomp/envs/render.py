@@ -8,6 +8,7 @@ each station's wind as an arrow in the map views. Matplotlib is imported here, n
 from __future__ import annotations
 
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -165,6 +166,7 @@ class FlightFigure:
         return np.asarray(canvas.buffer_rgba())[..., :3].copy()
 
     def save(self, path: str) -> None:
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
         self.figure.savefig(path, dpi=120)
 
 

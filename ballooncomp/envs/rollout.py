@@ -20,6 +20,7 @@ import numpy as np
 from ballooncomp.envs.conventions import result_value
 from ballooncomp.envs.simulator import Outcome, Simulator
 from ballooncomp.envs.tracks import Tracks
+from ballooncomp.world import copy_into
 
 
 @dataclass(frozen=True)
@@ -190,6 +191,23 @@ class Rollout:
                 )
             )
         return flights
+
+    def state(self) -> tuple[dict[str, dict[str, np.ndarray]], list[dict]]:
+        """The rollout's state (its flights in progress and its simulator's), as arrays and
+        plain data; flights are not recorded across it (a resumed rollout records anew)."""
+        arrays, rngs = self.sim.state()
+        arrays["rollout"] = {"flying": self.flying.copy(), "length": self.length.copy()}
+        return arrays, rngs
+
+    def restore(self, arrays: dict[str, dict[str, np.ndarray]], rngs: list[dict]) -> None:
+        """Put the rollout where :meth:`state` was taken; a ValueError says what does not fit."""
+        self.sim.restore(arrays, rngs)
+        copy_into(self.flying, arrays["rollout"]["flying"], "flying")
+        copy_into(self.length, arrays["rollout"]["length"], "length")
+        if self.tracks is not None:
+            self.tracks = Tracks(self.sim.world)
+            self.tracks.launch(slice(None))
+        self.observation = self._flat()
 
     def run(self, episodes: int) -> list[Flight]:
         """Fly until ``episodes`` flights have ended (or, without restarts, every flight has);

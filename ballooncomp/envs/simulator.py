@@ -25,11 +25,11 @@ import numpy as np
 from pydantic import BaseModel, ValidationError
 
 from ballooncomp.core.errors import ConfigError, explain
-from ballooncomp.envs.conventions import ActionSpec, generators, outcome_names
+from ballooncomp.envs.conventions import ActionSpec, generator_from, generators, outcome_names
 from ballooncomp.envs.observation import Observer, observation_space
 from ballooncomp.scenario import Scenario, WindConfig
 from ballooncomp.task import Batch, Task, registry
-from ballooncomp.world import WindField, WindSchedule, World
+from ballooncomp.world import WindField, WindSchedule, World, copy_into
 
 # Read-only (1, 1) flags for the path of a batch of one.
 _FLAGS = {flag: np.full((1, 1), flag) for flag in (False, True)}
@@ -226,6 +226,27 @@ class Simulator:
             "outcome": outcome_names(self.world.left_cube, truncated),
             "is_success": self.success(),
         }
+
+    # --------------------------------------------------------------------- resume state
+    def state(self) -> tuple[dict[str, dict[str, np.ndarray]], list[dict]]:
+        """The batch's state, as arrays (world, task, episode rewards) and plain data (each
+        environment's generator state): :meth:`restore` puts a new simulator of the same
+        scenario and shape exactly here."""
+        arrays = {
+            "world": self.world.state(),
+            "task": self.task.state(),
+            "episode": {"reward": self.episode_reward.copy()},
+        }
+        return arrays, [rng.bit_generator.state for rng in self.rngs]
+
+    def restore(self, arrays: dict[str, dict[str, np.ndarray]], rngs: list[dict]) -> None:
+        """Put the simulator where :meth:`state` was taken; a ValueError says what does not fit."""
+        if len(rngs) != self.num_envs:
+            raise ValueError(f"{len(rngs)} generator states for {self.num_envs} environments")
+        self.world.restore(arrays["world"])
+        self.task.restore(arrays["task"])
+        copy_into(self.episode_reward, arrays["episode"]["reward"], "episode reward")
+        self.rngs = [generator_from(state) for state in rngs]
 
     # ---------------------------------------------------------------------------- wind
     def set_wind(self, wind: WindField | WindSchedule | Mapping[str, Any]) -> None:

@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ballooncomp.core.errors import UserError
 from ballooncomp.report.runs import PresetRuns, TrialRun
 from ballooncomp.train import rundir
 
@@ -170,7 +171,7 @@ def _layer_panel(axes, stations: np.ndarray, winds: np.ndarray, colour, title: s
 # ------------------------------------------------------- Figure 2: the fixed curricula
 def figure2(path: Path) -> Path:
     """Vertical speed per task of the fixed curricula (the schedules themselves)."""
-    from ballooncomp.train.curriculum import fixed_schedule
+    from ballooncomp.train.schedules import fixed_schedule
 
     figure = _figure(6.0, 4.0)
     axes = figure.add_subplot()
@@ -359,8 +360,8 @@ def mean_matrix(matrices: Sequence[list[list[float | None]]]) -> list[list[float
 
 def _cached_trials(cache: Path) -> dict[str, Any]:
     try:
-        return rundir.read_json(cache).get("trials", {})
-    except (OSError, ValueError, AttributeError):  # none yet, or damaged: test again
+        return rundir.read_mapping(cache).get("trials", {})
+    except (OSError, UserError, AttributeError):  # none yet, or damaged: test again
         return {}
 
 

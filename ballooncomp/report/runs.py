@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import json
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -11,9 +11,9 @@ from typing import Any
 from ballooncomp.core.errors import UserError
 from ballooncomp.scenario import Scenario, load_scenario
 from ballooncomp.train import rundir
-from ballooncomp.train.config import PRESETS, TrainConfig, load_train_config
+from ballooncomp.train.config import PRESETS, TrainConfig, run_config
 from ballooncomp.train.summary import RunSummary
-from ballooncomp.train.sweep import EXPERIMENTS, MANIFEST
+from ballooncomp.train.sweep import EXPERIMENTS, MANIFEST, read_manifest
 
 _GIVE = "give a directory made by `ballooncomp reproduce --out DIR`"
 
@@ -28,7 +28,7 @@ class TrialRun:
     summary: RunSummary
 
     def config(self) -> TrainConfig:
-        return load_train_config(self.path / rundir.CONFIG)
+        return run_config(self.path)
 
     def episodes(self) -> list[dict[str, Any]]:
         return rundir.read_jsonl(self.path / rundir.TRAIN)
@@ -55,7 +55,7 @@ class PresetRuns:
     def reference_scenario(self) -> Scenario:
         """The final scenario of the first trial (every trial of a reproduction shares it)."""
         first = next(run for runs in self.trials.values() for run in runs)
-        return load_scenario(rundir.read_yaml(first.path / rundir.CONFIG)["scenario"])
+        return load_scenario(first.config().scenario)
 
 
 @dataclass
@@ -98,21 +98,22 @@ def find_runs(root: Path) -> Reproduction:
 
 
 def _manifest(path: Path) -> dict[str, Any]:
-    if not path.exists():
-        return {}
-    try:
-        return rundir.read_json(path)
-    except json.JSONDecodeError as error:
-        raise UserError(f"{path} is not valid JSON ({error}); {_GIVE}") from None
+    return read_manifest(path.parent) if path.exists() else {}
 
 
 def _preset_runs(folder: Path, preset: str, expected: Sequence[str]) -> PresetRuns:
     runs = PresetRuns(preset, {})
     for experiment in EXPERIMENTS:
         finished = []
-        for path in sorted((folder / experiment).glob("trial-[0-9]*")):
+        for path in sorted((folder / experiment).glob("trial-*")):
+            match = re.fullmatch(r"trial-(\d+)", path.name)
+            if match is None or not path.is_dir():
+                runs.notes.append(
+                    f"{experiment}/{path.name}: not a trial folder (trial-NN), left out"
+                )
+                continue
             if (path / rundir.SUMMARY).exists():
-                number = int(path.name.removeprefix("trial-"))
+                number = int(match.group(1))
                 summary = RunSummary.read(path / rundir.SUMMARY)
                 finished.append(TrialRun(experiment, number, path, summary))
             else:

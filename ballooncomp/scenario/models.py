@@ -22,12 +22,14 @@ from pydantic import (
 )
 
 from ballooncomp.core.errors import FieldProblem, problems
-from ballooncomp.core.schema import StrictModel
+from ballooncomp.core.schema import LISTS, StrictModel
 from ballooncomp.task import Point, TaskConfig, Unit, registry
 from ballooncomp.world import GridWind, LayerWind, StationWind, WindField, WindSchedule
 from ballooncomp.world.schedule import WindRandomization
 
 Speed = Annotated[float, Field(ge=0.0, le=1.0)]
+#: the most wind stations a field may have (each is in every balloon's observation: 5 floats)
+MAX_STATIONS = 10_000
 Convention = Literal["math", "meteorological"]
 
 _CONVENTION = (
@@ -51,10 +53,13 @@ class GridWindConfig(StrictModel):
     """A regular grid of stations, evenly spaced on [0, 1] per axis, ends included."""
 
     kind: Literal["grid"] = "grid"
-    shape: tuple[
-        Annotated[int, Field(ge=1, le=1000)],
-        Annotated[int, Field(ge=1, le=1000)],
-        Annotated[int, Field(ge=1, le=1000)],
+    shape: Annotated[
+        tuple[
+            Annotated[int, Field(ge=1, le=MAX_STATIONS)],
+            Annotated[int, Field(ge=1, le=MAX_STATIONS)],
+            Annotated[int, Field(ge=1, le=MAX_STATIONS)],
+        ],
+        LISTS,
     ] = Field(description="stations per axis (x, y, z)")
     direction_deg: list[list[list[float]]] = Field(
         description="wind direction per station, degrees, [ix][iy][iz]"
@@ -69,6 +74,13 @@ class GridWindConfig(StrictModel):
 
     @model_validator(mode="after")
     def _shapes(self) -> GridWindConfig:
+        count = int(np.prod(self.shape))
+        if count > MAX_STATIONS:
+            raise FieldProblem.at(
+                ("shape",),
+                f"{list(self.shape)} makes {count:,} stations, more than {MAX_STATIONS:,}; "
+                "every station is in every observation: use fewer",
+            )
         problems = _array_problems("direction_deg", self.direction_deg, self.shape)
         problems += _array_problems("speed", self.speed, self.shape)
         if problems:
@@ -83,14 +95,18 @@ class StationsWindConfig(StrictModel):
     """Stations at explicit positions."""
 
     kind: Literal["stations"] = "stations"
-    positions: list[Point] = Field(min_length=1, description="station positions in the cube")
+    positions: list[Point] = Field(
+        min_length=1, max_length=MAX_STATIONS, description="station positions in the cube"
+    )
     direction_deg: list[float] = Field(description="wind direction per station, degrees")
     speed: list[Speed] = Field(description="wind speed per station, cube units per step")
     convention: Convention = Field("math", description=_CONVENTION)
     lookup: Literal["nearest", "idw"] = Field(
         "nearest", description="nearest station, or inverse-distance weighting"
     )
-    power: float = Field(2.0, gt=0.0, description="the inverse-distance exponent (idw only)")
+    power: float = Field(
+        2.0, gt=0.0, le=64.0, description="the inverse-distance exponent (idw only), at most 64"
+    )
 
     @model_validator(mode="after")
     def _lengths(self) -> StationsWindConfig:
@@ -117,7 +133,9 @@ class LayersWindConfig(StrictModel):
     """Horizontally uniform layers: one wind per altitude, as in a pilots' wind briefing."""
 
     kind: Literal["layers"] = "layers"
-    altitudes: list[Unit] = Field(min_length=1, description="layer altitudes, increasing")
+    altitudes: list[Unit] = Field(
+        min_length=1, max_length=MAX_STATIONS, description="layer altitudes, increasing"
+    )
     direction_deg: list[float] = Field(description="wind direction per layer, degrees")
     speed: list[Speed] = Field(description="wind speed per layer, cube units per step")
     convention: Convention = Field("math", description=_CONVENTION)
@@ -165,7 +183,9 @@ class ScheduleWindConfig(StrictModel):
     interpolation: Literal["hold", "linear"] = Field(
         "hold", description="hold each keyframe until the next, or blend linearly"
     )
-    keyframes: list[WindKeyframe] = Field(min_length=1, description="the first at step 0")
+    keyframes: list[WindKeyframe] = Field(
+        min_length=1, max_length=10_000, description="the first at step 0"
+    )
 
     @model_validator(mode="after")
     def _keyframes(self) -> ScheduleWindConfig:
@@ -201,9 +221,9 @@ class WindRandomizationConfig(StrictModel):
     """Per-episode wind changes, drawn from the environment's seeded generator."""
 
     rotation_deg: float = Field(0.0, ge=0.0, le=180.0, description="turn the field by up to ± this")
-    speed_scale: tuple[Annotated[float, Field(ge=0.0)], Annotated[float, Field(ge=0.0)]] = Field(
-        (1.0, 1.0), description="multiply speeds by a factor drawn from [low, high]"
-    )
+    speed_scale: Annotated[
+        tuple[Annotated[float, Field(ge=0.0)], Annotated[float, Field(ge=0.0)]], LISTS
+    ] = Field((1.0, 1.0), description="multiply speeds by a factor drawn from [low, high]")
     noise: float = Field(0.0, ge=0.0, le=1.0, description="add up to ± this to each u and v")
 
     @model_validator(mode="after")
@@ -300,7 +320,9 @@ class Scenario(StrictModel):
     name: str = Field(
         "custom", description="a label for listings and figures (a file's name by default)"
     )
-    max_steps: int = Field(200, ge=1, description="steps before an episode is truncated")
+    max_steps: int = Field(
+        200, ge=1, le=1_000_000, description="steps before an episode is truncated"
+    )
     actions: Literal[2, 3] = Field(
         2, description="2: descend, ascend (the paper's); 3: descend, hold, ascend"
     )

@@ -23,18 +23,22 @@ from typing import Annotated, Any, ClassVar, Literal, NamedTuple
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from ballooncomp.world import World
+from ballooncomp.core.schema import LISTS
+from ballooncomp.world import World, copy_into
 
 #: a coordinate of the unit cube, validated to lie in [0, 1]
 Unit = Annotated[float, Field(ge=0.0, le=1.0)]
-#: a point (x, y, z) inside the cube, for task and scenario configs
-Point = tuple[Unit, Unit, Unit]
+#: a point (x, y, z) inside the cube, for task and scenario configs (a list in YAML or JSON)
+Point = Annotated[tuple[Unit, Unit, Unit], LISTS]
 
 
 class TaskConfig(BaseModel):
-    """Base for a task's parameters: unknown keys and NaN or infinite numbers are errors."""
+    """Base for a task's parameters: unknown keys, NaN and infinite numbers are errors, and, as
+    in every ballooncomp config, a boolean is not a number and a count is an integer (strict
+    validation). A tuple field takes a list only when declared ``Annotated[tuple[...], LISTS]``
+    (``ballooncomp.core.schema.LISTS``), as :data:`Point` is."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, strict=True)
 
 
 @dataclass(frozen=True)
@@ -132,6 +136,23 @@ class Task(ABC):
         Called after the world has launched those envs' balloons. ``rngs[env]`` is env's
         seeded generator: draw every random number from it, never from global state.
         """
+
+    def state(self) -> dict[str, np.ndarray]:
+        """The task's per-balloon state, for a trial's resume state: by default every writable
+        numpy array attribute (constants may be read-only views). Arrays only, no objects:
+        resume files never hold code."""
+        return {
+            name: value.copy()
+            for name, value in vars(self).items()
+            if isinstance(value, np.ndarray) and value.flags.writeable
+        }
+
+    def restore(self, state: dict[str, np.ndarray]) -> None:
+        """Write a :meth:`state` back in place; a missing or misshapen array is a ValueError."""
+        for name in self.state():
+            if name not in state:
+                raise ValueError(f"the task's state lacks {name!r}")
+            copy_into(getattr(self, name), state[name], name)
 
     def success(self, world: World, episode_reward: np.ndarray) -> np.ndarray:
         """Whether each balloon's flight succeeded, (E, N) bool, read when its episode ends.

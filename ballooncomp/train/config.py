@@ -12,20 +12,26 @@ from typing import Annotated, Any, Literal
 from pydantic import Field, ValidationError, field_validator, model_validator
 
 from ballooncomp.core.errors import ConfigError, FieldProblem, explain
-from ballooncomp.core.schema import StrictModel
+from ballooncomp.core.schema import LISTS, StrictModel
 from ballooncomp.scenario import load_scenario
 from ballooncomp.scenario.overrides import changed_fields
+from ballooncomp.train.schedules import fixed_schedule
 
 
 class PPOConfig(StrictModel):
     """PPO's hyper-parameters and network (the paper's for the `paper` preset, docs/paper.md)."""
 
-    num_envs: int = Field(1, ge=1, description="environments stepped together while collecting")
-    steps_per_iteration: int = Field(
-        1000, ge=1, description="training steps per iteration, all environments together"
+    num_envs: int = Field(
+        1, ge=1, le=100_000, description="environments stepped together while collecting"
     )
-    epochs: int = Field(10, ge=1, description="passes over each iteration's samples")
-    minibatch_size: int = Field(32, ge=1, description="samples per gradient step")
+    steps_per_iteration: int = Field(
+        1000,
+        ge=1,
+        le=10_000_000,
+        description="training steps per iteration, all environments together",
+    )
+    epochs: int = Field(10, ge=1, le=1000, description="passes over each iteration's samples")
+    minibatch_size: int = Field(32, ge=1, le=1_000_000, description="samples per gradient step")
     learning_rate: float = Field(
         2.5e-4, gt=0, description="Adam's learning rate, one optimizer per network"
     )
@@ -43,7 +49,7 @@ class PPOConfig(StrictModel):
     orthogonal_init: bool = Field(
         False, description="orthogonal weights, zero biases, small policy head"
     )
-    hidden: tuple[Annotated[int, Field(ge=1, le=4096)], ...] = Field(
+    hidden: Annotated[tuple[Annotated[int, Field(ge=1, le=4096)], ...], LISTS] = Field(
         (128, 64, 32),
         min_length=1,
         max_length=16,
@@ -81,13 +87,18 @@ PRESETS: dict[str, dict[str, Any]] = {
 class TestConfig(StrictModel):
     """The test after every iteration (the paper's by default): a success rate."""
 
-    steps: int = Field(5000, ge=1, description="test steps in all, shared by the test environments")
+    steps: int = Field(
+        5000, ge=1, le=10_000_000, description="test steps in all, shared by the test environments"
+    )
     envs: int = Field(
-        25, ge=1, description="test environments run side by side (25 × 200 steps = 5000)"
+        25,
+        ge=1,
+        le=100_000,
+        description="test environments run side by side (25 × 200 steps = 5000)",
     )
     greedy: bool = Field(False, description="test with the most likely action instead of sampling")
     episodes: int | None = Field(
-        None, ge=1, description="test this many episodes instead of `steps` steps"
+        None, ge=1, le=1_000_000, description="test this many episodes instead of `steps` steps"
     )
 
 
@@ -96,7 +107,9 @@ class AdaptiveConfig(StrictModel):
 
     start: Any = Field(0.25, description="the start task's parameter value")
     goal: Any = Field(0.025, description="the goal task's parameter value")
-    samples: int = Field(20, ge=1, description="candidate tasks drawn per sampling iteration")
+    samples: int = Field(
+        20, ge=1, le=10_000, description="candidate tasks drawn per sampling iteration"
+    )
     reward_min: float = Field(
         0.2, ge=0, description="R_min: a candidate's test reward must be at least this"
     )
@@ -105,7 +118,10 @@ class AdaptiveConfig(StrictModel):
         1.01, ge=1, description="a candidate within this factor of the goal becomes the goal"
     )
     sampling_iterations: int = Field(
-        10, ge=1, description="iterations of the algorithm, the start task's training included"
+        10,
+        ge=1,
+        le=1000,
+        description="iterations of the algorithm, the start task's training included",
     )
 
 
@@ -121,7 +137,7 @@ class CurriculumConfig(StrictModel):
         "fast", "slow", "linear", "two_steps", "from_scratch", "adaptive", "custom"
     ] = Field("fast", description="a named curriculum, or custom with `values`")
     values: list[Any] | None = Field(
-        None, description="the parameter's value per task (schedule custom)"
+        None, max_length=10_000, description="the parameter's value per task (schedule custom)"
     )
     parameter: str = Field(
         NAMED_PARAMETER,
@@ -132,7 +148,7 @@ class CurriculumConfig(StrictModel):
         0.75, ge=0, le=1, description="success rate at which a task counts as mastered"
     )
     max_iterations: int = Field(
-        100, ge=1, description="iterations per task before moving on anyway"
+        100, ge=1, le=100_000, description="iterations per task before moving on anyway"
     )
     test: TestConfig = Field(TestConfig(), description="the test after every iteration")
     adaptive: AdaptiveConfig = Field(
@@ -180,11 +196,18 @@ class TrainConfig(StrictModel):
         default_factory=dict, description="PPO fields that differ from the preset"
     )
     curriculum: CurriculumConfig = Field(CurriculumConfig(), description="the curriculum")
-    seed: int = Field(0, ge=0, description="seed of everything random in the trial")
-    trial: int = Field(0, ge=0, description="the trial's number, recorded in the metrics")
+    seed: int = Field(
+        0, ge=0, le=2**32 - 1, description="seed of everything random in the trial, below 2³²"
+    )
+    trial: int = Field(
+        0, ge=0, le=1_000_000, description="the trial's number, recorded in the metrics"
+    )
     device: str = Field("cpu", description="torch device, e.g. cpu or cuda")
     balloons: int = Field(
-        1, ge=1, description="balloons per environment; >1 trains one shared policy for all"
+        1,
+        ge=1,
+        le=100_000,
+        description="balloons per environment; >1 trains one shared policy for all",
     )
 
     @field_validator("scenario")
@@ -205,6 +228,36 @@ class TrainConfig(StrictModel):
                 ("ppo", "steps_per_iteration"),
                 f"{ppo.steps_per_iteration} is not a multiple of num_envs × balloons = {slots}",
             )
+        return self
+
+    @model_validator(mode="after")
+    def _curriculum_fits(self) -> TrainConfig:
+        """Every task of the curriculum is a valid scenario, checked before anything runs (an
+        invalid value would otherwise train its predecessors and then fail)."""
+        curriculum = self.curriculum
+        if curriculum.schedule == "adaptive":
+            named = {
+                ("adaptive", "start"): curriculum.adaptive.start,
+                ("adaptive", "goal"): curriculum.adaptive.goal,
+            }
+        elif curriculum.schedule == "custom":
+            named = {("values", i): value for i, value in enumerate(curriculum.values or [])}
+        else:
+            named = {
+                ("values", i): value for i, value in enumerate(fixed_schedule(curriculum.schedule))
+            }
+        final = load_scenario(self.scenario)
+        problems = []
+        for path, value in named.items():
+            try:
+                load_scenario(final, **{curriculum.parameter: value})
+            except ConfigError as error:
+                problems += [
+                    (("curriculum", *path), f"{value!r} as {curriculum.parameter}: {problem}")
+                    for problem in error.problems
+                ]
+        if problems:
+            raise FieldProblem(problems)
         return self
 
     def resolved_ppo(self) -> PPOConfig:
@@ -262,6 +315,19 @@ def load_train_config(
         return TrainConfig.model_validate(data)
     except ValidationError as error:
         raise ConfigError(explain(error, TrainConfig), label) from None
+
+
+def run_config(run: Path) -> TrainConfig:
+    """The training configuration a run directory was made with, validated."""
+    from ballooncomp.train import rundir
+
+    rundir.require_run(run)
+    try:
+        return load_train_config(Path(run) / rundir.CONFIG)
+    except ConfigError as error:
+        raise rundir.RunDirectoryError(
+            f"{error} (the run directory's config.yaml is damaged)"
+        ) from None
 
 
 def config_changes(kept: Mapping[str, Any], asked: Mapping[str, Any]) -> list[str]:

@@ -176,11 +176,11 @@ def evaluate_run(
     only greedily with ``greedy``. For a multi-balloon run (or with ``balloons`` > 1) also fly
     that many balloons together and score them as a competition."""
     from ballooncomp.scenario import load_scenario
-    from ballooncomp.train import rundir
+    from ballooncomp.train.config import run_config
 
     policy, checkpoint = load_policy(run, version)
-    config = rundir.read_yaml(Path(run) / rundir.CONFIG)
-    target = load_scenario(config["scenario"] if scenario is None else scenario)
+    config = run_config(run)
+    target = load_scenario(config.scenario if scenario is None else scenario)
     if vertical_speed is not None:
         target = load_scenario(target, vertical_speed=vertical_speed)
     check_fits(policy, target, checkpoint)
@@ -192,7 +192,7 @@ def evaluate_run(
     }
     if not greedy:
         report["stochastic"] = run_test(AgentPilot(policy, False), target, **test)
-    flying = balloons or config.get("balloons", 1)
+    flying = balloons or config.balloons
     if flying > 1:  # a multi-balloon run: score its balloons as a competition too
         report["competition"] = compete(
             AgentPilot(policy, greedy), target, flying, episodes=episodes or 20, seed=seed

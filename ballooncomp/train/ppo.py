@@ -353,6 +353,13 @@ class PPO:
         self.flat.grad = self.gradient
         self.optimizer = make_adam([self.flat], config.learning_rate)
 
+    def load_optimizer(self, state: dict[str, Any]) -> None:
+        """Adam's saved state (moments and step counts) for this learner's flat buffer."""
+        self.optimizer.load_state_dict(state)
+        moments = self.optimizer.state[self.flat]
+        if moments.get("exp_avg") is None or moments["exp_avg"].shape != self.flat.shape:
+            raise ValueError("the optimizer's state is for other parameters")
+
     def _clip_gradients(self) -> None:
         config, agent = self.config, self.agent
         if config.grad_clip_value is not None:

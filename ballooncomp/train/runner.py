@@ -15,12 +15,16 @@ import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, Literal
 
 import numpy as np
 import torch
+from pydantic import Field, ValidationError
 
-from ballooncomp.core.errors import UserError
+from ballooncomp.core.errors import UserError, explain
+from ballooncomp.core.files import writable_folder
+from ballooncomp.core.schema import StrictModel
+from ballooncomp.envs.conventions import generator_from
 from ballooncomp.envs.simulator import Simulator
 from ballooncomp.scenario import Scenario, load_scenario
 from ballooncomp.train import curriculum as schedules
@@ -58,7 +62,7 @@ class TaskRecord:
 
 @dataclass
 class TrialState:
-    """Everything that changes during a trial (pickled after every unit of work)."""
+    """Everything that changes during a trial, saved after every unit of work."""
 
     phase: str = "train"
     tasks: list[TaskRecord] = field(default_factory=list)
@@ -70,11 +74,42 @@ class TrialState:
     wall_seconds: float = 0.0
     offsets: dict[str, int] = field(default_factory=dict)
     rng: np.random.Generator | None = None
-    torch_rng: Any = None
-    agent: dict[str, Any] | None = None
-    optimizer: dict[str, Any] | None = None
     collector: Collector | None = None
     collector_task: int = 0
+
+
+class SavedState(StrictModel):
+    """state.json: the plain part of a trial's saved state, validated on resume."""
+
+    version: Literal[1]
+    phase: Literal["train", "goal", "sample", "final", "done"]
+    tasks: list[TaskSummary] = Field(min_length=1)
+    total_steps: int = Field(ge=0)
+    episodes: int = Field(ge=0)
+    sampling_iteration: int = Field(ge=1)
+    goal_tests: list[GoalTest]
+    final: dict[str, float]
+    wall_seconds: float = Field(ge=0)
+    offsets: dict[Literal["train", "test"], Annotated[int, Field(ge=0)]]
+    rng: dict[str, Any]
+    collector_task: int = Field(ge=0)
+    collector_rngs: list[dict[str, Any]] | None
+    tensors: str
+
+
+def _to_tensors(tree: Any) -> Any:
+    """Numpy arrays (nested in dicts) as torch tensors, for a file torch loads weights-only."""
+    if isinstance(tree, dict):
+        return {key: _to_tensors(value) for key, value in tree.items()}
+    return torch.from_numpy(np.array(tree))  # a copy (0-d arrays stay 0-d)
+
+
+def _to_arrays(tree: Any) -> Any:
+    if isinstance(tree, dict):
+        return {key: _to_arrays(value) for key, value in tree.items()}
+    if not isinstance(tree, torch.Tensor):
+        raise ValueError(f"expected a tensor, found {type(tree).__name__}")
+    return tree.numpy()
 
 
 def check_device(device: str) -> None:
@@ -137,45 +172,59 @@ class Trial:
 
     # --------------------------------------------------------------- run
     def run(self, resume: bool = False) -> RunSummary:
-        """Run (or resume) the trial; returns the summary also written to summary.json."""
-        # What this machine lacks is bad input: said before anything is written.
+        """Run (or resume) the trial; returns the summary also written to summary.json.
+
+        Everything is checked before anything is written: what this machine lacks (a device,
+        an extra), the output folder, and, resuming, that ``out`` holds this run and that its
+        saved state is whole. A refused run leaves the file system as it was.
+        """
         check_device(self.config.device)
         if self.tensorboard_dir is not None:
             _summary_writer()
-        self.out.mkdir(parents=True, exist_ok=True)
-        summary_path, state_path = self.out / rundir.SUMMARY, self.out / rundir.STATE
-        made = (self.out / rundir.CONFIG).exists()
-        if resume and made:
+        if resume:
+            rundir.require_run(self.out)
             self._require_same_config()
-        if resume and summary_path.exists():
-            return RunSummary.read(summary_path)
-        if not resume and (made or summary_path.exists()):
+            if (self.out / rundir.SUMMARY).exists():
+                return RunSummary.read(self.out / rundir.SUMMARY)
+        else:
+            self._require_new_folder()
+        with rundir.RunLock(self.out):
+            threads = torch.get_num_threads()
+            torch.set_num_threads(1)  # one core per trial: deterministic, trials side by side
+            # Adam's moments of parameters whose gradient is zero (dead ReLU units) decay into
+            # subnormal floats, which the CPU handles several times slower: flush them to zero.
+            torch.set_flush_denormal(True)
+            try:
+                return self._run(resume)
+            finally:
+                torch.set_num_threads(threads)
+                torch.set_flush_denormal(False)
+
+    def _require_new_folder(self) -> None:
+        if self.out.exists() and not self.out.is_dir():
+            raise RunExistsError(f"--out {self.out} is a file; give a folder for the run")
+        found = [
+            name
+            for name in (rundir.MARKER, rundir.CONFIG, rundir.SUMMARY, rundir.STATE)
+            if (self.out / name).exists()
+        ]
+        if found:
             raise RunExistsError(
-                f"{self.out} already holds a run; pass --resume to continue it or choose another --out"
+                f"{self.out} already holds a run ({found[0]}); pass --resume to continue it or "
+                "choose another --out"
             )
-        threads = torch.get_num_threads()
-        torch.set_num_threads(1)  # one core per trial: deterministic, and trials run side by side
-        # Adam's moments of parameters whose gradient is zero (dead ReLU units) decay into
-        # subnormal floats, which the CPU handles several times slower: flush them to zero.
-        torch.set_flush_denormal(True)
-        try:
-            return self._run(resume and state_path.exists())
-        finally:
-            torch.set_num_threads(threads)
-            torch.set_flush_denormal(False)
+        writable_folder(self.out, "--out")
 
     def _require_same_config(self) -> None:
         """A resumed run must end as the uninterrupted one would, so its settings stay as stored."""
-        changed = config_changes(rundir.read_yaml(self.out / rundir.CONFIG), self.config.as_run())
+        changed = config_changes(rundir.read_run_config(self.out), self.config.as_run())
         if changed:
             raise RunExistsError(
                 f"{self.out} holds a run made with other settings ({'; '.join(changed)}); "
                 "--resume continues a run as it was made: drop what differs or choose another --out"
             )
 
-    def _run(self, resuming: bool) -> RunSummary:
-        self.train_log = rundir.JsonLines(self.out / rundir.TRAIN)
-        self.test_log = rundir.JsonLines(self.out / rundir.TEST)
+    def _run(self, resume: bool) -> RunSummary:
         probe = Simulator(self.final_scenario)
         ppo = self.ppo_config
         torch.manual_seed(self.config.seed)
@@ -188,15 +237,16 @@ class Trial:
             ppo.orthogonal_init,
         )
         self.learner = PPO(self.agent, self.ppo_config, self.config.device)
-        if resuming:
-            state = rundir.load_state(self.out / rundir.STATE)
+        saved = resume and (self.out / rundir.STATE).exists()
+        if saved:
+            state = self._restore()  # everything checked and in memory before a file changes
             self.train_log.truncate(state.offsets["train"])
             self.test_log.truncate(state.offsets["test"])
-            self.agent.load_state_dict(state.agent)
-            self.learner.optimizer.load_state_dict(state.optimizer)
-            torch.set_rng_state(state.torch_rng)
-        else:
+        else:  # a new run, or one killed before its first save: from the start
+            rundir.write_marker(self.out)
             rundir.write_yaml(self.out / rundir.CONFIG, self.config.as_run())
+            self.train_log = rundir.JsonLines(self.out / rundir.TRAIN)
+            self.test_log = rundir.JsonLines(self.out / rundir.TEST)
             self.train_log.truncate(0)
             self.test_log.truncate(0)
             state = self._fresh_state()
@@ -215,16 +265,85 @@ class Trial:
                 self.writer.close()
         summary = self._summary()
         rundir.write_json(self.out / rundir.SUMMARY, summary.to_json())
-        (self.out / rundir.STATE).unlink(missing_ok=True)
+        rundir.clear_state(self.out)
         return summary
+
+    def _restore(self) -> TrialState:
+        """The saved state, validated whole: a damaged, foreign or mismatched part is a
+        RunDirectoryError naming it, raised before anything on disk changes."""
+        plain, tensors = rundir.load_state(self.out)
+        where = self.out / rundir.STATE
+        try:
+            saved = SavedState.model_validate(plain)
+        except ValidationError as error:
+            raise rundir.RunDirectoryError(
+                f"{where} is not a saved state of this version: {'; '.join(explain(error, SavedState))}"
+            ) from None
+        self.train_log = rundir.JsonLines(self.out / rundir.TRAIN)
+        self.test_log = rundir.JsonLines(self.out / rundir.TEST)
+        self.train_log.check(saved.offsets["train"])
+        self.test_log.check(saved.offsets["test"])
+        state = TrialState(
+            phase=saved.phase,
+            tasks=[TaskRecord(**task.model_dump()) for task in saved.tasks],
+            total_steps=saved.total_steps,
+            episodes=saved.episodes,
+            sampling_iteration=saved.sampling_iteration,
+            goal_tests=[test.model_dump() for test in saved.goal_tests],
+            final=dict(saved.final),
+            wall_seconds=saved.wall_seconds,
+            offsets=dict(saved.offsets),
+            collector_task=saved.collector_task,
+        )
+        try:
+            state.rng = generator_from(saved.rng)
+            if not isinstance(tensors, dict):
+                raise ValueError("its tensor file holds no mapping")
+            self.agent.load_state_dict(tensors["agent"])
+            self.learner.load_optimizer(tensors["optimizer"])
+            torch.set_rng_state(tensors["torch_rng"])
+            if saved.collector_rngs is not None:
+                task = state.tasks[-1]
+                state.collector = self._collector(task)
+                state.collector.rollout.restore(
+                    _to_arrays(tensors["collector"]), saved.collector_rngs
+                )
+        except (KeyError, ValueError, RuntimeError, TypeError) as error:
+            reason = " ".join(str(error).split())[:200]
+            raise rundir.RunDirectoryError(
+                f"{where} and {saved.tensors} do not fit this run ({reason}); the run directory is "
+                "damaged or belongs to another run"
+            ) from None
+        return state
 
     def _save(self) -> None:
         state = self.state
-        state.agent = self.agent.weights()
-        state.optimizer = self.learner.optimizer.state_dict()
-        state.torch_rng = torch.get_rng_state()
         state.offsets = {"train": self.train_log.size(), "test": self.test_log.size()}
-        rundir.save_state(self.out / rundir.STATE, state)
+        collector_arrays, collector_rngs = (
+            state.collector.rollout.state() if state.collector is not None else (None, None)
+        )
+        plain = {
+            "version": 1,
+            "phase": state.phase,
+            "tasks": [asdict(task) for task in state.tasks],
+            "total_steps": state.total_steps,
+            "episodes": state.episodes,
+            "sampling_iteration": state.sampling_iteration,
+            "goal_tests": state.goal_tests,
+            "final": state.final,
+            "wall_seconds": state.wall_seconds,
+            "offsets": state.offsets,
+            "rng": state.rng.bit_generator.state,
+            "collector_task": state.collector_task,
+            "collector_rngs": collector_rngs,
+        }
+        tensors = {
+            "agent": self.agent.weights(),
+            "optimizer": self.learner.optimizer.state_dict(),
+            "torch_rng": torch.get_rng_state(),
+            "collector": None if collector_arrays is None else _to_tensors(collector_arrays),
+        }
+        rundir.save_state(self.out, plain, tensors)
         if self.writer is not None:
             self.writer.flush()  # what the saved state has logged is on disk before it moves on
 
@@ -278,12 +397,8 @@ class Trial:
 
     def _train(self) -> None:
         state, task, ppo = self.state, self.state.tasks[-1], self.ppo_config
-        scenario = self.scenario_for(task.value)
         if state.collector is None or state.collector_task != task.number:
-            simulator = Simulator(scenario, ppo.num_envs, self.config.balloons)
-            state.collector = Collector(
-                simulator, derive_seed(self.config.seed, "train", task.number)
-            )
+            state.collector = self._collector(task)
             state.collector_task = task.number
         samples = state.collector.collect(self.policy, ppo.steps_per_iteration, state.rng)
         losses = self.learner.update(samples, state.rng)
@@ -351,6 +466,13 @@ class Trial:
             state.tasks.append(TaskRecord(task.number + 1, self.values[task.number]))
         else:
             state.phase = "final"
+
+    def _collector(self, task: TaskRecord) -> Collector:
+        """The collector of ``task``: ``num_envs`` environments × ``balloons`` balloons."""
+        simulator = Simulator(
+            self.scenario_for(task.value), self.ppo_config.num_envs, self.config.balloons
+        )
+        return Collector(simulator, derive_seed(self.config.seed, "train", task.number))
 
     def _checkpoint(self, task: TaskRecord, result: TestResult) -> None:
         rundir.save_checkpoint(

@@ -24,7 +24,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ballooncomp.core.errors import UserError
+from pydantic import Field, ValidationError
+
+from ballooncomp.core.errors import UserError, explain
+from ballooncomp.core.files import writable_folder
+from ballooncomp.core.schema import StrictModel
 from ballooncomp.scenario.overrides import changed_fields
 from ballooncomp.train import rundir
 from ballooncomp.train.config import CURRICULA, PRESETS, TrainConfig
@@ -32,6 +36,7 @@ from ballooncomp.train.summary import RunSummary
 
 EXPERIMENTS = CURRICULA  # fast, slow, linear, two_steps, from_scratch, adaptive
 MANIFEST = "reproduction.json"
+BACKENDS = ("local", "ray")
 # What a new reproduction runs where nothing else is asked (the manifest's fields).
 DEFAULTS = {
     "presets": ["paper"],
@@ -40,6 +45,28 @@ DEFAULTS = {
     "seed": 0,
     "overrides": {},
 }
+
+
+class Manifest(StrictModel):
+    """reproduction.json: what a reproduction was asked to run."""
+
+    presets: list[str] = Field(min_length=1)
+    experiments: list[str]
+    trials: int = Field(ge=1)
+    seed: int = Field(ge=0)
+    overrides: dict[str, Any]
+
+
+def read_manifest(root: Path) -> dict[str, Any]:
+    """The reproduction's manifest, validated; a damaged one is one UserError naming it."""
+    path = Path(root) / MANIFEST
+    data = rundir.read_mapping(path)
+    try:
+        return Manifest.model_validate(data).model_dump()
+    except ValidationError as error:
+        raise UserError(
+            f"{path} is not a reproduction manifest: {'; '.join(explain(error, Manifest))}"
+        ) from None
 
 
 @dataclass(frozen=True)
@@ -70,7 +97,7 @@ def run_trial(job: TrialJob) -> dict[str, Any]:
     from ballooncomp.train.runner import Trial
 
     out = Path(job.out)
-    resume = (out / rundir.CONFIG).exists()
+    resume = (out / rundir.MARKER).exists()
     return Trial(job.config(), out).run(resume=resume)
 
 
@@ -143,11 +170,19 @@ def reproduce(
         "seed": seed,
         "overrides": overrides,
     }
+    if backend not in BACKENDS:
+        raise UserError(f"unknown backend {backend!r}; use {' or '.join(BACKENDS)}")
+    if root.exists() and not root.is_dir():
+        raise UserError(f"--out {root} is a file; give a folder for the reproduction")
     if (root / MANIFEST).exists() and not resume:
         raise UserError(
             f"{root} already holds a reproduction; pass --resume to continue it or choose another --out"
         )
-    stored = rundir.read_json(root / MANIFEST) if resume and (root / MANIFEST).exists() else None
+    if resume and not (root / MANIFEST).exists():
+        raise UserError(
+            f"{root} holds no reproduction to resume (no {MANIFEST}); drop --resume to start one"
+        )
+    stored = read_manifest(root) if resume else None
     manifest = _manifest(asked, stored, root)
     # Plan (and so validate) before writing anything: a typo must leave no manifest behind.
     jobs_list = plan(
@@ -160,6 +195,7 @@ def reproduce(
     )
     if jobs_list:
         jobs_list[0].config()  # the overrides too
+    writable_folder(root, "--out")
     root.mkdir(parents=True, exist_ok=True)
     rundir.write_json(root / MANIFEST, manifest)
     results: dict[int, dict[str, Any]] = {}
@@ -176,10 +212,8 @@ def reproduce(
     workers = jobs or os.cpu_count() or 1
     if backend == "local":
         _run_local(jobs_list, pending, workers, results, counts, report)
-    elif backend == "ray":
-        _run_ray(jobs_list, pending, workers, address, results, counts, report)
     else:
-        raise UserError(f"unknown backend {backend!r}; use local or ray")
+        _run_ray(jobs_list, pending, workers, address, results, counts, report)
     return [results[index] for index in range(len(jobs_list))]
 
 

@@ -2,7 +2,7 @@
 
 from ballooncomp.world.schedule import WindRandomization, WindSchedule
 from ballooncomp.world.wind import GridWind, LayerWind, StationWind, WindField, wind_vectors
-from ballooncomp.world.world import CLIMB, World, WorldStep
+from ballooncomp.world.world import CLIMB, World, WorldStep, copy_into
 
 __all__ = [
     "CLIMB",
@@ -14,5 +14,6 @@ __all__ = [
     "WindSchedule",
     "World",
     "WorldStep",
+    "copy_into",
     "wind_vectors",
 ]

@@ -267,10 +267,14 @@ class StationWind(WindField):
         if self.lookup_mode == "nearest":
             return self._nearest(coords, squared), None
         on_station = squared == 0.0
+        # Weights d^-p, normalised, computed as logs less their maximum: d^-p itself under- or
+        # overflows for a large power (every weight 0, or infinite), and 0/0 is NaN.
         with np.errstate(divide="ignore"):
-            weight = np.where(on_station, 0.0, squared ** (-self.power / 2))
-        hit = on_station.any(axis=0)
-        weight[:, hit] = on_station[:, hit]
+            log_weight = -(self.power / 2) * np.log(squared)
+        hit = on_station.any(axis=0)  # on a station: its wind alone
+        log_weight[:, hit] = np.where(on_station[:, hit], 0.0, -np.inf)
+        log_weight -= log_weight.max(axis=0, keepdims=True)
+        weight = np.exp(log_weight)
         weight /= weight.sum(axis=0, keepdims=True)
         index = np.broadcast_to(np.arange(self.num_stations)[:, None], weight.shape)
         return index, weight

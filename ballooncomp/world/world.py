@@ -83,11 +83,6 @@ class World:
         return self.coords.transpose(1, 2, 0)
 
     # ----------------------------------------------------------------- wind
-    def __setstate__(self, state: dict) -> None:
-        # Unpickled (a resumed run): rebuild the derived tables, which may have been views.
-        self.__dict__.update(state)
-        self._refresh_tables()
-
     def _set_wind_source(self, wind: WindField | WindSchedule) -> None:
         self.schedule = wind if isinstance(wind, WindSchedule) else None
         geometry = wind.geometry if isinstance(wind, WindSchedule) else wind
@@ -247,6 +242,45 @@ class World:
             self._refresh_tables()
         return left, steps >= self.max_steps
 
+    # ----------------------------------------------------------- resume state
+    _STATE = (
+        "coords",
+        "previous_coords",
+        "start_coords",
+        "vertical_speed",
+        "alive",
+        "left_cube",
+        "steps",
+    )
+
+    def state(self) -> dict[str, np.ndarray]:
+        """Everything that changes as the world flies, as arrays (copies): with the same wind,
+        :meth:`restore` puts a new world where this one is."""
+        state = {name: getattr(self, name).copy() for name in self._STATE}
+        state["launches"] = np.array(self.launches)
+        if self.randomization is not None:
+            state["factor"], state["noise"] = self._factor.copy(), self._noise.copy()
+        return state
+
+    def restore(self, state: dict[str, np.ndarray]) -> None:
+        """Put the world where :meth:`state` was taken; arrays of other shapes or types are a
+        ValueError, naming the first."""
+        names = [
+            *self._STATE,
+            "launches",
+            *(("factor", "noise") if self.randomization is not None else ()),
+        ]
+        missing = [name for name in names if name not in state]
+        if missing:
+            raise ValueError(f"the world's state lacks {missing[0]!r}")
+        for name in self._STATE:
+            copy_into(getattr(self, name), state[name], name)
+        self.launches = int(state["launches"])
+        if self.randomization is not None:
+            copy_into(self._factor, state["factor"], "factor")
+            copy_into(self._noise, state["noise"], "noise")
+        self._refresh_tables()
+
     # --------------------------------------------------------------- memory
     def state_nbytes(self) -> int:
         """Bytes held by the world's state arrays (shared, broadcast tables count once)."""
@@ -264,3 +298,13 @@ class World:
         if self.randomization is not None:
             arrays += [self._factor, self._noise]
         return int(sum(a.nbytes for a in arrays)) + int(self._base.nbytes)
+
+
+def copy_into(target: np.ndarray, value: np.ndarray, name: str) -> None:
+    """``target[...] = value`` for an array of the same shape and kind, else a ValueError."""
+    value = np.asarray(value)
+    if value.shape != target.shape or value.dtype.kind != target.dtype.kind:
+        raise ValueError(
+            f"{name} is {value.dtype} {value.shape}, expected {target.dtype} {target.shape}"
+        )
+    target[...] = value

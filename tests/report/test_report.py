@@ -91,6 +91,7 @@ def write_trial(run, experiment, number, steps, tasks, reward, solved):
         else [],
     )
     rundir.write_json(run / rundir.SUMMARY, summary.to_json())
+    rundir.write_marker(run)
     rundir.write_yaml(
         run / rundir.CONFIG, {"scenario": "paper", "curriculum": {"schedule": experiment}}
     )
@@ -207,7 +208,7 @@ def test_the_report_of_a_reproduction_writes_every_table_and_figure(
     for number in range(1, 7):
         picture = (out / "paper" / f"figure{number}.png").read_bytes()
         assert picture[:8] == PNG and len(picture) > 20_000, number
-    data = rundir.read_json(out / "paper" / "figure5.json")
+    data = rundir.read_mapping(out / "paper" / "figure5.json")
     assert list(data["experiments"]) == ["fast", "slow", "linear", "two_steps"]
     two_steps = data["experiments"]["two_steps"]
     assert two_steps["task_labels"] == ["1", "10"]

@@ -105,7 +105,7 @@ def test_config_files_and_flags(tmp_path):
         "ppo.minibatch_size=32",
     )
     assert result.exit_code == 0, result.output
-    saved = rundir.read_yaml(tmp_path / "run" / rundir.CONFIG)
+    saved = rundir.read_mapping(tmp_path / "run" / rundir.CONFIG)
     assert saved["preset"] == "fast" and saved["seed"] == 2
     assert saved["ppo"]["learning_rate"] == 0.001 and saved["ppo"]["minibatch_size"] == 32
 

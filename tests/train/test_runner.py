@@ -66,7 +66,7 @@ def test_a_trial_writes_its_run_directory(tmp_path):
     assert checkpoint["task"] == 2 and checkpoint["value"] == 0.125
     report = evaluate_run(run, version=1, episodes=20, seed=1)
     assert report["stochastic"].episodes == report["greedy"].episodes == 20
-    config = rundir.read_yaml(run / rundir.CONFIG)
+    config = rundir.read_mapping(run / rundir.CONFIG)
     assert config["ppo"]["minibatch_size"] == 32 and config["scenario"]["task"]["id"] == "jdg"
 
 
@@ -132,7 +132,10 @@ def test_resume_after_sigkill_ends_as_an_uninterrupted_run(tmp_path):
     os.kill(process.pid, signal.SIGKILL)
     process.wait()
     assert not (killed / rundir.SUMMARY).exists(), "the trial ended before it could be killed"
-    subprocess.run([*command, *logging_to(killed), "--resume"], check=True, capture_output=True)
+    resumed = subprocess.run(
+        [*command, *logging_to(killed), "--resume"], capture_output=True, text=True
+    )
+    assert resumed.returncode == 0, resumed.stderr
     assert comparable(RunSummary.read(killed / rundir.SUMMARY)) == comparable(
         RunSummary.read(reference / rundir.SUMMARY)
     )

@@ -96,7 +96,8 @@ def test_an_interrupted_reproduction_resumes_and_loses_no_finished_trial(tmp_pat
         time.sleep(0.05)
     assert not processes_writing_to(out)
     kept = first.read_text(), first.stat().st_mtime_ns
-    subprocess.run([*command, "--resume"], check=True, capture_output=True)
+    resumed = subprocess.run([*command, "--resume"], capture_output=True, text=True)
+    assert resumed.returncode == 0, resumed.stderr
     assert (first.read_text(), first.stat().st_mtime_ns) == kept  # not run again
     for number in range(3):
         assert (out / "paper" / "from_scratch" / f"trial-{number:02d}" / rundir.SUMMARY).exists()
