@@ -8,12 +8,12 @@ from collections.abc import Callable
 from typing import Annotated, Any, NoReturn
 
 import typer
-import yaml
 from gymnasium.error import Error as GymnasiumError
 from rich.console import Console
 from rich.markup import escape
 
-from ballooncomp.core.errors import UserError
+from ballooncomp.core.errors import ConfigError, UserError
+from ballooncomp.core.files import parse_text
 from ballooncomp.task import registry
 
 console = Console()
@@ -62,9 +62,9 @@ def parse_settings(settings: list[str]) -> dict[str, Any]:
         if not sep or not key:
             fail(f"--set {setting!r}: write KEY=VALUE, e.g. --set task.radius=0.05")
         try:
-            overrides[key.strip()] = yaml.safe_load(value)
-        except yaml.YAMLError:
-            fail(f"--set {setting!r}: the value is not valid YAML")
+            overrides[key.strip()] = parse_text(value, "yaml", f"--set {setting!r}:")
+        except ConfigError as error:
+            fail(f"{error.problems[0]} (the value is read as YAML)")
     return overrides
 
 

@@ -59,6 +59,15 @@ _MESSAGES = {
     "too_short": "needs at least {min_length} item(s)",
     "too_long": "takes at most {max_length} item(s)",
     "literal_error": "must be {expected}",
+    "float_type": "must be a number (a boolean or a string is not one)",
+    "int_type": "must be a whole number (a boolean or a string is not one)",
+    "int_from_float": "must be a whole number",
+    "bool_type": "must be true or false",
+    "string_type": "must be a string",
+    "list_type": "must be a list",
+    "tuple_type": "must be a list",
+    "dict_type": "must be a mapping",
+    "model_type": "must be a mapping",
 }
 
 

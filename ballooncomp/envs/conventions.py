@@ -119,19 +119,50 @@ def check_seed(seed: Any, what: str = "seed") -> int | None:
     raise InvalidSeedError(f"{what} must be a non-negative integer or None, got {seed!r}")
 
 
-def generators(
-    seed: int | Sequence[int | None] | None, count: int
-) -> list[np.random.Generator | None]:
-    """Generators for ``count`` environments, as ``count`` single environments would be seeded:
+_FRESH = object()  # a seed meaning "fresh entropy from the OS"
+
+
+def env_seeds(seed: int | Sequence[int | None] | None, count: int) -> list[Any]:
+    """Each of ``count`` environments' seed, as ``count`` single environments would be seeded:
     ``seed`` gives environment i ``seed + i``; a sequence gives each its own (None: keep the
-    current one, returned as None); no seed gives fresh generators from the OS's entropy."""
+    current generator); no seed asks for fresh entropy for every environment."""
     if not isinstance(seed, list | tuple):
         first = check_seed(seed)
-        return [seeding.np_random(None if first is None else first + i)[0] for i in range(count)]
+        return [_FRESH] * count if first is None else [first + i for i in range(count)]
     seeds = list(seed)
     if len(seeds) != count:
         raise InvalidSeedError(f"got {len(seeds)} seeds for {count} environments; give one each")
-    return [None if s is None else seeding.np_random(check_seed(s))[0] for s in seeds]
+    return [None if s is None else check_seed(s) for s in seeds]
+
+
+class Generators(Sequence):
+    """One generator per environment, each made when first used (Gymnasium's
+    ``seeding.np_random`` of its seed): an environment that draws nothing costs nothing, which
+    matters for batches of many thousands (the planner's)."""
+
+    def __init__(self, count: int) -> None:
+        self._seeds: list[Any] = [_FRESH] * count
+        self._made: list[np.random.Generator | None] = [None] * count
+
+    def reseed(self, seeds: Sequence[Any], env_ids: Sequence[int]) -> None:
+        """New seeds for ``env_ids`` (None in ``seeds`` keeps that environment's generator)."""
+        for env in env_ids:
+            if seeds[env] is not None:
+                self._seeds[env], self._made[env] = seeds[env], None
+
+    def put(self, env: int, rng: np.random.Generator) -> None:
+        """Use ``rng`` as environment ``env``'s generator (a single env's own, a restored one)."""
+        self._made[env] = rng
+
+    def __getitem__(self, env: int) -> np.random.Generator:  # type: ignore[override]
+        rng = self._made[env]
+        if rng is None:
+            seed = self._seeds[env]
+            rng = self._made[env] = seeding.np_random(None if seed is _FRESH else seed)[0]
+        return rng
+
+    def __len__(self) -> int:
+        return len(self._made)
 
 
 def generator_from(state: dict) -> np.random.Generator:

@@ -25,7 +25,13 @@ import numpy as np
 from pydantic import BaseModel, ValidationError
 
 from ballooncomp.core.errors import ConfigError, explain
-from ballooncomp.envs.conventions import ActionSpec, generator_from, generators, outcome_names
+from ballooncomp.envs.conventions import (
+    ActionSpec,
+    Generators,
+    env_seeds,
+    generator_from,
+    outcome_names,
+)
 from ballooncomp.envs.observation import Observer, observation_space
 from ballooncomp.scenario import Scenario, WindConfig
 from ballooncomp.task import Batch, Task, registry
@@ -92,7 +98,8 @@ class Simulator:
         self.observation_size = sum(key.shape[0] for key in self.observer.keys.values())
         self.action_space = self.actions.space
         #: each environment's generator (launch areas, randomised wind, the task's draws)
-        self.rngs: list[np.random.Generator] = []
+        self.rngs = Generators(num_envs)
+        self._seeded = False
         #: reward collected by each balloon in its current episode
         self.episode_reward = np.zeros(self.shape)
         self._no_task_action = (
@@ -121,19 +128,19 @@ class Simulator:
         """New generators for ``env_ids``: environment i gets ``seed + i`` (as a single
         environment seeded so would); a sequence seeds each its own, None keeping an
         environment's generator (or, before the first seeding, giving it fresh entropy)."""
-        drawn = generators(seed, self.num_envs)
-        old = self.rngs or generators(None, self.num_envs)
-        chosen = set(np.arange(self.num_envs)[env_ids].tolist())
-        self.rngs = [
-            new if new is not None and env in chosen else kept
-            for env, (new, kept) in enumerate(zip(drawn, old, strict=True))
-        ]
+        self.rngs.reseed(env_seeds(seed, self.num_envs), np.arange(self.num_envs)[env_ids].tolist())
+        self._seeded = True
+
+    def adopt(self, env: int, rng: np.random.Generator) -> None:
+        """Use ``rng`` as environment ``env``'s generator from now on (a single env's own)."""
+        self.rngs.put(env, rng)
+        self._seeded = True
 
     def reset(
         self, env_ids: np.ndarray | slice = slice(None), seed: int | Sequence | None = None
     ) -> None:
         """Launch new episodes in ``env_ids`` (indices or a slice); ``seed`` reseeds them first."""
-        if seed is not None or not self.rngs:
+        if seed is not None or not self._seeded:
             self.seed(seed, env_ids)
         rngs = self.rngs
         self.world.reset(env_ids, self._launch_points(env_ids, rngs), self.vertical_speed, rngs)
@@ -246,7 +253,9 @@ class Simulator:
         self.world.restore(arrays["world"])
         self.task.restore(arrays["task"])
         copy_into(self.episode_reward, arrays["episode"]["reward"], "episode reward")
-        self.rngs = [generator_from(state) for state in rngs]
+        for env, state in enumerate(rngs):
+            self.rngs.put(env, generator_from(state))
+        self._seeded = True
 
     # ---------------------------------------------------------------------------- wind
     def set_wind(self, wind: WindField | WindSchedule | Mapping[str, Any]) -> None:

@@ -161,7 +161,7 @@ class BalloonEnv(gym.Env):
             self._follow_time_limit()
             self._wrappers_seen = True
         super().reset(seed=seed)
-        self.sim.rngs = [self.np_random]
+        self.sim.adopt(0, self.np_random)  # the env's own generator, as Gymnasium has it
         self.sim.reset()
         self._ended = False
         if self._tracks is not None:

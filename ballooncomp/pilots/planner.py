@@ -5,6 +5,11 @@ identical states are merged, so an exhaustive search over action sequences stays
 reference scenario a few hundred states per depth instead of 2^depth sequences. Merging is
 exact (bit for bit): states that differ by round-off can feel different winds.
 
+Memory is bounded by design: at most ``max_states`` states are kept per depth. Where states
+rarely coincide (an interpolated wind), the frontier would double every step; beyond the cap
+the search keeps an evenly spread subset (in the order of their action sequences), so it is no
+longer exhaustive, and says so when it finds nothing.
+
 This works for tasks whose state is the world's (JDG, HWZ: stateless goals): a state of the
 search is a position and a step. Success is the task's own (:meth:`ballooncomp.task.Task.success`)
 for a flight that ended in the step just searched.
@@ -18,18 +23,31 @@ from ballooncomp.core.errors import UserError
 from ballooncomp.envs.simulator import Simulator
 from ballooncomp.scenario import Scenario
 
+#: the most states the search keeps per depth: the reference scenario needs a few hundred;
+#: capped, a search of 200 steps takes about 5 s and 200 MB on this machine
+MAX_STATES = 20_000
 
-def shortest_flight(scenario: Scenario, max_depth: int | None = None) -> list[int] | None:
+
+class PlanNotFound(UserError):
+    """No successful flight was found (within the search's budget, if it was capped)."""
+
+
+def shortest_flight(
+    scenario: Scenario, max_depth: int | None = None, max_states: int = MAX_STATES
+) -> list[int] | None:
     """The shortest action sequence that reaches the task's goal, or None within ``max_depth``.
 
     Among flights of the shortest length, the one whose action sequence comes first (as a
-    number in base "number of actions") is returned, so the answer is deterministic.
+    number in base "number of actions") is returned, so the answer is deterministic. If the
+    frontier had to be capped at ``max_states`` and nothing was found, :class:`PlanNotFound`
+    says so (None would claim that no flight exists).
     """
     if scenario.wind_randomization is not None:
         raise UserError("planning needs a deterministic wind: remove wind_randomization")
     actions = scenario.actions
     max_depth = scenario.max_steps if max_depth is None else min(max_depth, scenario.max_steps)
     frontier = np.array(scenario.balloon.start, dtype=np.float64).reshape(3, 1)
+    capped = False
     history: list[tuple[np.ndarray, np.ndarray]] = []  # per depth: (parent index, action)
     for depth in range(1, max_depth + 1):
         count = frontier.shape[1]
@@ -51,11 +69,21 @@ def shortest_flight(scenario: Scenario, max_depth: int | None = None) -> list[in
             return plan[::-1]
         flying = np.flatnonzero(~(outcome.terminated | outcome.truncated)[:, 0])
         if len(flying) == 0:
-            return None
+            break
         coords = sim.world.coords[:, flying, 0]
         _, first = np.unique(coords, axis=1, return_index=True)
         first.sort()  # keep the earliest action sequence of each merged state
+        if len(first) > max_states:  # bounded memory: an evenly spread subset, in order
+            first = first[np.linspace(0, len(first) - 1, max_states).round().astype(np.intp)]
+            capped = True
         kept = flying[first]
-        history.append((parent[kept], choice[kept]))
+        # compact: a search that runs the whole episode keeps one pair of these per step
+        history.append((parent[kept].astype(np.int32), choice[kept].astype(np.int8)))
         frontier = sim.world.coords[:, kept, 0].copy()
+    if capped:
+        raise PlanNotFound(
+            f"no successful flight found within {max_depth} steps, searching at most "
+            f"{max_states:,} states per step (the states of this scenario rarely coincide, so "
+            "the search was not exhaustive); try a faster vertical speed or the nearest lookup"
+        )
     return None
