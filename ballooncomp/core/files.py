@@ -12,11 +12,13 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import tempfile
 import tomllib
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 
 from ballooncomp.core.errors import ConfigError, UserError
@@ -84,11 +86,46 @@ def check_size(data: Any, label: str) -> Any:
     return data
 
 
+def nesting(text: str, kind: str) -> int:
+    """How deeply the text's lists and mappings nest, found without building them (parsers
+    recurse per level: a deep enough file would exhaust the stack, or take seconds)."""
+    if kind == "yaml":  # PyYAML's event parser is iterative; aliases are not expanded
+        depth = deepest = 0
+        for event in yaml.parse(text, Loader=yaml.SafeLoader):
+            if isinstance(event, yaml.SequenceStartEvent | yaml.MappingStartEvent):
+                depth += 1
+                deepest = max(deepest, depth)
+                if deepest > MAX_DEPTH:
+                    break
+            elif isinstance(event, yaml.SequenceEndEvent | yaml.MappingEndEvent):
+                depth -= 1
+        return deepest
+    # JSON and TOML: brackets outside strings, counted with numpy (TOML's top level is a table)
+    codes = np.frombuffer(_STRINGS.sub('""', text).encode(), dtype=np.uint8)
+    opening = (codes == ord("[")) | (codes == ord("{"))
+    closing = (codes == ord("]")) | (codes == ord("}"))
+    return int(np.cumsum(opening.astype(np.int32) - closing).max(initial=0)) + (kind == "toml")
+
+
+#: a quoted string in one line, either quote, escapes allowed
+_STRINGS = re.compile(r""""(?:[^"\\\n]|\\.)*"|'[^'\n]*'""")
+
+
 def parse_text(text: str, kind: str, label: str) -> Any:
     """Parse YAML, TOML or JSON text within the limits; problems are one ConfigError."""
     if len(text) > MAX_BYTES:
         raise ConfigError(
             [f"{label} is larger than {MAX_BYTES:,} bytes; no configuration is that large"]
+        )
+    try:
+        deep = nesting(text, kind) > MAX_DEPTH
+    except yaml.YAMLError:
+        deep = False  # not valid YAML: the parse below says where
+    if deep:
+        raise ConfigError(
+            [
+                f"{label} nests lists or mappings more than {MAX_DEPTH} deep; no configuration is that deep"
+            ]
         )
     try:
         if kind == "yaml":

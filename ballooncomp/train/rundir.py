@@ -30,7 +30,7 @@ import json
 import os
 import pickle
 import re
-import zipfile
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -189,16 +189,24 @@ def load_tensors(path: Path, what: str) -> Any:
     """A file of tensors and plain data, by ``torch.load(weights_only=True)``: a truncated,
     foreign or malicious file (one that would run code) is a RunDirectoryError, never run."""
     try:
-        return torch.load(path, map_location="cpu", weights_only=True)
+        with warnings.catch_warnings():  # garbage read as a pickle of an unknown protocol
+            warnings.simplefilter("ignore", UserWarning)
+            return torch.load(path, map_location="cpu", weights_only=True)
     except FileNotFoundError:
         raise RunDirectoryError(f"{path} is missing{_FIX}") from None
     except pickle.UnpicklingError as error:
-        reason = " ".join(str(error).split())[:200]
+        found = re.search(r"Unsupported global: GLOBAL (\S+)", str(error))
+        if found:  # an object of some class: loading it could run that class's code
+            raise RunDirectoryError(
+                f"{path} holds an object ({found.group(1)}) beside tensors and plain data, and "
+                "was refused unread: an ordinary load would have run its code. Delete the file, "
+                "and do not load it with torch.load(weights_only=False)"
+            ) from None
+        reason = " ".join(str(error).split("Check the documentation")[0].split())[-120:]
         raise RunDirectoryError(
-            f"{path} holds more than tensors and plain data, and was refused unread "
-            f"(code in it would have run with an ordinary load): {reason}"
+            f"{path} is not a readable {what} (garbage: {reason}){_FIX}"
         ) from None
-    except (RuntimeError, EOFError, ValueError, zipfile.BadZipFile, OSError) as error:
+    except Exception as error:  # a damaged file makes the unpickler fail in any way
         reason = " ".join(str(error).split())[:160]
         raise RunDirectoryError(
             f"{path} is not a readable {what} (truncated or garbage: {reason}){_FIX}"
