@@ -18,7 +18,7 @@ from typing import Any
 import gymnasium
 
 from ballooncomp.core.errors import ConfigError
-from ballooncomp.envs.registration import ENV_IDS, GENERIC_ID, register_envs, scenario_of
+from ballooncomp.envs.registration import GENERIC_ID, env_id, env_ids, register_envs, scenario_of
 from ballooncomp.scenario import Scenario, load_scenario
 from ballooncomp.task.registry import get_task, register_task, task_ids
 
@@ -79,11 +79,12 @@ def make_parallel(
 
 
 __all__ = [
-    "ENV_IDS",
     "GENERIC_ID",
     "ConfigError",
     "Scenario",
     "__version__",
+    "env_id",
+    "env_ids",
     "get_task",
     "load_scenario",
     "make",

@@ -13,6 +13,7 @@ from ballooncomp.task import (
     Task,
     TaskConfig,
     TaskStep,
+    constant,
     distance,
     squared_distance,
     squared_limit,
@@ -39,9 +40,15 @@ class HesitationWaltz(Task):
     name = "Hesitation Waltz"
     aliases = {"goals": "task.goals", "radius": "task.radius"}
 
+    @classmethod
+    def reference(cls) -> dict:
+        # The upwind goal needs the loop through the upper layer; the downwind one a long hop
+        # along the ground.
+        return {"task": {"goals": [[0.4, 0.5, 0.0], [0.7, 0.5, 0.0]]}}
+
     def __init__(self, config: HesitationWaltzConfig, batch: Batch) -> None:
         super().__init__(config, batch)
-        self.goals = np.array(config.goals, dtype=np.float64)  # (K, 3)
+        self.goals = constant(config.goals, np.float64)  # (K, 3)
         self._goals_t = self.goals.T.reshape(3, -1, 1, 1)  # (3, K, 1, 1) against (3, 1, E, N)
         self._squared_limit = squared_limit(config.radius)
         self._goals_obs = np.broadcast_to(

@@ -14,6 +14,7 @@ from ballooncomp.task import (
     TaskConfig,
     TaskStep,
     as_point,
+    constant,
     distance,
     squared_distance,
     squared_limit,
@@ -43,7 +44,7 @@ class JudgeDeclaredGoal(Task):
 
     def __init__(self, config: JudgeDeclaredGoalConfig, batch: Batch) -> None:
         super().__init__(config, batch)
-        self.goal = as_point(config.goal)
+        self.goal = constant(as_point(config.goal))
         self._squared_limit = squared_limit(config.radius)  # distance < radius, exactly
         self._goal_obs = np.broadcast_to(np.float32(config.goal), (*self.shape, 3))
 

@@ -22,15 +22,24 @@ class MaximumDistanceTimeConfig(TaskConfig):
 class MaximumDistanceTime(Task):
     """No goal: the flight ends after ``time_limit`` steps, scored by the distance flown.
 
-    The result and the terminal reward are the horizontal distance from the launch point (larger
-    is better), as a marker on the ground would measure it. The time limit belongs to the task,
-    so reaching it *terminates* the episode. Leaving the cube scores nothing: reward 0, no result.
+    The result is the horizontal distance from the launch point (larger is better), as a
+    marker on the ground would measure it. The time limit belongs to the task, so reaching it
+    *terminates* the episode. Leaving the cube scores nothing: no result.
+
+    Reward: ``result`` by default (the distance flown, paid when the time is up); the
+    ``sparse`` reward pays 1 for a flight that lasts the time limit inside the cube.
     """
 
     Config = MaximumDistanceTimeConfig
     better = "larger"
     name = "Maximum Distance Time"
     aliases = {"time_limit": "task.time_limit"}
+    reward_default = "result"
+    result_scale = 1.0  # the reward is the distance flown, in cube units
+
+    @classmethod
+    def reference(cls) -> dict[str, Any]:
+        return {"max_steps": 100}
 
     @classmethod
     def scenario_problems(
@@ -65,8 +74,7 @@ class MaximumDistanceTime(Task):
 
     def step(self, world: World, left: np.ndarray, task_action: np.ndarray | None) -> TaskStep:
         finished = (world.steps >= self.config.time_limit)[:, None] & world.alive
-        reward = np.where(finished, self.flown(world), 0.0)
-        return TaskStep(reward=reward, finished=finished)
+        return TaskStep(reward=finished.astype(np.float64), finished=finished)
 
     def results(self, world: World) -> np.ndarray:
         return np.where(world.left_cube, np.nan, self.flown(world))

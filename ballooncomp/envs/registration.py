@@ -3,28 +3,41 @@
 Each id makes the single environment (``gymnasium.make``) and the native vector environment
 (``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``) of one scenario; the
 episode length is the scenario's (``max_steps``), which ``env.spec.max_episode_steps`` reports.
+
+Every registered task has one, ``ballooncomp/<ID>-v0`` (its id in capitals), flying its
+reference scenario (``task:<id>``, :func:`ballooncomp.scenario.builtin.reference`): plug-ins
+get theirs exactly as the built-ins do. ``ballooncomp/JDG-v0`` flies the paper's scenario.
 """
 
 from __future__ import annotations
 
 import gymnasium
 
-#: Gymnasium id → built-in scenario, one per built-in task
-ENV_IDS = {
-    "ballooncomp/JDG-v0": "paper",
-    "ballooncomp/HWZ-v0": "hwz",
-    "ballooncomp/XDT-v0": "xdt",
-}
+from ballooncomp.scenario.builtin import REFERENCE_PREFIX
+from ballooncomp.task import registry
+
 #: any scenario: ``gymnasium.make(GENERIC_ID, scenario=...)``
 GENERIC_ID = "ballooncomp/Balloon-v0"
 
 
+def env_id(task_id: str) -> str:
+    """The Gymnasium id of a task's reference scenario."""
+    return f"ballooncomp/{task_id.upper()}-v0"
+
+
+def env_ids() -> dict[str, str]:
+    """Gymnasium id → scenario, for every registered task (imports no plug-in)."""
+    ids = {env_id(task_id): f"{REFERENCE_PREFIX}{task_id}" for task_id in registry.task_ids()}
+    ids[env_id("jdg")] = "paper"
+    return ids
+
+
 def register_envs() -> None:
     """Register every id (again registering an id already there is skipped)."""
-    for env_id, scenario in {**ENV_IDS, GENERIC_ID: "paper"}.items():
+    for env_id_, scenario in {**env_ids(), GENERIC_ID: "paper"}.items():
         if env_id not in gymnasium.registry:
             gymnasium.register(
-                id=env_id,
+                id=env_id_,
                 entry_point="ballooncomp.envs.single:BalloonEnv",
                 vector_entry_point="ballooncomp.envs.vector:BalloonVectorEnv",
                 kwargs={"scenario": scenario},

@@ -8,12 +8,21 @@ physics, task logic, observation building, action checks or seeding of its own.
 
 One step (:meth:`Simulator.advance`), in order:
 
+0. the task hears the pilots' decisions (:meth:`ballooncomp.task.Task.decide`): a declaration,
+   a launch point chosen at the first step;
 1. the world moves every balloon (:meth:`ballooncomp.world.World.step`): wind read where each
    balloon is, the move, the cube check (a balloon outside it has ``left``), the step count;
 2. the task judges the step (:meth:`ballooncomp.task.Task.step`): reward, and which flights it
    ``finished``;
 3. finished balloons stop flying; ``terminated = left | finished``; ``truncated``: still flying
-   when the scenario's ``max_steps`` ran out.
+   when the scenario's ``max_steps`` ran out;
+4. the reward paid, by the task's reward mode (:func:`ballooncomp.task.scoring.reward_of_results`):
+   ``sparse``, the task's own; ``result``, a score of the result when a flight ends; ``rank``,
+   the FAI points of each balloon within its world's field once every flight of that world has
+   ended (a balloon's flight that ended earlier waits for the others, then all end together).
+
+The scenario's ``rules`` (prohibited zones, a scoring period, altitude limits) wrap the task
+(:mod:`ballooncomp.task.rules`), so every task obeys them and none needs to know them.
 """
 
 from __future__ import annotations
@@ -35,6 +44,8 @@ from ballooncomp.envs.conventions import (
 from ballooncomp.envs.observation import Observer, observation_space
 from ballooncomp.scenario import Scenario, WindConfig
 from ballooncomp.task import Batch, Task, registry
+from ballooncomp.task.rules import with_rules
+from ballooncomp.task.scoring import rank_rewards, result_rewards
 from ballooncomp.world import WindField, WindSchedule, World, copy_into
 
 # Read-only (1, 1) flags for the path of a batch of one.
@@ -84,12 +95,13 @@ class Simulator:
             randomization=None if randomization is None else randomization.build(),
         )
         task_class = registry.get_task(scenario.task.id)
-        self.task: Task = task_class(
-            scenario.task.params, Batch(num_envs, num_balloons, scenario.max_steps)
+        self.task: Task = with_rules(
+            task_class(scenario.task.params, Batch(num_envs, num_balloons, scenario.max_steps)),
+            scenario.rules,
         )
         self.start = np.array(scenario.balloon.start, dtype=np.float64)
         self.vertical_speed = float(scenario.balloon.vertical_speed)
-        self.actions = ActionSpec(self.world.num_actions, task_class.task_actions)
+        self.actions = ActionSpec(self.world.num_actions, self.task.task_actions)
         self.observer = Observer(self.world, self.task, others)
         self.flat = scenario.observation == "flat"
         #: one balloon's observation and action spaces
@@ -100,14 +112,24 @@ class Simulator:
         #: each environment's generator (launch areas, randomised wind, the task's draws)
         self.rngs = Generators(num_envs)
         self._seeded = False
-        #: reward collected by each balloon in its current episode
+        #: reward paid to each balloon in its current episode
         self.episode_reward = np.zeros(self.shape)
+        #: the task's own reward (the sparse one) collected in the episode, which success reads
+        self.task_reward = self.episode_reward if self.sparse else np.zeros(self.shape)
+        #: rank mode: flights ended by the rules, waiting for the rest of their world
+        self.held = np.zeros(self.shape, dtype=bool)
         self._no_task_action = (
             np.zeros(self.shape, dtype=np.intp) if self.actions.task > 1 else None
         )
+        self._decides = type(self.task).decide is not Task.decide
         # The one seam of the batch of one: its step in Python scalars (held to the batched
         # step by a test), since numpy's per-call cost is most of a single balloon's step.
         self.advance = self._advance_one if self.world.one_balloon else self._advance_batch
+
+    @property
+    def sparse(self) -> bool:
+        """Whether the reward paid is the task's own (its ``sparse`` reward mode)."""
+        return self.task.reward_mode == "sparse"
 
     @property
     def num_envs(self) -> int:
@@ -146,6 +168,8 @@ class Simulator:
         self.world.reset(env_ids, self._launch_points(env_ids, rngs), self.vertical_speed, rngs)
         self.task.reset(self.world, env_ids, rngs)
         self.episode_reward[env_ids] = 0.0
+        self.task_reward[env_ids] = 0.0
+        self.held[env_ids] = False
 
     def _launch_points(self, env_ids: Any, rngs: Sequence[np.random.Generator]) -> np.ndarray:
         """The scenario's start, or points drawn in its launch area: (3,) or (k, N, 3)."""
@@ -177,19 +201,51 @@ class Simulator:
     ) -> Outcome:
         if task_action is None:
             task_action = self._no_task_action
+        if self._decides:
+            self.task.decide(self.world, task_action)
         moved = self.world.step(vertical)
         verdict = self.task.step(self.world, moved.left, task_action)
         finished = verdict.finished
         alive = self.world.alive
         np.greater(alive, finished, out=alive)  # alive and not finished, in one operation
         truncated = np.logical_and(moved.truncated[:, None], alive)
-        self.episode_reward += verdict.reward
-        return Outcome(verdict.reward, moved.left | finished, truncated, moved.left, finished)
+        outcome = Outcome(verdict.reward, moved.left | finished, truncated, moved.left, finished)
+        if not self.sparse:
+            self.task_reward += verdict.reward
+            outcome = self._pay(outcome, moved.truncated)
+        self.episode_reward += outcome.reward
+        return outcome
+
+    def _pay(self, outcome: Outcome, out_of_time: np.ndarray) -> Outcome:
+        """The outcome with the reward of the ``result`` or ``rank`` mode."""
+        task = self.task
+        if task.reward_mode == "result":
+            ending = outcome.terminated | outcome.truncated
+            reward = np.where(ending, result_rewards(self.results(), task.better, task.scale), 0.0)
+            return outcome._replace(reward=reward)
+        # rank: flights ended by the rules wait until their world's last flight ends
+        held = self.held
+        held |= outcome.terminated
+        over = out_of_time | ~self.world.alive.any(axis=1)
+        reward = np.zeros(self.shape)
+        if over.any():
+            envs = np.flatnonzero(over)
+            parts = task.parts(self.world)
+            penalties = task.penalties(self.world)
+            betters = [part.better for part in parts]
+            for env in envs:
+                reward[env] = rank_rewards([p.results[env] for p in parts], betters, penalties[env])
+        terminated = held & over[:, None]
+        held[over] = False
+        left = terminated & self.world.left_cube
+        return Outcome(reward, terminated, outcome.truncated, left, terminated & ~left)
 
     def _advance_one(self, vertical: np.ndarray, task_action: np.ndarray | None = None) -> Outcome:
         """:meth:`_advance_batch` for a batch of one, its bookkeeping in Python scalars."""
         if task_action is None:
             task_action = self._no_task_action
+        if self._decides:
+            self.task.decide(self.world, task_action)
         left, out_of_time = self.world.step_one(vertical.item())
         left_flag = _FLAGS[left]
         verdict = self.task.step(self.world, left_flag, task_action)
@@ -197,11 +253,15 @@ class Simulator:
         alive = self.world.alive
         if done:
             alive[0, 0] = False
-        self.episode_reward[0, 0] += verdict.reward.item()
         truncated = out_of_time and alive.item()
-        return Outcome(
+        outcome = Outcome(
             verdict.reward, _FLAGS[left or done], _FLAGS[truncated], left_flag, verdict.finished
         )
+        if not self.sparse:
+            self.task_reward[0, 0] += verdict.reward.item()
+            outcome = self._pay(outcome, _FLAGS[out_of_time][0])
+        self.episode_reward[0, 0] += outcome.reward.item()
+        return outcome
 
     # -------------------------------------------------------------------------- reading
     def observe(self) -> dict[str, np.ndarray] | np.ndarray:
@@ -220,7 +280,7 @@ class Simulator:
 
     def success(self) -> np.ndarray:
         """Whether each balloon's episode so far counts as a success, (E, N) bool."""
-        return np.asarray(self.task.success(self.world, self.episode_reward), dtype=bool)
+        return np.asarray(self.task.success(self.world, self.task_reward), dtype=bool)
 
     def episode_ends(self, truncated: np.ndarray) -> dict[str, np.ndarray]:
         """What an ended episode's info reports, for every balloon (E, N): its ``result`` (NaN:
@@ -242,7 +302,11 @@ class Simulator:
         arrays = {
             "world": self.world.state(),
             "task": self.task.state(),
-            "episode": {"reward": self.episode_reward.copy()},
+            "episode": {
+                "reward": self.episode_reward.copy(),
+                "task_reward": self.task_reward.copy(),
+                "held": self.held.copy(),
+            },
         }
         return arrays, [rng.bit_generator.state for rng in self.rngs]
 
@@ -252,7 +316,15 @@ class Simulator:
             raise ValueError(f"{len(rngs)} generator states for {self.num_envs} environments")
         self.world.restore(arrays["world"])
         self.task.restore(arrays["task"])
-        copy_into(self.episode_reward, arrays["episode"]["reward"], "episode reward")
+        episode = arrays["episode"]
+        for name, target in (
+            ("reward", self.episode_reward),
+            ("task_reward", self.task_reward),
+            ("held", self.held),
+        ):
+            if name not in episode:
+                raise ValueError(f"the episode's state lacks {name!r}")
+            copy_into(target, episode[name], f"episode {name}")
         for env, state in enumerate(rngs):
             self.rngs.put(env, generator_from(state))
         self._seeded = True

@@ -46,6 +46,33 @@ BUILTIN: dict[str, dict[str, Any]] = {
 }
 
 
+#: ``task:<id>`` names the reference scenario of a registered task (what ``ballooncomp/<ID>-v0``
+#: flies): the paper's wind, launch and episode, the task with its default parameters, and
+#: whatever the task's ``reference()`` changes
+REFERENCE_PREFIX = "task:"
+
+
+def reference(task_id: str) -> dict[str, Any]:
+    """The data of a task's reference scenario (see :data:`REFERENCE_PREFIX`)."""
+    from ballooncomp.task import registry
+
+    data = builtin("paper")
+    data["name"] = task_id
+    data["task"] = {"id": task_id}
+    return merged(data, registry.get_task(task_id).reference())
+
+
+def merged(base: dict[str, Any], changes: dict[str, Any]) -> dict[str, Any]:
+    """``base`` with ``changes`` applied: mappings merged key by key, anything else replaced."""
+    result = dict(base)
+    for key, value in changes.items():
+        if isinstance(value, dict) and isinstance(result.get(key), dict):
+            result[key] = merged(result[key], value)
+        else:
+            result[key] = json.loads(json.dumps(value))
+    return result
+
+
 def builtin(name: str) -> dict[str, Any]:
     """A fresh copy of a built-in scenario's data (callers may change it freely).
 

@@ -10,7 +10,7 @@ from pydantic import ValidationError
 
 from ballooncomp.core.errors import ConfigError, UnknownOptionError, explain
 from ballooncomp.core.files import read_config_file
-from ballooncomp.scenario.builtin import BUILTIN, builtin
+from ballooncomp.scenario.builtin import BUILTIN, REFERENCE_PREFIX, builtin, reference
 from ballooncomp.scenario.models import Scenario
 from ballooncomp.scenario.overrides import apply_overrides
 from ballooncomp.task import registry
@@ -28,12 +28,19 @@ def scenario_data(source: str | Path | Mapping[str, Any] | Scenario) -> tuple[di
         return dict(source), "the given mapping"
     if isinstance(source, str) and source in BUILTIN:
         return builtin(source), f"built-in scenario {source!r}"
+    if isinstance(source, str) and source.startswith(REFERENCE_PREFIX):
+        task_id = source.removeprefix(REFERENCE_PREFIX)
+        try:
+            return reference(task_id), f"the reference scenario of task {task_id!r}"
+        except (registry.UnknownTaskError, registry.TaskLoadError) as error:
+            raise ConfigError([str(error)]) from None
     path = Path(source)
     if not path.exists():
         raise ConfigError(
             [
                 f"no scenario file {str(source)!r} and no built-in scenario of that name; "
-                f"built-ins: {', '.join(BUILTIN)}"
+                f"built-ins: {', '.join(BUILTIN)}, or {REFERENCE_PREFIX}<task id> for a task's "
+                "reference scenario"
             ]
         )
     data = read_config_file(path)

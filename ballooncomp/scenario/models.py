@@ -24,6 +24,7 @@ from pydantic import (
 from ballooncomp.core.errors import FieldProblem, problems
 from ballooncomp.core.schema import LISTS, StrictModel
 from ballooncomp.task import Point, TaskConfig, Unit, registry
+from ballooncomp.task.rules import RulesConfig
 from ballooncomp.world import GridWind, LayerWind, StationWind, WindField, WindSchedule
 from ballooncomp.world.schedule import WindRandomization
 
@@ -336,6 +337,9 @@ class Scenario(StrictModel):
     )
     balloon: BalloonConfig = BalloonConfig()
     task: TaskSpec
+    rules: RulesConfig | None = Field(
+        None, description="prohibited zones, a scoring period, altitude limits (any task)"
+    )
 
     @model_validator(mode="after")
     def _task_fits(self) -> Scenario:

@@ -10,11 +10,13 @@ from ballooncomp.task.contract import (
     Batch,
     Drawing,
     ObservationKey,
+    Part,
     Point,
     Task,
     TaskConfig,
     TaskStep,
     Unit,
+    constant,
 )
 from ballooncomp.task.geometry import as_point, distance, squared_distance, squared_limit
 
@@ -22,12 +24,14 @@ __all__ = [
     "Batch",
     "Drawing",
     "ObservationKey",
+    "Part",
     "Point",
     "Task",
     "TaskConfig",
     "TaskStep",
     "Unit",
     "as_point",
+    "constant",
     "distance",
     "squared_distance",
     "squared_limit",

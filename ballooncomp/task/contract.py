@@ -40,6 +40,37 @@ class TaskConfig(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, strict=True)
 
+    reward: Literal["sparse", "result", "rank"] | None = Field(
+        None,
+        description="the RL reward: sparse (the task's own; 1 on success for most), result (a "
+        "score of the competition result when the flight ends), or rank (the FAI points of the "
+        "result within the world's field, / 1000, when all its flights have ended); default: "
+        "the task's",
+    )
+    result_scale: float | None = Field(
+        None,
+        gt=0,
+        description="reward result: a smaller-is-better result of this scores 0 (0 scores 1); "
+        "a larger-is-better one is divided by it; default: the task's",
+    )
+
+
+def constant(values: Any, dtype: Any = None) -> np.ndarray:
+    """A read-only array of ``values``: a task's constant, which :meth:`Task.state` leaves out
+    (it saves the writable arrays, the task's state)."""
+    array = np.array(values, dtype=dtype)
+    array.flags.writeable = False
+    return array
+
+
+@dataclass(frozen=True)
+class Part:
+    """One scored part of a task: a flight of several tasks has one per task."""
+
+    name: str
+    better: Literal["smaller", "larger"]
+    results: np.ndarray  # (E, N); NaN: no result
+
 
 @dataclass(frozen=True)
 class ObservationKey:
@@ -78,14 +109,20 @@ class Task(ABC):
       * ``Config`` — a :class:`TaskConfig` subclass, the task's part of a scenario file;
       * ``better`` — ``"smaller"`` or ``"larger"``: which results rank higher;
       * ``task_actions`` — choices of the task's own action beside up/down (1 = none). With
-        more than one, the action becomes (vertical, task) and :meth:`step` receives the task
-        part, e.g. 0 = nothing, 1 = drop a marker;
+        more than one, the action becomes (vertical, task) and :meth:`decide` and :meth:`step`
+        receive the task part, e.g. 0 = nothing, 1 = drop a marker, 2… = declare a goal. Set
+        it on the instance in ``__init__`` when it depends on the config (K candidates);
       * ``name`` — the competition name, e.g. "Judge Declared Goal";
       * ``aliases`` — short keyword overrides of the task's parameters, e.g.
         ``{"goal": "task.goal"}``, so that ``gymnasium.make(id, goal=...)`` sets them.
 
-    The call order in an episode: ``reset`` for the envs that start, then per step the world
-    moves and ``step`` judges it; ``results`` may be read at any time.
+      * ``reward_default`` — the reward mode when the config leaves it unset (``sparse``);
+      * ``result_scale`` — the result that scores 0 (smaller is better) or 1 (larger) in the
+        ``result`` reward mode, when the config leaves it unset.
+
+    The call order in an episode: ``reset`` for the envs that start, then per step ``decide``
+    (the pilots' decisions before the move), the world moves, and ``step`` judges it;
+    ``results`` may be read at any time.
     """
 
     Config: ClassVar[type[TaskConfig]] = TaskConfig
@@ -93,11 +130,30 @@ class Task(ABC):
     task_actions: ClassVar[int] = 1
     name: ClassVar[str] = ""
     aliases: ClassVar[dict[str, str]] = {}
+    reward_default: ClassVar[Literal["sparse", "result", "rank"]] = "sparse"
+    result_scale: ClassVar[float] = 1.0
 
     def __init__(self, config: TaskConfig, batch: Batch) -> None:
         self.config = config
         self.batch = batch
         self.shape = (batch.num_envs, batch.num_balloons)
+
+    @property
+    def reward_mode(self) -> Literal["sparse", "result", "rank"]:
+        """The RL reward this instance pays: the config's, else the task's default."""
+        return self.config.reward or self.reward_default
+
+    @property
+    def scale(self) -> float:
+        """The ``result`` mode's scale: the config's, else the task's."""
+        return self.config.result_scale or self.result_scale
+
+    @classmethod
+    def reference(cls) -> dict[str, Any]:
+        """Scenario fields that make the task's reference scenario, on top of the paper's (its
+        wind, launch and 200 steps) with the task's default parameters: what
+        ``ballooncomp/<ID>-v0`` flies, e.g. ``{"max_steps": 100}``. Empty by default."""
+        return {}
 
     # ----------------------------------------------------------- to implement
     @abstractmethod
@@ -137,22 +193,54 @@ class Task(ABC):
         seeded generator: draw every random number from it, never from global state.
         """
 
-    def state(self) -> dict[str, np.ndarray]:
-        """The task's per-balloon state, for a trial's resume state: by default every writable
-        numpy array attribute (constants may be read-only views). Arrays only, no objects:
-        resume files never hold code."""
-        return {
-            name: value.copy()
-            for name, value in vars(self).items()
-            if isinstance(value, np.ndarray) and value.flags.writeable
-        }
+    def decide(self, world: World, task_action: np.ndarray | None) -> None:  # noqa: B027
+        """The pilots' decisions at the start of a step, before the world moves: a declaration
+        (a goal, a launch site) made with the task action. ``world.steps`` is the number of
+        steps flown so far (0 at the first). At the first step a task may move its balloons'
+        launch points, writing ``world.coords`` and ``world.start_coords`` in place, which is
+        how a pilot chooses where to launch. Nothing by default."""
 
-    def restore(self, state: dict[str, np.ndarray]) -> None:
+    def state(self) -> dict[str, Any]:
+        """The task's per-balloon state, for a trial's resume state: by default every writable
+        numpy array attribute (constants may be read-only views) and the ``state()`` of every
+        attribute that has one (a :class:`~ballooncomp.task.marks.Marks`). Arrays only, no
+        objects: resume files never hold code."""
+        found: dict[str, Any] = {}
+        for name, value in vars(self).items():
+            if isinstance(value, np.ndarray) and value.flags.writeable:
+                found[name] = value.copy()
+            elif (
+                hasattr(value, "state")
+                and hasattr(value, "restore")
+                and not isinstance(value, World)
+            ):
+                found[name] = value.state()
+        return found
+
+    def restore(self, state: dict[str, Any]) -> None:
         """Write a :meth:`state` back in place; a missing or misshapen array is a ValueError."""
-        for name in self.state():
+        for name, current in self.state().items():
             if name not in state:
                 raise ValueError(f"the task's state lacks {name!r}")
-            copy_into(getattr(self, name), state[name], name)
+            if isinstance(current, dict):
+                getattr(self, name).restore(state[name])
+            else:
+                copy_into(getattr(self, name), state[name], name)
+
+    def parts(self, world: World) -> list[Part]:
+        """The task's scored parts: one (its name, ``better``, ``results``) by default; a flight
+        of several tasks gives one per task, each scored on its own."""
+        return [Part(self.name, self.better, self.results(world))]
+
+    def penalties(self, world: World) -> np.ndarray:
+        """Penalty points per balloon, (E, N), deducted from its competition points after
+        scoring (the FAI rules' way); none by default."""
+        return np.zeros(self.shape)
+
+    def flight_record(self, env: int, balloon: int) -> dict[str, Any]:
+        """What a flight record keeps of the task for one balloon, as plain data: its marks,
+        declarations, infringements (``{"marks": [[step, x, y, z], ...]}``); nothing by default."""
+        return {}
 
     def success(self, world: World, episode_reward: np.ndarray) -> np.ndarray:
         """Whether each balloon's flight succeeded, (E, N) bool, read when its episode ends.
@@ -179,14 +267,17 @@ class Task(ABC):
         return []
 
     def drawing(self) -> Drawing:
-        """What figures draw of the task: its goals and their radii (nothing by default)."""
+        """What figures draw of the task: its goals and their radii, its areas and zones
+        (nothing by default)."""
         return Drawing()
 
 
 @dataclass(frozen=True)
 class Drawing:
-    """The task's part of a figure: goals (K, 3), each with a radius drawn around it or not."""
+    """The task's part of a figure: goals (K, 3), each with a radius drawn around it or not,
+    and areas (scoring areas, prohibited zones, airspaces): ``ballooncomp.task.areas`` shapes."""
 
     goals: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     #: per goal, the radius within which it counts (K,), or None to draw the goals alone
     radii: np.ndarray | None = None
+    areas: tuple[Any, ...] = ()

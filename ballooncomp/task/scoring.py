@@ -19,6 +19,7 @@ works an example through.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
 
@@ -94,3 +95,50 @@ def _group_a_points(results: np.ndarray, ranks: np.ndarray, field: int, better: 
                 float(np.mean([_round(1000 * (field + 1 - p) / field) for p in places]))
             )
     return points
+
+
+def flight_points(
+    parts: Sequence[np.ndarray],
+    betters: Sequence[Literal["smaller", "larger"]],
+    penalties: np.ndarray | None = None,
+    flew: np.ndarray | None = None,
+) -> tuple[np.ndarray, list[Scores]]:
+    """A field's points for one flight of several scored parts (tasks): the sum of each part's
+    points (:func:`score`), less the penalty points, never below zero; and each part's scores.
+
+    ``parts``: per part, the field's results (P,); ``penalties`` (P,) points deducted."""
+    scores = [score(results, better, flew) for results, better in zip(parts, betters, strict=True)]
+    total = np.sum([s.points for s in scores], axis=0).astype(np.float64)
+    if penalties is not None:
+        total = np.maximum(total - penalties, 0.0)
+    return total, scores
+
+
+def rank_rewards(
+    parts: Sequence[np.ndarray],
+    betters: Sequence[Literal["smaller", "larger"]],
+    penalties: np.ndarray | None = None,
+) -> np.ndarray:
+    """The ``rank`` reward of a field (P,) for one flight: each part's FAI points / 1000 for a
+    valid result (the winner 1) and nothing without one (the formula's group B points would pay
+    a pilot for not scoring), less penalty points / 1000, averaged over the parts, at least 0."""
+    parts = [np.asarray(results, dtype=np.float64) for results in parts]
+    earned = np.zeros(len(parts[0]))
+    for results, better in zip(parts, betters, strict=True):
+        earned += np.where(np.isfinite(results), score(results, better).points, 0.0)
+    if penalties is not None:
+        earned -= penalties
+    return np.maximum(earned, 0.0) / (1000.0 * len(parts))
+
+
+def result_rewards(
+    results: np.ndarray, better: Literal["smaller", "larger"], scale: float
+) -> np.ndarray:
+    """The ``result`` reward of results: larger is better, ``result / scale``; smaller is
+    better, ``1 − result / scale``, at least 0 (a result of ``scale`` or worse earns nothing).
+    No result (NaN) earns 0."""
+    results = np.asarray(results, dtype=np.float64)
+    valid = np.isfinite(results)
+    safe = np.where(valid, results, 0.0) / scale
+    reward = safe if better == "larger" else np.maximum(1.0 - safe, 0.0)
+    return np.where(valid, reward, 0.0)

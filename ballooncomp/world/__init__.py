@@ -2,7 +2,7 @@
 
 from ballooncomp.world.schedule import WindRandomization, WindSchedule
 from ballooncomp.world.wind import GridWind, LayerWind, StationWind, WindField, wind_vectors
-from ballooncomp.world.world import CLIMB, World, WorldStep, copy_into
+from ballooncomp.world.world import CLIMB, World, WorldStep, copy_into, restore_arrays
 
 __all__ = [
     "CLIMB",
@@ -15,5 +15,6 @@ __all__ = [
     "World",
     "WorldStep",
     "copy_into",
+    "restore_arrays",
     "wind_vectors",
 ]

@@ -139,6 +139,18 @@ class World:
         if self.schedule is not None:
             self._refresh_tables()
 
+    def wind_at(self, coords: np.ndarray) -> np.ndarray:
+        """Each environment's wind at other points, (3, E, M) → (E, M) complex u + iv: what a
+        balloon there would feel in the coming step (a hare flown beside the batch, a probe)."""
+        count = coords.shape[2]
+        index, weight = self.wind.lookup(coords.reshape(3, -1))
+        if self._per_env:
+            index = index + np.repeat(np.arange(self.num_envs) * self.wind.num_stations, count)
+        wind = self._flat_table[index]
+        if weight is not None:
+            wind = (wind * weight).sum(axis=0)
+        return wind.reshape(self.num_envs, count)
+
     def station_winds(self) -> np.ndarray:
         """Each environment's station winds as (u, v), shape (E, S, 2): the coming step's."""
         return np.stack([self.tables.real, self.tables.imag], axis=-1)
@@ -298,6 +310,15 @@ class World:
         if self.randomization is not None:
             arrays += [self._factor, self._noise]
         return int(sum(a.nbytes for a in arrays)) + int(self._base.nbytes)
+
+
+def restore_arrays(owner: object, state: dict, names: Sequence[str]) -> None:
+    """Copy ``state[name]`` into ``owner.name`` for each name (:func:`copy_into`); a missing
+    one is a ValueError naming it."""
+    for name in names:
+        if name not in state:
+            raise ValueError(f"the state lacks {name!r}")
+        copy_into(getattr(owner, name), state[name], name)
 
 
 def copy_into(target: np.ndarray, value: np.ndarray, name: str) -> None:

@@ -14,7 +14,7 @@ from gymnasium.wrappers import FlattenObservation
 import ballooncomp
 from ballooncomp.envs.conventions import InvalidActionError
 
-IDS = [*ballooncomp.ENV_IDS, ballooncomp.GENERIC_ID]
+IDS = [*ballooncomp.env_ids(), ballooncomp.GENERIC_ID]
 
 
 @pytest.mark.parametrize("env_id", IDS)

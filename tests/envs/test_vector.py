@@ -21,13 +21,13 @@ def randomised() -> dict:
 
 
 SCENARIOS = {
-    **{env_id: {} for env_id in ballooncomp.ENV_IDS},
+    **{env_id: {} for env_id in ballooncomp.env_ids()},
     "randomised": {"scenario": randomised()},
 }
 
 
 def make_pair(name: str, num_envs: int):
-    env_id = name if name in ballooncomp.ENV_IDS else ballooncomp.GENERIC_ID
+    env_id = name if name in ballooncomp.env_ids() else ballooncomp.GENERIC_ID
     kwargs = SCENARIOS[name]
     native = gymnasium.make_vec(
         env_id, num_envs=num_envs, vectorization_mode="vector_entry_point", **kwargs
@@ -54,10 +54,10 @@ def test_vector_env_equals_single_envs_with_the_same_seeds(name):
     native, singles = make_pair(name, 5)
     obs_native, info_native = native.reset(seed=11)
     obs_singles, info_singles = singles.reset(seed=11)
-    rng = np.random.default_rng(0)
+    native.action_space.seed(0)
     ended = 0
     for _ in range(300):
-        actions = rng.integers(0, 2, 5)
+        actions = native.action_space.sample()
         for key in obs_native:
             np.testing.assert_array_equal(obs_native[key], obs_singles[key], err_msg=key)
         np.testing.assert_array_equal(info_native["position"], info_singles["position"])

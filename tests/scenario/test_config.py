@@ -136,7 +136,7 @@ def test_round_trip_through_plain_data(paper):
         ({"wind.lookups": "nearest"}, "wind.lookups: unknown key"),
         (
             {"task.raduis": 0.1},
-            "task.raduis: unknown key; valid keys here: goal, radius; did you mean 'radius'?",
+            "task.raduis: unknown key; valid keys here: goal, radius, result_scale, reward; did you mean 'radius'?",
         ),
         # an unknown task id lists the known ones
         ({"task": {"id": "jgd"}}, "task.id: unknown task id 'jgd'; known task ids: hwz, jdg,"),

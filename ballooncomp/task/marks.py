@@ -1,0 +1,100 @@
+"""Marks: what a pilot leaves for the judges — dropped markers, logged track points.
+
+:class:`Marks` keeps up to K marks per balloon for a batch, axis-first like the world's
+coordinates: ``positions`` (K, 3, E, N), NaN until made, and the step each was made at. A task
+records the next mark of the balloons that mark in a step with one call, and reads marks back
+as (3, E, N) arrays that :func:`~ballooncomp.task.geometry.distance` takes (NaN where not made:
+no result, by plain arithmetic). It saves and restores itself with the task (resume state).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ballooncomp.world import World, restore_arrays
+
+#: the values of a task action, as the catalogue's tasks use them: 0 does nothing, 1 drops
+#: the next marker, 2 + k chooses candidate k of a declaration (a goal, a launch point)
+NOTHING, DROP, FIRST_CHOICE = 0, 1, 2
+#: numbers per mark in an observation: x, y, z and 1 once made
+MARK_SIZE = 4
+
+
+def dropping(world: World, left: np.ndarray, task_action: np.ndarray | None) -> np.ndarray:
+    """Balloons that drop a marker this step: the task action is :data:`DROP` and the balloon
+    flew at the step's start (alive, or it left the cube during the step: it dropped first)."""
+    if task_action is None:
+        return np.zeros(left.shape, dtype=bool)
+    return (task_action == DROP) & (world.alive | left)
+
+
+class Marks:
+    """Up to ``count`` marks per balloon of an (E, N) batch."""
+
+    def __init__(self, count: int, shape: tuple[int, int]) -> None:
+        self.count = count
+        self.positions = np.full((count, 3, *shape), np.nan)
+        self.steps = np.full((count, *shape), -1, dtype=np.int64)
+        self.made = np.zeros(shape, dtype=np.int64)
+
+    def reset(self, env_ids: np.ndarray | slice) -> None:
+        self.positions[:, :, env_ids] = np.nan
+        self.steps[:, env_ids] = -1
+        self.made[env_ids] = 0
+
+    def add(
+        self, marking: np.ndarray, where: np.ndarray, world: World, ground: bool = True
+    ) -> np.ndarray:
+        """Record the next mark of the balloons in ``marking`` (E, N) that have one left, at
+        ``where`` (3, E, N) — on the ground below it when ``ground`` (a dropped marker falls
+        straight down); its step is the step just taken. Returns who marked."""
+        marked = marking & (self.made < self.count)
+        env, balloon = np.nonzero(marked)
+        if len(env):
+            slot = self.made[env, balloon]
+            self.positions[slot, :, env, balloon] = where[:, env, balloon].T
+            if ground:
+                self.positions[slot, 2, env, balloon] = 0.0
+            self.steps[slot, env, balloon] = world.steps[env]
+            self.made[env, balloon] += 1
+        return marked
+
+    def mark(self, number: int) -> np.ndarray:
+        """Mark ``number`` (0 for the first) of every balloon, (3, E, N); NaN where not made."""
+        return self.positions[number]
+
+    def last(self) -> np.ndarray:
+        """Each balloon's latest mark, (3, E, N); NaN where none."""
+        index = np.maximum(self.made - 1, 0)
+        picked = np.take_along_axis(self.positions, index[None, None], axis=0)[0]
+        return np.where(self.made > 0, picked, np.nan)
+
+    def has(self, number: int) -> np.ndarray:
+        return self.made > number
+
+    def observe(self) -> np.ndarray:
+        """(E, N, K × 4) float32: each mark (x, y, z, 1) once made, zeros before."""
+        shown = np.nan_to_num(self.positions, nan=0.0).transpose(2, 3, 0, 1)  # (E, N, K, 3)
+        made = (np.arange(self.count)[None, None] < self.made[..., None])[..., None]
+        return (
+            np.concatenate([shown, made], axis=-1).reshape(*self.made.shape, -1).astype(np.float32)
+        )
+
+    def record(self, env: int, balloon: int) -> list[list[float]]:
+        """The balloon's marks as plain data: [step, x, y, z] each."""
+        return [
+            [int(self.steps[k, env, balloon]), *self.positions[k, :, env, balloon].tolist()]
+            for k in range(int(self.made[env, balloon]))
+        ]
+
+    def state(self) -> dict[str, np.ndarray]:
+        return {
+            "positions": self.positions.copy(),
+            "steps": self.steps.copy(),
+            "made": self.made.copy(),
+        }
+
+    def restore(self, state: dict[str, Any]) -> None:
+        restore_arrays(self, state, ("positions", "steps", "made"))

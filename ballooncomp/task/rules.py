@@ -1,0 +1,270 @@
+"""Rule modifiers that apply to any task: prohibited zones, a scoring period, altitude limits.
+
+A scenario's ``rules`` section configures them::
+
+    rules:
+      prohibited_zones:
+        - {kind: cylinder, center: [0.45, 0.5], radius: 0.03, ceiling: 0.2, penalty: no_result}
+        - {kind: box, low: [0.2, 0.4, 0.6], high: [0.3, 0.6, 1.0], penalty: points, amount: 250}
+      observe_zones: true         # every zone in the observation (7 numbers each)
+      scoring_period: {start: 10, end: 150}
+      altitude: {max: 0.8, penalty: result, amount: 0.05}
+
+:func:`with_rules` wraps a task in :class:`RuledTask`, which passes everything to the task and
+adds the rules, so no task needs to know them:
+
+* **prohibited zones**: a balloon whose logged position (its position after a step, as a
+  logger records track points) lies inside a zone has infringed it, once per flight;
+* **altitude**: a logged position above ``max``, or below ``min`` between steps ``start`` and
+  ``end``, infringes;
+* an infringement's penalty is ``no_result`` (the flight has no result and earns no reward from
+  then on), ``points`` (``amount`` penalty points off the flight's competition points) or
+  ``result`` (``amount`` added to a smaller-is-better result, taken from a larger-is-better
+  one);
+* **scoring period**: the task's own action (a marker, a declaration) is ignored outside steps
+  [start, end], and a flight that ends outside them (its mark, or the end of its time) has no
+  result.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Annotated, Any, Literal
+
+import numpy as np
+from pydantic import Field, model_validator
+
+from ballooncomp.core.errors import FieldProblem
+from ballooncomp.core.schema import StrictModel
+from ballooncomp.task.areas import AREA_SIZE, BoxConfig, CylinderConfig, areas_vector
+from ballooncomp.task.contract import Drawing, ObservationKey, Part, Task, TaskStep, Unit, constant
+from ballooncomp.world import World
+
+Penalty = Literal["no_result", "points", "result"]
+
+
+class _Penalised(StrictModel):
+    penalty: Penalty = Field(
+        "no_result",
+        description="no_result: the flight has no result; points: `amount` penalty points; "
+        "result: `amount` off the result (added if smaller is better)",
+    )
+    amount: float = Field(0.0, ge=0.0, description="the penalty points or result deduction")
+    name: str = Field("", description="what scoreboards and records call the rule")
+
+    @model_validator(mode="after")
+    def _amount_given(self) -> _Penalised:
+        if self.penalty != "no_result" and self.amount == 0:
+            raise FieldProblem.at(
+                ("amount",), f"is 0, so a {self.penalty!r} penalty would cost nothing; give it"
+            )
+        return self
+
+
+class ProhibitedCylinder(CylinderConfig, _Penalised):
+    """A prohibited vertical cylinder (a floor, a ceiling, or both) and its penalty."""
+
+
+class ProhibitedBox(BoxConfig, _Penalised):
+    """A prohibited box and its penalty."""
+
+
+Zone = Annotated[ProhibitedCylinder | ProhibitedBox, Field(discriminator="kind")]
+
+
+class ScoringPeriod(StrictModel):
+    start: int = Field(0, ge=0, description="the first step at which marks count")
+    end: int = Field(ge=1, description="the last step at which marks count")
+
+    @model_validator(mode="after")
+    def _ordered(self) -> ScoringPeriod:
+        if self.start > self.end:
+            raise FieldProblem.at(("start",), f"{self.start} is after the end {self.end}")
+        return self
+
+
+class AltitudeRule(_Penalised):
+    min: Unit = Field(0.0, description="the lowest altitude allowed between start and end")
+    max: Unit = Field(1.0, description="the highest altitude allowed, always")
+    start: int = Field(0, ge=0, description="the first step the minimum applies at")
+    end: int | None = Field(None, ge=0, description="the last step the minimum applies at")
+
+
+class RulesConfig(StrictModel):
+    """Rules for every task of a scenario (see :mod:`ballooncomp.task.rules`)."""
+
+    prohibited_zones: list[Zone] = Field(
+        [], max_length=64, description="zones a balloon must not enter"
+    )
+    observe_zones: bool = Field(
+        False, description="add every zone to the observation (`prohibited_zones`, 7 each)"
+    )
+    scoring_period: ScoringPeriod | None = Field(
+        None, description="steps outside which marks do not count"
+    )
+    altitude: AltitudeRule | None = Field(None, description="altitude limits")
+
+    def empty(self) -> bool:
+        return not self.prohibited_zones and self.scoring_period is None and self.altitude is None
+
+
+@dataclass(frozen=True)
+class _Rule:
+    name: str
+    penalty: Penalty
+    amount: float
+
+
+class RuledTask(Task):
+    """A task under rules: every call goes to ``inner``, with the rules applied around it."""
+
+    def __init__(self, inner: Task, rules: RulesConfig) -> None:
+        super().__init__(inner.config, inner.batch)
+        self.inner = inner
+        self.rules_config = rules
+        # The task's identity, per instance (a wrapper must look like what it wraps).
+        self.Config, self.name, self.aliases = inner.Config, inner.name, inner.aliases
+        self.better, self.task_actions = inner.better, inner.task_actions
+        self.zones = [zone.build("prohibited") for zone in rules.prohibited_zones]
+        self.rules = [
+            _Rule(zone.name or f"prohibited zone {i + 1}", zone.penalty, zone.amount)
+            for i, zone in enumerate(rules.prohibited_zones)
+        ]
+        if rules.altitude is not None:
+            altitude = rules.altitude
+            self.rules.append(_Rule(altitude.name or "altitude", altitude.penalty, altitude.amount))
+        #: per balloon and rule: infringed this flight
+        self.infringed = np.zeros((*self.shape, len(self.rules)), dtype=bool)
+        #: the step each flight ended at, -1 while it flies
+        self.ended_at = np.full(self.shape, -1, dtype=np.int64)
+        self._zones_obs = np.broadcast_to(
+            areas_vector(self.zones), (*self.shape, AREA_SIZE * len(self.zones))
+        )
+        self._voids = constant([rule.penalty == "no_result" for rule in self.rules])
+        self._points = constant(
+            [rule.amount if rule.penalty == "points" else 0.0 for rule in self.rules]
+        )
+        sign = 1.0 if self.better == "smaller" else -1.0
+        self._deduction = constant(
+            [sign * rule.amount if rule.penalty == "result" else 0.0 for rule in self.rules]
+        )
+
+    # ------------------------------------------------------------------ the task's identity
+    @property
+    def reward_mode(self) -> Literal["sparse", "result", "rank"]:
+        return self.inner.reward_mode
+
+    @property
+    def scale(self) -> float:
+        return self.inner.scale
+
+    # ---------------------------------------------------------------------- observation
+    def observation_keys(self) -> dict[str, ObservationKey]:
+        keys = dict(self.inner.observation_keys())
+        if self.rules_config.observe_zones and self.zones:
+            if "prohibited_zones" in keys:
+                raise ValueError("the task already observes 'prohibited_zones'")
+            keys["prohibited_zones"] = ObservationKey(
+                (AREA_SIZE * len(self.zones),), 0.0, 2.0, "every prohibited zone, 7 numbers each"
+            )
+        return keys
+
+    def observe(self, world: World) -> dict[str, np.ndarray]:
+        values = self.inner.observe(world)
+        if self.rules_config.observe_zones and self.zones:
+            values = {**values, "prohibited_zones": self._zones_obs}
+        return values
+
+    # ------------------------------------------------------------------------- stepping
+    def reset(self, world: World, env_ids: np.ndarray, rngs: Sequence[np.random.Generator]) -> None:
+        self.inner.reset(world, env_ids, rngs)
+        self.infringed[env_ids] = False
+        self.ended_at[env_ids] = -1
+
+    def _in_period(self, steps: np.ndarray) -> np.ndarray | bool:
+        period = self.rules_config.scoring_period
+        if period is None:
+            return True
+        return (steps >= period.start) & (steps <= period.end)
+
+    def _masked(self, world: World, task_action: np.ndarray | None, after_move: bool) -> Any:
+        """The task action, 0 outside the scoring period (a step's actions happen at the
+        step's start: ``world.steps`` + 1 once the world moved)."""
+        if task_action is None or self.rules_config.scoring_period is None:
+            return task_action
+        steps = world.steps - (1 if after_move else 0)
+        return np.where(self._in_period(steps)[:, None], task_action, 0)
+
+    def decide(self, world: World, task_action: np.ndarray | None) -> None:
+        self.inner.decide(world, self._masked(world, task_action, after_move=False))
+
+    def step(self, world: World, left: np.ndarray, task_action: np.ndarray | None) -> TaskStep:
+        verdict = self.inner.step(world, left, self._masked(world, task_action, after_move=True))
+        flying = world.alive | left
+        coords = world.coords
+        for number, zone in enumerate(self.zones):
+            self.infringed[..., number] |= zone.contains(coords) & flying
+        altitude = self.rules_config.altitude
+        if altitude is not None:
+            steps = world.steps[:, None]
+            low = coords[2] < altitude.min
+            low &= steps >= altitude.start
+            if altitude.end is not None:
+                low &= steps <= altitude.end
+            self.infringed[..., -1] |= (low | (coords[2] > altitude.max)) & flying
+        ended = (verdict.finished | left) & (self.ended_at < 0)
+        self.ended_at[ended] = np.broadcast_to(world.steps[:, None], self.shape)[ended]
+        void = self._void(world)
+        return TaskStep(np.where(void, 0.0, verdict.reward), verdict.finished)
+
+    # -------------------------------------------------------------------------- scoring
+    def _void(self, world: World) -> np.ndarray:
+        """Flights with no result by the rules: a no-result infringement, or ended (or, still
+        flying, now) outside the scoring period."""
+        void = (self.infringed & self._voids).any(axis=-1)
+        if self.rules_config.scoring_period is not None:
+            when = np.where(self.ended_at >= 0, self.ended_at, world.steps[:, None])
+            void |= ~self._in_period(when)
+        return void
+
+    def _ruled(self, results: np.ndarray, world: World) -> np.ndarray:
+        results = results + self.infringed @ self._deduction if self.rules else results
+        return np.where(self._void(world), np.nan, results)
+
+    def results(self, world: World) -> np.ndarray:
+        return self._ruled(self.inner.results(world), world)
+
+    def parts(self, world: World) -> list[Part]:
+        return [
+            Part(part.name, part.better, self._ruled(part.results, world))
+            for part in self.inner.parts(world)
+        ]
+
+    def penalties(self, world: World) -> np.ndarray:
+        return self.inner.penalties(world) + self.infringed @ self._points
+
+    def success(self, world: World, episode_reward: np.ndarray) -> np.ndarray:
+        return self.inner.success(world, episode_reward) & ~self._void(world)
+
+    def flight_record(self, env: int, balloon: int) -> dict[str, Any]:
+        record = dict(self.inner.flight_record(env, balloon))
+        broken = [
+            rule.name
+            for rule, hit in zip(self.rules, self.infringed[env, balloon], strict=True)
+            if hit
+        ]
+        if broken:
+            record["infringements"] = broken
+        return record
+
+    def drawing(self) -> Drawing:
+        inner = self.inner.drawing()
+        return Drawing(inner.goals, inner.radii, (*inner.areas, *self.zones))
+
+
+def with_rules(task: Task, rules: RulesConfig | None) -> Task:
+    """``task`` under ``rules``, or ``task`` itself when there are none."""
+    if rules is None or rules.empty():
+        return task
+    return RuledTask(task, rules)
