@@ -32,10 +32,13 @@ def _scenario_for(task_id: str, params: dict[str, Any] | None, scenario: Any) ->
     """The scenario to check a task in: given, or the paper's start in a gentle layered wind.
 
     The gentle wind lets the hovering balloon (see :func:`_actions`) fly until the time limits.
+    Without ``params``, the task's parameters are those of its reference scenario.
     """
+    if params is None:
+        params = registry.get_task(task_id).reference().get("task", {})
     if scenario is not None:
         data = load_scenario(scenario).to_dict()
-        data["task"] = {"id": task_id, **(params or {})}
+        data["task"] = {"id": task_id, **params}
         return load_scenario(data)
     data = scenarios.builtin("paper")
     data["name"] = f"check-{task_id}"
@@ -45,7 +48,7 @@ def _scenario_for(task_id: str, params: dict[str, Any] | None, scenario: Any) ->
         "direction_deg": [0, 180, 90],
         "speed": [0.001, 0.002, 0.0015],
     }
-    data["task"] = {"id": task_id, **(params or {})}
+    data["task"] = {"id": task_id, **params}
     return load_scenario(data)
 
 

@@ -62,7 +62,9 @@ def fly_command(
         typer.Option(
             "--pilot",
             "--policy",
-            help="planner: the shortest successful flight, found by search; random: seeded random actions.",
+            help="planner: a planned flight (the shortest successful one where exhaustive search "
+            "applies, else the best a search finds); random: seeded random actions; hover; "
+            "climb-then-descend.",
         ),
     ] = "planner",
     seed: Annotated[
@@ -83,7 +85,7 @@ def fly_command(
     output = output_path(output, ".png")
     chosen = make_pilot(pilot, loaded)
     if isinstance(chosen, PlanPilot):
-        console.print(f"planner: the shortest successful flight takes {len(chosen.plan) - 1} steps")
+        console.print(f"planner: a planned flight of {chosen.steps} steps")
     flight = fly_one(loaded, chosen, seed)
     path = draw_flights(loaded, [flight], output)
     result = "no result" if flight.result is None else f"result {flight.result:.4f}"

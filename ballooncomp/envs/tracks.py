@@ -34,6 +34,17 @@ class Tracks:
 
     def step(self, ended: np.ndarray, actions: np.ndarray) -> None:
         """The world stepped with ``actions`` (E, N, ...); ``ended`` (E, N): flights that ended."""
+        world = self.world
+        first = np.flatnonzero(world.steps == 1)
+        # A task may move a balloon's launch point at its first step (a launch chosen by the
+        # pilot): the track starts where that step started.
+        if len(first):
+            starts = self._start[first]  # (k, N) each balloon's launch frame
+            for frame in np.unique(starts).tolist():
+                rows, balloons = np.nonzero(starts == frame)
+                envs = first[rows]
+                launch = self._frames[frame - self._first]
+                launch[:, envs, balloons] = world.previous_coords[:, envs, balloons]
         self._add(np.array(actions))
         self._end[ended & (self._end < 0)] = self._first + len(self._frames) - 1
 

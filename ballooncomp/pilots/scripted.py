@@ -1,16 +1,34 @@
-"""Pilots that follow a script: uniformly random actions, or a fixed plan of actions."""
+"""Pilots that follow a script: random actions, simple vertical patterns, or a planned flight.
+
+The baselines a competition field or a benchmark compares against:
+
+* ``random``: uniformly random actions over the whole action space (the task's part too);
+* ``hover``: stays near its launch altitude (up and down in turn; "hold" with 3 actions);
+* ``climb-then-descend``: climbs for a sixteenth of the episode, descends as long, then hovers;
+* ``planner``: the best flight planning finds (:func:`planned_pilot`).
+
+``hover`` and ``climb-then-descend`` drop a marker (task action 1, for a task that has one) at
+each quarter of the episode, and declare nothing.
+"""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
 from ballooncomp.core.errors import UserError
 from ballooncomp.envs.rollout import View
+from ballooncomp.envs.simulator import Simulator
 from ballooncomp.pilots.planner import shortest_flight
+from ballooncomp.pilots.search import search_flight
 from ballooncomp.scenario import Scenario
-from ballooncomp.task import registry
+from ballooncomp.task.marks import DROP
+
+
+def _nvec(scenario: Scenario) -> tuple[int, ...]:
+    """The scenario's action space as (vertical, task) choices, task omitted when it has none."""
+    return Simulator(scenario, 1, 1).actions.nvec
 
 
 class RandomPilot:
@@ -21,7 +39,7 @@ class RandomPilot:
 
     @classmethod
     def of(cls, scenario: Scenario) -> RandomPilot:
-        return cls([scenario.actions, *_task_part(scenario)])
+        return cls(_nvec(scenario))
 
     def act(self, view: View, rng: np.random.Generator) -> np.ndarray:
         if len(self.nvec) == 1:
@@ -29,46 +47,100 @@ class RandomPilot:
         return rng.integers(self.nvec, size=(len(view.steps), len(self.nvec)))
 
 
-def _task_part(scenario: Scenario) -> list[int]:
-    task_actions = registry.get_task(scenario.task.id).task_actions
-    return [task_actions] if task_actions > 1 else []
+class PatternPilot:
+    """A vertical pattern by step, ``vertical(steps) -> actions``; markers at each quarter."""
+
+    def __init__(
+        self, scenario: Scenario, vertical: Callable[[np.ndarray, int], np.ndarray]
+    ) -> None:
+        self.nvec = _nvec(scenario)
+        self.vertical = vertical
+        self.actions = scenario.actions
+        quarter = max(1, scenario.max_steps // 4)
+        self.drops = np.array([quarter, 2 * quarter, 3 * quarter]) - 1
+
+    def act(self, view: View, rng: np.random.Generator) -> np.ndarray:
+        vertical = self.vertical(view.steps, self.actions)
+        if len(self.nvec) == 1:
+            return vertical
+        task = np.where(np.isin(view.steps, self.drops), DROP, 0)
+        return np.stack([vertical, task], axis=-1)
+
+
+def _hover(steps: np.ndarray, actions: int) -> np.ndarray:
+    if actions == 3:
+        return np.ones_like(steps)  # hold
+    return (steps % 2 == 0).astype(np.int64)  # up, down, up, ...
+
+
+def hover_pilot(scenario: Scenario) -> PatternPilot:
+    """Stays near the launch altitude."""
+    return PatternPilot(scenario, _hover)
+
+
+def climb_then_descend_pilot(scenario: Scenario) -> PatternPilot:
+    """Climbs for a sixteenth of the episode, descends as long, then hovers."""
+    leg = max(1, scenario.max_steps // 16)
+
+    def vertical(steps: np.ndarray, actions: int) -> np.ndarray:
+        up = actions - 1
+        return np.where(steps < leg, up, np.where(steps < 2 * leg, 0, _hover(steps, actions)))
+
+    return PatternPilot(scenario, vertical)
 
 
 class PlanPilot:
-    """Flies a fixed sequence of vertical actions, one per step; descends once it is over."""
+    """Flies a fixed sequence of actions, (T,) vertical or (T, 2) with the task's part; once it
+    is over, descends and does nothing else."""
 
-    def __init__(self, plan: Sequence[int]) -> None:
-        self.plan = np.array([*plan, 0], dtype=np.int64)  # 0 (descend) after the plan
+    def __init__(self, plan: Sequence[int] | np.ndarray) -> None:
+        plan = np.asarray(plan, dtype=np.int64)
+        after = np.zeros((1, *plan.shape[1:]), dtype=np.int64)  # descend, nothing
+        self.plan = np.concatenate([plan.reshape(-1, *plan.shape[1:]), after])
+        #: the number of planned steps
+        self.steps = len(plan)
 
     def act(self, view: View, rng: np.random.Generator) -> np.ndarray:
         return self.plan[np.minimum(view.steps, len(self.plan) - 1)]
 
 
+def _searchable_by_states(scenario: Scenario) -> bool:
+    """Whether breadth-first search over positions is exact here: the task has no action of
+    its own and no state a flight carries (its verdicts depend on where and when only)."""
+    task = Simulator(scenario, 1, 1).task
+    return task.task_actions == 1 and not task.state()
+
+
 def planned_pilot(scenario: Scenario) -> PlanPilot:
-    """A pilot flying the shortest successful flight (see :mod:`ballooncomp.pilots.planner`)."""
-    task = registry.get_task(scenario.task.id)
-    if task.task_actions > 1:
-        raise UserError(
-            f"the planner flies up/down only, and task {scenario.task.id!r} needs its own action "
-            "too; use --pilot random"
-        )
+    """A pilot flying a planned flight: the shortest successful one by exhaustive search
+    (:mod:`ballooncomp.pilots.planner`) where the task allows it, else the best one the
+    cross-entropy search finds (:mod:`ballooncomp.pilots.search`), successful or not."""
     if scenario.balloon.launch_area is not None:
         raise UserError("the planner needs one launch point: remove balloon.launch_area")
+    if scenario.wind_randomization is not None:
+        raise UserError("planning needs a deterministic wind: remove wind_randomization")
+    if not _searchable_by_states(scenario):
+        return PlanPilot(search_flight(scenario).actions)
     plan = shortest_flight(scenario)
     if plan is None:
         raise UserError(
-            f"no flight reaches the goal within {scenario.max_steps} steps in scenario "
+            f"no flight succeeds within {scenario.max_steps} steps in scenario "
             f"{scenario.name!r}; try --pilot random or a faster vertical speed"
         )
     return PlanPilot(plan)
 
 
 #: scripted pilots by name, as ``fly --pilot`` and competitions name them
-PILOTS = {"planner": planned_pilot, "random": RandomPilot.of}
+PILOTS: dict[str, Callable[[Scenario], object]] = {
+    "planner": planned_pilot,
+    "random": RandomPilot.of,
+    "hover": hover_pilot,
+    "climb-then-descend": climb_then_descend_pilot,
+}
 
 
-def make_pilot(name: str, scenario: Scenario) -> PlanPilot | RandomPilot:
+def make_pilot(name: str, scenario: Scenario) -> PlanPilot | RandomPilot | PatternPilot:
     """The scripted pilot called ``name`` for ``scenario``; a UserError naming the choices."""
     if name not in PILOTS:
         raise UserError(f"unknown pilot {name!r}; use one of {', '.join(PILOTS)}")
-    return PILOTS[name](scenario)
+    return PILOTS[name](scenario)  # type: ignore[return-value]

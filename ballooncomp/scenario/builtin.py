@@ -59,18 +59,10 @@ def reference(task_id: str) -> dict[str, Any]:
     data = builtin("paper")
     data["name"] = task_id
     data["task"] = {"id": task_id}
-    return merged(data, registry.get_task(task_id).reference())
-
-
-def merged(base: dict[str, Any], changes: dict[str, Any]) -> dict[str, Any]:
-    """``base`` with ``changes`` applied: mappings merged key by key, anything else replaced."""
-    result = dict(base)
-    for key, value in changes.items():
-        if isinstance(value, dict) and isinstance(result.get(key), dict):
-            result[key] = merged(result[key], value)
-        else:
-            result[key] = json.loads(json.dumps(value))
-    return result
+    changes = json.loads(json.dumps(registry.get_task(task_id).reference()))
+    for section in ("task", "balloon"):  # parameters set one by one; the rest replaced whole
+        data[section] = {**data[section], **changes.pop(section, {})}
+    return {**data, **changes}
 
 
 def builtin(name: str) -> dict[str, Any]:

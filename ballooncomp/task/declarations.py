@@ -11,10 +11,15 @@ where and when it was made, and shows it in the observation as (x, y, z, declare
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
+from pydantic import Field, model_validator
 
+from ballooncomp.core.errors import FieldProblem
+from ballooncomp.task.contract import TaskConfig, constant
+from ballooncomp.task.geometry import distance
+from ballooncomp.task.marks import FIRST_CHOICE
 from ballooncomp.world import World, restore_arrays
 
 #: numbers a declaration shows in the observation: x, y, z, and 1 once declared
@@ -79,7 +84,7 @@ class Declaration:
 
     def observe(self) -> np.ndarray:
         """(E, N, 4) float32: the declared point (0 until declared) and the declared flag."""
-        shown = np.nan_to_num(self.point, nan=0.0).transpose(1, 2, 0)
+        shown = np.clip(np.nan_to_num(self.point, nan=0.0), 0.0, 1.0).transpose(1, 2, 0)
         return np.concatenate([shown, self.made[..., None]], axis=-1).astype(np.float32)
 
     def record(self, env: int, balloon: int) -> dict[str, Any] | None:
@@ -96,3 +101,85 @@ class Declaration:
 
     def restore(self, state: dict[str, Any]) -> None:
         restore_arrays(self, state, ("point", "chosen", "step"))
+
+
+class RingConfig(TaskConfig):
+    """Parameters of a declaration's candidates: every distance in every direction."""
+
+    distances: list[Annotated[float, Field(gt=0.0, le=1.5)]] = Field(
+        [0.1, 0.2], min_length=1, max_length=16, description="the candidates' distances"
+    )
+    directions: int = Field(
+        4, ge=1, le=72, description="directions, evenly spaced counter-clockwise from +x"
+    )
+    min_distance: float = Field(0.05, ge=0.0, description="the rule's minimum distance")
+    max_distance: float = Field(0.3, gt=0.0, description="the rule's maximum distance")
+
+    @model_validator(mode="after")
+    def _within_rings(self) -> RingConfig:
+        outside = [d for d in self.distances if not self.min_distance <= d <= self.max_distance]
+        if outside:
+            raise FieldProblem.at(
+                ("distances",),
+                f"{outside} lie outside [min_distance, max_distance] = [{self.min_distance}, "
+                f"{self.max_distance}]: such a declaration would be void; move them inside",
+            )
+        return self
+
+    def offsets(self) -> np.ndarray:
+        return ring(self.distances, self.directions)
+
+
+class LaunchChoice:
+    """A launch point chosen by the pilot among K fixed candidates (a Fly In's, a Calculated
+    Rate Approach's), with the task action of the first step: :data:`FIRST_CHOICE` + k
+    launches from candidate k, moving the balloon there before it flies. A balloon that chooses
+    nothing launches where the scenario put it, which counts only if it lies within
+    [min_distance, max_distance] of ``centre``."""
+
+    def __init__(self, ring_config: RingConfig, centre: np.ndarray, shape: tuple[int, int]) -> None:
+        points, valid = candidates_around(
+            np.asarray(centre, np.float64).reshape(3), ring_config.offsets()
+        )
+        self.points = constant(points[valid])  # (K, 3): only candidates inside the cube
+        if len(self.points) == 0:
+            raise ValueError("every launch candidate lies outside the cube")
+        self.centre = np.asarray(centre, np.float64).reshape(3, 1, 1)
+        self.low, self.high = ring_config.min_distance, ring_config.max_distance
+        self.declaration = Declaration(shape)
+        #: whether each balloon launched from a valid point (decided at its first step)
+        self.valid = np.zeros(shape, dtype=bool)
+
+    @property
+    def count(self) -> int:
+        return len(self.points)
+
+    def reset(self, env_ids: np.ndarray | slice) -> None:
+        self.declaration.reset(env_ids)
+        self.valid[env_ids] = False
+
+    def decide(self, world: World, task_action: np.ndarray | None) -> None:
+        first = (world.steps == 0)[:, None] & world.alive
+        if not first.any():
+            return
+        index = (
+            task_action if task_action is not None else np.zeros(first.shape, np.intp)
+        ) - FIRST_CHOICE
+        choosing = first & (index >= 0) & (index < self.count)
+        chosen = self.declaration.declare(choosing, np.maximum(index, 0), self.points, world)
+        env, balloon = np.nonzero(chosen)
+        if len(env):
+            point = self.points[index[env, balloon]].T
+            world.coords[:, env, balloon] = point
+            world.start_coords[:, env, balloon] = point
+        at = distance(world.start_coords, self.centre, horizontal=True)
+        self.valid[first] = ((at >= self.low - 1e-12) & (at <= self.high + 1e-12))[first]
+
+    def state(self) -> dict[str, Any]:
+        return {"declaration": self.declaration.state(), "valid": self.valid.copy()}
+
+    def restore(self, state: dict[str, Any]) -> None:
+        if "declaration" not in state:
+            raise ValueError("the launch choice's state lacks 'declaration'")
+        self.declaration.restore(state["declaration"])
+        restore_arrays(self, state, ("valid",))

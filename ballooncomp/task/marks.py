@@ -71,12 +71,19 @@ class Marks:
         picked = np.take_along_axis(self.positions, index[None, None], axis=0)[0]
         return np.where(self.made > 0, picked, np.nan)
 
+    def last_step(self) -> np.ndarray:
+        """The step of each balloon's latest mark, (E, N); -1 where none."""
+        index = np.maximum(self.made - 1, 0)
+        picked = np.take_along_axis(self.steps, index[None], axis=0)[0]
+        return np.where(self.made > 0, picked, -1)
+
     def has(self, number: int) -> np.ndarray:
         return self.made > number
 
     def observe(self) -> np.ndarray:
         """(E, N, K × 4) float32: each mark (x, y, z, 1) once made, zeros before."""
-        shown = np.nan_to_num(self.positions, nan=0.0).transpose(2, 3, 0, 1)  # (E, N, K, 3)
+        shown = np.clip(np.nan_to_num(self.positions, nan=0.0), 0.0, 1.0)  # within tolerance
+        shown = shown.transpose(2, 3, 0, 1)  # (E, N, K, 3)
         made = (np.arange(self.count)[None, None] < self.made[..., None])[..., None]
         return (
             np.concatenate([shown, made], axis=-1).reshape(*self.made.shape, -1).astype(np.float32)

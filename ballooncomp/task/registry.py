@@ -13,6 +13,7 @@ code (tests, notebooks) under the same rules.
 
 from __future__ import annotations
 
+import difflib
 import importlib
 import warnings
 from dataclasses import dataclass, field
@@ -103,9 +104,11 @@ def get_task(task_id: str) -> type[Task]:
     _scan()
     entry = _entries.get(task_id)
     if entry is None:
+        close = difflib.get_close_matches(str(task_id), task_ids(), n=1)
+        hint = f"did you mean {close[0]!r}? " if close else ""
         raise UnknownTaskError(
-            f"unknown task id {task_id!r}; known task ids: {', '.join(task_ids()) or 'none'} "
-            "(`ballooncomp tasks` lists them, with their sources)"
+            f"unknown task id {task_id!r}; {hint}known task ids: "
+            f"{', '.join(task_ids()) or 'none'} (`ballooncomp tasks` lists them, with their sources)"
         )
     if entry.loaded is None:
         entry.loaded = _load(entry)

@@ -139,7 +139,10 @@ def test_round_trip_through_plain_data(paper):
             "task.raduis: unknown key; valid keys here: goal, radius, result_scale, reward; did you mean 'radius'?",
         ),
         # an unknown task id lists the known ones
-        ({"task": {"id": "jgd"}}, "task.id: unknown task id 'jgd'; known task ids: hwz, jdg,"),
+        (
+            {"task": {"id": "jdgx"}},
+            "task.id: unknown task id 'jdgx'; did you mean 'jdg'? known task ids: 3dt, ang,",
+        ),
         # other clear cases
         (
             {"wind.kind": "cloud"},

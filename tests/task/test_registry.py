@@ -47,9 +47,13 @@ def test_a_task_is_imported_on_first_use():
     assert result.stdout.strip() == "['ballooncomp.tasks.hwz']"
 
 
-def test_unknown_ids_list_the_known_ones():
-    with pytest.raises(UnknownTaskError, match=r"unknown task id 'nope'; known task ids: hwz, jdg"):
+def test_unknown_ids_list_the_known_ones_and_suggest_the_nearest():
+    with pytest.raises(
+        UnknownTaskError, match=r"unknown task id 'nope'; known task ids: 3dt, .*hwz, jdg"
+    ):
         registry.get_task("nope")
+    with pytest.raises(UnknownTaskError, match=r"unknown task id 'pdgg'; did you mean 'pdg'\?"):
+        registry.get_task("pdgg")
 
 
 def test_a_duplicate_id_warns_and_names_both_sources(clean_registry):

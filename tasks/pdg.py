@@ -1,0 +1,101 @@
+"""Pilot Declared Goal (PDG): the pilot declares a goal before launch and drops a marker on it."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from pydantic import Field
+
+from ballooncomp.task import Batch, ObservationKey, Task, TaskStep, distance
+from ballooncomp.task.declarations import (
+    DECLARED_SIZE,
+    Declaration,
+    RingConfig,
+    candidates_around,
+)
+from ballooncomp.task.marks import FIRST_CHOICE, MARK_SIZE, Marks, dropping
+from ballooncomp.world import World
+
+
+class PilotDeclaredGoalConfig(RingConfig):
+    radius: float = Field(
+        0.03, gt=0.0, description="the sparse reward pays 1 for a marker this close to the goal"
+    )
+
+
+class PilotDeclaredGoal(Task):
+    """Declare a goal before launch, within the min/max distance rings of the launch point,
+    then drop a marker on it; the result is the distance marker–declared goal (smaller).
+
+    The goal is one of K candidates (every distance in every direction from the balloon's
+    launch point, candidates outside the cube excluded). Task action: 0 nothing, 1 drop the
+    marker (it ends the flight), 2 + k declare candidate k, at the first step only (before
+    launch). No declaration, no marker, or leaving the cube: no result. Sparse reward: 1 for a
+    marker closer than ``radius`` to the declared goal.
+    """
+
+    Config = PilotDeclaredGoalConfig
+    better = "smaller"
+    name = "Pilot Declared Goal"
+    aliases = {"distances": "task.distances", "radius": "task.radius"}
+
+    def __init__(self, config: PilotDeclaredGoalConfig, batch: Batch) -> None:
+        super().__init__(config, batch)
+        self.offsets = config.offsets()
+        self.task_actions = FIRST_CHOICE + len(self.offsets)
+        self.candidates = np.zeros((len(self.offsets), 3, *self.shape))
+        self.valid = np.zeros((len(self.offsets), *self.shape), dtype=bool)
+        self.declaration = Declaration(self.shape)
+        self.marks = Marks(1, self.shape)
+
+    def observation_keys(self) -> dict[str, ObservationKey]:
+        return {
+            "candidates": ObservationKey(
+                (len(self.offsets), 4), 0.0, 1.0, "each goal one may declare: x, y, z, valid"
+            ),
+            "declared": ObservationKey((DECLARED_SIZE,), 0.0, 1.0, "the declared goal, declared"),
+            "marks": ObservationKey((MARK_SIZE,), 0.0, 1.0, "the marker, made"),
+        }
+
+    def observe(self, world: World) -> dict[str, np.ndarray]:
+        shown = np.concatenate([self.candidates, self.valid[:, None]], axis=1)  # (K, 4, E, N)
+        return {
+            "candidates": shown.transpose(2, 3, 0, 1).astype(np.float32),
+            "declared": self.declaration.observe(),
+            "marks": self.marks.observe(),
+        }
+
+    def reset(self, world: World, env_ids: Any, rngs: Sequence[np.random.Generator]) -> None:
+        points, valid = candidates_around(world.start_coords[:, env_ids], self.offsets)
+        self.candidates[:, :, env_ids] = points
+        self.valid[:, env_ids] = valid
+        self.declaration.reset(env_ids)
+        self.marks.reset(env_ids)
+
+    def decide(self, world: World, task_action: np.ndarray | None) -> None:
+        if task_action is None:
+            return
+        index = task_action - FIRST_CHOICE
+        before_launch = (world.steps == 0)[:, None] & world.alive
+        choosing = before_launch & (index >= 0)
+        safe = np.maximum(index, 0)
+        choosing &= np.take_along_axis(self.valid, safe[None], axis=0)[0]
+        self.declaration.declare(choosing, safe, self.candidates, world)
+
+    def step(self, world: World, left: np.ndarray, task_action: np.ndarray | None) -> TaskStep:
+        marked = self.marks.add(dropping(world, left, task_action), world.previous_coords, world)
+        near = distance(self.marks.mark(0), self.declaration.point, horizontal=True)
+        with np.errstate(invalid="ignore"):
+            hit = marked & (near < self.config.radius)
+        return TaskStep(hit.astype(np.float64), marked)
+
+    def results(self, world: World) -> np.ndarray:
+        return distance(self.marks.mark(0), self.declaration.point, horizontal=True)
+
+    def flight_record(self, env: int, balloon: int) -> dict[str, Any]:
+        return {
+            "declared": self.declaration.record(env, balloon),
+            "marks": self.marks.record(env, balloon),
+        }
