@@ -15,7 +15,7 @@ from ballooncomp.envs.simulator import Simulator
 from ballooncomp.envs.tracks import Tracks
 from ballooncomp.envs.vector import count_of
 from ballooncomp.scenario import Scenario, load_scenario
-from ballooncomp.task.scoring import Scores, score
+from ballooncomp.task.scoring import FlightScores
 
 
 class BalloonParallelEnv(ParallelEnv):
@@ -28,14 +28,15 @@ class BalloonParallelEnv(ParallelEnv):
     and whether they still fly, in agent order — watching other balloons is how pilots read
     the wind at altitudes they are not flying.
 
-    Rewards: each agent's own from the task (``reward="task"``); or, with ``reward="rank"``, the
-    competition's normalised points (winner 1, see :mod:`ballooncomp.task.scoring`) at the end
-    of the episode, 0 before. An agent whose balloon lands, reaches its goal or leaves the cube
-    leaves ``agents``; with ``keep_agents=True`` (implied by ``reward="rank"``, to receive the
-    points) it stays, frozen with reward 0, until the episode ends, and is terminated (or
-    truncated, if it was still flying) then: for tools that need a fixed set of agents, such
-    as SuperSuit's ``pettingzoo_env_to_vec_env_v1``. The episode ends when every balloon is
-    done, or at ``max_steps`` (truncation).
+    Rewards: the task's, in its reward mode (``reward="task"``: the scenario's ``task.reward``,
+    sparse by default); ``reward="rank"`` sets the task's ``rank`` mode: each agent's
+    competition points within the field / 1000 (the winner 1, no result 0; see
+    :func:`ballooncomp.task.scoring.rank_rewards`) when the episode ends, 0 before, and every
+    agent stays until then. Otherwise an agent whose balloon lands, reaches its goal or leaves
+    the cube leaves ``agents``; with ``keep_agents=True`` it stays, frozen with reward 0, until
+    the episode ends, and is terminated (or truncated, if it was still flying) then: for tools
+    that need a fixed set of agents, such as SuperSuit's ``pettingzoo_env_to_vec_env_v1``. The
+    episode ends when every balloon is done, or at ``max_steps`` (truncation).
 
     An agent that leaves finds ``is_success`` and ``result`` (None: no result) in the info of
     its last step. When the episode ends, every agent still in ``agents`` finds ``rank``,
@@ -62,12 +63,13 @@ class BalloonParallelEnv(ParallelEnv):
             raise ValueError(
                 f"render_mode {render_mode!r} is not supported; use 'rgb_array' or None"
             )
+        if reward == "rank":
+            overrides = {**overrides, "task.reward": "rank"}
         self.scenario = load_scenario(scenario, **overrides)
         self.sim = Simulator(self.scenario, 1, self.num_balloons, others=bool(observe_others))
         self.observe_others = bool(observe_others)
         self.reward_mode = reward
-        # With rank rewards everyone waits for the points, which come at the end.
-        self.keep_agents = bool(keep_agents) or reward == "rank"
+        self.keep_agents = bool(keep_agents)
         self.render_mode = render_mode
         self.possible_agents = [f"balloon_{i}" for i in range(self.num_balloons)]
         self.agents: list[str] = []
@@ -127,8 +129,6 @@ class BalloonParallelEnv(ParallelEnv):
         acting = self._indices(agents)
         self._done |= terminated
         over = bool(self._done.all() or truncated[acting].any())
-        if self.reward_mode == "rank":  # the normalised points at the end are the only reward
-            reward = self.scores().normalised() if over else np.zeros(self.num_balloons)
         if self.keep_agents:  # everyone stays until the end, then learns how its flight ended
             terminated = self._done & over
             truncated = ~self._done & over
@@ -260,9 +260,10 @@ class BalloonParallelEnv(ParallelEnv):
         self.sim.set_wind(wind)
 
     # --------------------------------------------------------------- scoring
-    def scores(self) -> Scores:
-        """Ranks and competition points of the whole field, from the task's results now."""
-        return score(self.sim.results()[0], type(self.sim.task).better)
+    def scores(self) -> FlightScores:
+        """Ranks and competition points of the whole field now (every scored part of the task,
+        less penalties)."""
+        return self.sim.standings(0)
 
     def ranking(self) -> dict[str, dict[str, Any]]:
         """Per agent: result (None: no result), rank (0: none) and points."""

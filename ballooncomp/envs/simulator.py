@@ -44,8 +44,9 @@ from ballooncomp.envs.conventions import (
 from ballooncomp.envs.observation import Observer, observation_space
 from ballooncomp.scenario import Scenario, WindConfig
 from ballooncomp.task import Batch, Task, registry
+from ballooncomp.task.contract import Part
 from ballooncomp.task.rules import with_rules
-from ballooncomp.task.scoring import rank_rewards, result_rewards
+from ballooncomp.task.scoring import FlightScores, flight_scores, rank_rewards, result_rewards
 from ballooncomp.world import WindField, WindSchedule, World, copy_into
 
 # Read-only (1, 1) flags for the path of a batch of one.
@@ -281,6 +282,12 @@ class Simulator:
     def success(self) -> np.ndarray:
         """Whether each balloon's episode so far counts as a success, (E, N) bool."""
         return np.asarray(self.task.success(self.world, self.task_reward), dtype=bool)
+
+    def standings(self, env: int = 0) -> FlightScores:
+        """The competition scores of environment ``env``'s field now: every scored part of the
+        task (one, or one per task of a multi-task flight) and the penalties."""
+        parts = [Part(p.name, p.better, p.results[env]) for p in self.task.parts(self.world)]
+        return flight_scores(parts, self.task.penalties(self.world)[env])
 
     def episode_ends(self, truncated: np.ndarray) -> dict[str, np.ndarray]:
         """What an ended episode's info reports, for every balloon (E, N): its ``result`` (NaN:

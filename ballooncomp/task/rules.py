@@ -141,13 +141,14 @@ class RuledTask(Task):
         self._zones_obs = np.broadcast_to(
             areas_vector(self.zones), (*self.shape, AREA_SIZE * len(self.zones))
         )
-        self._voids = constant([rule.penalty == "no_result" for rule in self.rules])
+        self._voids = constant([rule.penalty == "no_result" for rule in self.rules], bool)
         self._points = constant(
-            [rule.amount if rule.penalty == "points" else 0.0 for rule in self.rules]
+            [rule.amount if rule.penalty == "points" else 0.0 for rule in self.rules], float
         )
         sign = 1.0 if self.better == "smaller" else -1.0
         self._deduction = constant(
-            [sign * rule.amount if rule.penalty == "result" else 0.0 for rule in self.rules]
+            [sign * rule.amount if rule.penalty == "result" else 0.0 for rule in self.rules],
+            float,
         )
 
     # ------------------------------------------------------------------ the task's identity

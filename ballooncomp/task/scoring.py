@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
@@ -97,21 +97,42 @@ def _group_a_points(results: np.ndarray, ranks: np.ndarray, field: int, better: 
     return points
 
 
-def flight_points(
-    parts: Sequence[np.ndarray],
-    betters: Sequence[Literal["smaller", "larger"]],
+@dataclass(frozen=True)
+class FlightScores:
+    """A field's scores for one flight of one or more scored parts (tasks), per competitor."""
+
+    names: list[str]  # each part's name
+    betters: list[str]  # each part's direction
+    results: list[np.ndarray]  # each part's results (P,), NaN: no result
+    parts: list[Scores]  # each part's ranks and points
+    penalties: np.ndarray  # penalty points (P,)
+    points: np.ndarray  # the flight's points: the parts' sum less penalties, at least 0 (P,)
+    rank: np.ndarray  # one part: its rank (0: no result); several: by the flight's points
+
+
+def flight_scores(
+    parts: Sequence[Any],
     penalties: np.ndarray | None = None,
     flew: np.ndarray | None = None,
-) -> tuple[np.ndarray, list[Scores]]:
-    """A field's points for one flight of several scored parts (tasks): the sum of each part's
-    points (:func:`score`), less the penalty points, never below zero; and each part's scores.
-
-    ``parts``: per part, the field's results (P,); ``penalties`` (P,) points deducted."""
-    scores = [score(results, better, flew) for results, better in zip(parts, betters, strict=True)]
-    total = np.sum([s.points for s in scores], axis=0).astype(np.float64)
-    if penalties is not None:
-        total = np.maximum(total - penalties, 0.0)
-    return total, scores
+) -> FlightScores:
+    """Score a field's flight: each part (anything with ``name``, ``better`` and the field's
+    ``results`` (P,), such as a :class:`~ballooncomp.task.contract.Part` of one world) by
+    :func:`score`; the flight's points are their sum less the penalty points, never below 0."""
+    results = [np.asarray(part.results, dtype=np.float64) for part in parts]
+    scores = [score(r, part.better, flew) for r, part in zip(results, parts, strict=True)]
+    field = len(results[0])
+    penalties = np.zeros(field) if penalties is None else np.asarray(penalties, np.float64)
+    total = np.maximum(np.sum([s.points for s in scores], axis=0) - penalties, 0.0)
+    rank = scores[0].rank if len(scores) == 1 else rank_results(total, "larger")
+    return FlightScores(
+        [part.name for part in parts],
+        [part.better for part in parts],
+        results,
+        scores,
+        penalties,
+        total,
+        rank,
+    )
 
 
 def rank_rewards(

@@ -21,7 +21,6 @@ from ballooncomp.envs.rollout import Flight, Pilot, Rollout
 from ballooncomp.envs.simulator import Simulator
 from ballooncomp.pilots.scripted import RandomPilot
 from ballooncomp.scenario import Scenario
-from ballooncomp.task.scoring import score
 from ballooncomp.train.ppo import Agent, AgentPilot, Policy
 
 
@@ -237,13 +236,11 @@ def compete(
         sim, pilot, seed=seed, rng=np.random.default_rng([seed, 3]), restart=False, record=False
     )
     flights = rollout.run(episodes * balloons)
-    results = sim.results()
-    better = type(sim.task).better
     all_points: list[int] = []
     ranks: dict[int, int] = {}
     for episode in range(episodes):
-        scores = score(results[episode], better)
-        all_points += scores.points.tolist()
+        scores = sim.standings(episode)
+        all_points += scores.points.astype(int).tolist()
         for rank in scores.rank.tolist():
             ranks[rank] = ranks.get(rank, 0) + 1
     return CompetitionResult(

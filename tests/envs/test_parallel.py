@@ -155,8 +155,10 @@ def test_rank_rewards_pay_the_normalised_points_at_the_end():
         if step == 0:  # balloon 1 left the cube but stays, frozen, until the episode ends
             assert "balloon_1" in env.agents and not terminations["balloon_1"]
     assert env.agents == []
-    # The winner 1.0; the balloon without a result: group B, round(1000 · 2 / 2) − 200 = 800.
-    assert totals == {"balloon_0": 1.0, "balloon_1": 0.8}
+    # The winner 1.0; the balloon without a result earns no reward (its FAI points, group B:
+    # round(1000 · 2 / 2) − 200 = 800, are on the scoreboard, not in the reward).
+    assert totals == {"balloon_0": 1.0, "balloon_1": 0.0}
+    assert env.final_ranking["balloon_1"]["points"] == 800
 
 
 def test_launch_area_spreads_the_balloons():
