@@ -23,10 +23,11 @@ LAYERS = {
     "ballooncomp.testing": 7,
     "ballooncomp.train": 8,
     "ballooncomp.report": 9,
-    "ballooncomp.bench": 10,
-    "ballooncomp.cli": 11,
-    "ballooncomp": 12,  # the public façade, __init__.py
-    "ballooncomp.__main__": 13,
+    "ballooncomp.competition": 10,
+    "ballooncomp.bench": 11,
+    "ballooncomp.cli": 12,
+    "ballooncomp": 13,  # the public façade, __init__.py
+    "ballooncomp.__main__": 14,
 }
 
 

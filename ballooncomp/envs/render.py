@@ -18,6 +18,27 @@ from ballooncomp.task import Drawing
 TRAJECTORY = "tab:red"
 GOAL = "tab:green"
 STATION = "tab:blue"
+#: colours of areas by role: scoring areas, prohibited zones, airspaces to fly in
+AREA = {"scoring": "tab:green", "prohibited": "tab:red", "airspace": "tab:purple"}
+
+
+def _draw_areas(axes_xy: Any, axes_xz: Any, areas: Sequence[Any]) -> None:
+    """Each area on the map (a circle or a rectangle) and in the x–z view (a rectangle)."""
+    from matplotlib.patches import Circle, Rectangle
+
+    for area in areas:
+        colour = AREA.get(area.role, "tab:gray")
+        style = {"color": colour, "alpha": 0.18, "lw": 1.0}
+        if hasattr(area, "radius"):  # a cylinder
+            (x, y), r = area.center, area.radius
+            axes_xy.add_patch(Circle((x, y), r, **style))
+            axes_xz.add_patch(
+                Rectangle((x - r, area.floor), 2 * r, area.ceiling - area.floor, **style)
+            )
+        else:  # a box
+            (x0, y0, z0), (x1, y1, z1) = area.low, area.high
+            axes_xy.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, **style))
+            axes_xz.add_patch(Rectangle((x0, z0), x1 - x0, z1 - z0, **style))
 
 
 def matplotlib_colormap(count: int) -> list:
@@ -113,6 +134,7 @@ class FlightFigure:
                     )
         for goal in drawing.goals:
             ax3.scatter(*goal, color=GOAL, marker="*", s=90)
+        _draw_areas(axy, axz, drawing.areas)
 
     def show_winds(self, winds: np.ndarray) -> None:
         """Redraw the station arrows for new winds (S, 2): a schedule, a new episode's draw."""
@@ -171,7 +193,7 @@ class FlightFigure:
 
 
 def figure_of(sim: Any, dpi: int = 80) -> FlightFigure:
-    """The three-panel figure of a simulator's scenario: its stations, winds and goals."""
+    """The three-panel figure of a simulator's scenario: its stations, winds, goals and areas."""
     world, task = sim.world, sim.task
     return FlightFigure(
         world.wind.stations,

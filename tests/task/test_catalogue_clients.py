@@ -23,7 +23,25 @@ BUILT_IN = [
 
 
 def test_the_catalogue_is_complete():
-    fai = ["jdg", "pdg", "hwz", "fin", "fon", "hnh", "gbm", "crt", "rta", "elb", "lrn", "mdt", "xdt", "xdi", "xdd", "ang", "3dt"]
+    fai = [
+        "jdg",
+        "pdg",
+        "hwz",
+        "fin",
+        "fon",
+        "hnh",
+        "gbm",
+        "crt",
+        "rta",
+        "elb",
+        "lrn",
+        "mdt",
+        "xdt",
+        "xdi",
+        "xdd",
+        "ang",
+        "3dt",
+    ]
     assert set(fai) <= set(BUILT_IN)
 
 

@@ -1,0 +1,80 @@
+"""`ballooncomp compete`: fly a competition file with a field of pilots and write its scoreboard."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from ballooncomp.cli.common import console, user_errors
+
+
+@user_errors
+def compete_command(
+    competition: Annotated[
+        Path,
+        typer.Argument(
+            help="A competition file (YAML/TOML/JSON), e.g. examples/competitions/cup.yaml."
+        ),
+    ],
+    out: Annotated[
+        Path, typer.Option("--out", help="The folder for the scoreboard, marks and figures.")
+    ] = Path("competition"),
+    balloons: Annotated[
+        int | None,
+        typer.Option(
+            min=1,
+            max=10_000,
+            help="Fly this many balloons, the field's pilots in turn (default: the file's counts).",
+        ),
+    ] = None,
+    seed: Annotated[
+        int | None, typer.Option(min=0, help="Seed of the first flight (default: the file's).")
+    ] = None,
+    figures: Annotated[
+        bool, typer.Option("--figures/--no-figures", help="Draw each flight and the scoreboard.")
+    ] = True,
+    force: Annotated[
+        bool, typer.Option("--force", help="Replace a scoreboard already in --out.")
+    ] = False,
+    quiet: Annotated[bool, typer.Option("--quiet", help="No progress bar.")] = False,
+) -> None:
+    """Fly every flight of a competition with its field (trained agents, the planner, scripted
+    pilots), score each task by the FAI formula and the competition by the sum of points, and
+    write scoreboard.md, scoreboard.csv, marks.json and a figure per flight."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from ballooncomp.competition import fly_competition, load_competition
+    from ballooncomp.competition.report import SCOREBOARD_MD, scoreboard_markdown, write_outputs
+    from ballooncomp.core.errors import UserError
+    from ballooncomp.core.files import writable_folder
+
+    loaded, base = load_competition(competition)
+    writable_folder(out, "--out")
+    if (out / SCOREBOARD_MD).exists() and not force:
+        raise UserError(f"--out {out} already holds a scoreboard; choose another folder or --force")
+    with Progress(
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[detail]}"),
+        TimeElapsedColumn(),
+        console=console,
+        disable=quiet,
+        transient=True,
+    ) as progress:
+        job = progress.add_task("flights", total=len(loaded.flights), detail="checking")
+
+        def show(number: int, name: str) -> None:
+            progress.update(job, completed=number - 1, detail=name)
+
+        outcome = fly_competition(loaded, base, balloons=balloons, seed=seed, on_flight=show)
+        progress.update(job, completed=len(loaded.flights), detail="writing")
+        written = write_outputs(outcome, out, figures)
+    if not quiet:
+        console.print(scoreboard_markdown(outcome).split("\n## Flight")[0], markup=False)
+    console.print(
+        f"{len(outcome.balloons)} balloons, {len(outcome.flights)} flights; wrote "
+        f"{', '.join(path.name for path in written)} to {out}"
+    )

@@ -1,0 +1,196 @@
+"""A competition's outputs: the scoreboard (Markdown and CSV), every balloon's marks and
+results (JSON), a figure of each flight and one of the scoreboard."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ballooncomp.competition.fly import CompetitionOutcome, FlightOutcome
+from ballooncomp.core.files import atomic_write
+
+#: the files a competition writes (figures besides: flight-K.png, scoreboard.png)
+SCOREBOARD_MD, SCOREBOARD_CSV, MARKS = "scoreboard.md", "scoreboard.csv", "marks.json"
+
+
+def _result(value: float) -> str:
+    return "no result" if not np.isfinite(value) else f"{value:.4g}"
+
+
+def _points(value: float) -> str:
+    return f"{value:g}"
+
+
+def scoreboard_markdown(outcome: CompetitionOutcome) -> str:
+    """The overall standings, then each flight's: results, points per task, penalties."""
+    names = [balloon.name for balloon in outcome.balloons]
+    pilots = [balloon.entry.pilot for balloon in outcome.balloons]
+    lines = [f"# {outcome.name}", "", "## Overall", ""]
+    header = ["rank", "balloon", "pilot", *(flight.name for flight in outcome.flights), "total"]
+    lines += ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
+    totals, ranks = outcome.totals, outcome.ranks
+    for number in np.argsort(-totals, kind="stable"):
+        row = [
+            str(ranks[number]),
+            names[number],
+            f"`{pilots[number]}`",
+            *(_points(flight.scores.points[number]) for flight in outcome.flights),
+            f"**{_points(totals[number])}**",
+        ]
+        lines.append("| " + " | ".join(row) + " |")
+    for number, flight in enumerate(outcome.flights, start=1):
+        lines += ["", f"## Flight {number}: {flight.name}", ""]
+        lines += [f"Scenario `{flight.scenario.name}`, {flight.task}.", ""]
+        lines += _flight_table(flight, names)
+    return "\n".join(lines) + "\n"
+
+
+def _flight_table(flight: FlightOutcome, names: list[str]) -> list[str]:
+    scores = flight.scores
+    several = len(scores.names) > 1
+    header = ["rank", "balloon"]
+    for name, better in zip(scores.names, scores.betters, strict=True):
+        label = name if several else "result"
+        header += [f"{label} ({better} is better)", "points"]
+    header += ["penalty", "flight points", "outcome"]
+    lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
+    for number in np.argsort(-scores.points, kind="stable"):
+        row = [str(scores.rank[number]), names[number]]
+        for results, part in zip(scores.results, scores.parts, strict=True):
+            row += [_result(results[number]), _points(part.points[number])]
+        row += [
+            _points(scores.penalties[number]),
+            f"**{_points(scores.points[number])}**",
+            f"{flight.flights[number].outcome} at step {flight.flights[number].steps}",
+        ]
+        lines.append("| " + " | ".join(row) + " |")
+    return lines
+
+
+def scoreboard_csv(outcome: CompetitionOutcome) -> str:
+    """One row per balloon: rank, name, pilot; per flight and task the result and points; per
+    flight the penalty and points; the total."""
+    header = ["rank", "balloon", "pilot"]
+    for number, flight in enumerate(outcome.flights, start=1):
+        for part in flight.scores.names:
+            header += [f"flight {number} {part} result", f"flight {number} {part} points"]
+        header += [f"flight {number} penalty", f"flight {number} points"]
+    header.append("total")
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(header)
+    totals, ranks = outcome.totals, outcome.ranks
+    for number, balloon in enumerate(outcome.balloons):
+        row: list[Any] = [int(ranks[number]), balloon.name, balloon.entry.pilot]
+        for flight in outcome.flights:
+            scores = flight.scores
+            for results, part in zip(scores.results, scores.parts, strict=True):
+                value = results[number]
+                row += ["" if not np.isfinite(value) else float(value), int(part.points[number])]
+            row += [float(scores.penalties[number]), float(scores.points[number])]
+        row.append(float(totals[number]))
+        writer.writerow(row)
+    return buffer.getvalue()
+
+
+def marks_json(outcome: CompetitionOutcome) -> dict[str, Any]:
+    """Every balloon's flight in every flight: track, outcome, results, points, marks."""
+    flights = []
+    for flight in outcome.flights:
+        scores = flight.scores
+        balloons = []
+        for number, balloon in enumerate(outcome.balloons):
+            flown = flight.flights[number]
+            balloons.append(
+                {
+                    "balloon": balloon.name,
+                    "pilot": balloon.entry.pilot,
+                    "outcome": flown.outcome,
+                    "steps": flown.steps,
+                    "results": [
+                        None if not np.isfinite(r[number]) else float(r[number])
+                        for r in scores.results
+                    ],
+                    "points": [int(part.points[number]) for part in scores.parts],
+                    "penalty": float(scores.penalties[number]),
+                    "flight_points": float(scores.points[number]),
+                    "task": flight.records[number],
+                    "track": np.round(flown.positions, 6).tolist(),
+                }
+            )
+        flights.append(
+            {
+                "name": flight.name,
+                "scenario": flight.scenario.to_dict(),
+                "tasks": [
+                    {"name": name, "better": better}
+                    for name, better in zip(scores.names, scores.betters, strict=True)
+                ],
+                "balloons": balloons,
+            }
+        )
+    return {"competition": outcome.name, "flights": flights}
+
+
+def flight_figure(flight: FlightOutcome, names: list[str], path: Path) -> None:
+    """The flight's three panels: every balloon's track, the goals, areas and winds."""
+    from ballooncomp.envs.render import FlightFigure
+    from ballooncomp.envs.simulator import Simulator
+
+    sim = Simulator(flight.scenario, 1, len(names))
+    figure = FlightFigure(
+        sim.world.wind.stations,
+        sim.world.station_winds()[0],
+        sim.task.drawing(),
+        title=f"{flight.name}: {flight.task}",
+        dpi=100,
+    )
+    figure.draw([f.positions for f in flight.flights], names if len(names) <= 12 else None)
+    figure.save(str(path))
+
+
+def scoreboard_figure(outcome: CompetitionOutcome, path: Path) -> None:
+    """Points per balloon, stacked by flight, best first."""
+    from matplotlib.figure import Figure
+
+    order = np.argsort(-outcome.totals, kind="stable")
+    names = [outcome.balloons[i].name for i in order]
+    figure = Figure(figsize=(max(5.0, 0.6 * len(names) + 2), 3.6), dpi=110, layout="constrained")
+    axes = figure.add_subplot()
+    bottom = np.zeros(len(order))
+    for flight in outcome.flights:
+        points = flight.scores.points[order]
+        axes.bar(names, points, bottom=bottom, label=flight.name)
+        bottom += points
+    axes.set(ylabel="points", title=f"{outcome.name}: total points")
+    axes.tick_params(axis="x", rotation=45 if len(names) > 6 else 0)
+    if len(outcome.flights) <= 12:
+        axes.legend(fontsize=7)
+    figure.savefig(path)
+
+
+def write_outputs(outcome: CompetitionOutcome, folder: Path, figures: bool = True) -> list[Path]:
+    """Write the scoreboard, the marks and (``figures``) the figures into ``folder``."""
+    folder.mkdir(parents=True, exist_ok=True)
+    written = []
+    for name, text in (
+        (SCOREBOARD_MD, scoreboard_markdown(outcome)),
+        (SCOREBOARD_CSV, scoreboard_csv(outcome)),
+        (MARKS, json.dumps(marks_json(outcome), indent=1) + "\n"),
+    ):
+        atomic_write(folder / name, text.encode())
+        written.append(folder / name)
+    if figures:
+        names = [balloon.name for balloon in outcome.balloons]
+        for number, flight in enumerate(outcome.flights, start=1):
+            path = folder / f"flight-{number}.png"
+            flight_figure(flight, names, path)
+            written.append(path)
+        scoreboard_figure(outcome, folder / "scoreboard.png")
+        written.append(folder / "scoreboard.png")
+    return written
