@@ -42,6 +42,7 @@ class Angle(Task):
     better = "larger"
     task_actions = 2
     name = "Angle"
+    result_description = "angle from the set direction, degrees"
     aliases = {"direction_deg": "task.direction_deg"}
     result_scale = 180.0
 

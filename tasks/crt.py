@@ -65,6 +65,7 @@ class CalculatedRateApproach(Task):
     Config = CalculatedRateApproachConfig
     better = "smaller"
     name = "Calculated Rate Approach"
+    result_description = "distance marker–goal, marker in an open area"
     aliases = {"goal": "task.goal"}
 
     def __init__(self, config: CalculatedRateApproachConfig, batch: Batch) -> None:

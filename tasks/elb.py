@@ -43,6 +43,7 @@ class Elbow(Task):
     better = "larger"
     task_actions = 2
     name = "Elbow"
+    result_description = "180° − angle ABC, degrees"
     aliases = {"min_leg": "task.min_leg"}
     result_scale = 180.0
 

@@ -44,6 +44,7 @@ class FlyIn(Task):
     Config = FlyInConfig
     better = "smaller"
     name = "Fly In"
+    result_description = "distance marker–goal"
     aliases = {"goal": "task.goal", "radius": "task.radius"}
 
     def __init__(self, config: FlyInConfig, batch: Batch) -> None:

@@ -43,6 +43,7 @@ class FlyOn(Task):
     Config = FlyOnConfig
     better = "smaller"
     name = "Fly On"
+    result_description = "distance marker–declared goal"
     aliases = {"distances": "task.distances", "radius": "task.radius"}
 
     def __init__(self, config: FlyOnConfig, batch: Batch) -> None:

@@ -46,6 +46,7 @@ class GordonBennettMemorial(Task):
     better = "smaller"
     task_actions = 2
     name = "Gordon Bennett Memorial"
+    result_description = "distance marker–goal, marker inside the area"
     aliases = {"goal": "task.goal"}
 
     def __init__(self, config: GordonBennettMemorialConfig, batch: Batch) -> None:

@@ -46,6 +46,7 @@ class HareAndHounds(Task):
     better = "smaller"
     task_actions = 2
     name = "Hare and Hounds"
+    result_description = "distance marker–hare's target"
     aliases = {"hare_plan": "task.hare_plan", "radius": "task.radius"}
 
     def __init__(self, config: HareAndHoundsConfig, batch: Batch) -> None:

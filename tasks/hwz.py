@@ -38,6 +38,7 @@ class HesitationWaltz(Task):
     Config = HesitationWaltzConfig
     better = "smaller"
     name = "Hesitation Waltz"
+    result_description = "distance to the nearest goal when the flight ends"
     aliases = {"goals": "task.goals", "radius": "task.radius"}
 
     @classmethod

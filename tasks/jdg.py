@@ -40,6 +40,7 @@ class JudgeDeclaredGoal(Task):
     Config = JudgeDeclaredGoalConfig
     better = "smaller"
     name = "Judge Declared Goal"
+    result_description = "distance balloon–goal when the flight ends"
     aliases = {"goal": "task.goal", "radius": "task.radius"}
 
     def __init__(self, config: JudgeDeclaredGoalConfig, batch: Batch) -> None:

@@ -44,6 +44,7 @@ class LandRun(Task):
     better = "larger"
     task_actions = 2
     name = "Land Run"
+    result_description = "area of triangle ABC"
     aliases = {"leg_steps": "task.leg_steps"}
     result_scale = 0.05
 

@@ -36,6 +36,7 @@ class MinimumDistance(Task):
     better = "smaller"
     task_actions = 2
     name = "Minimum Distance"
+    result_description = "distance marker–reference after the minimum time"
     aliases = {"min_steps": "task.min_steps", "radius": "task.radius"}
 
     @classmethod

@@ -39,6 +39,7 @@ class PilotDeclaredGoal(Task):
     Config = PilotDeclaredGoalConfig
     better = "smaller"
     name = "Pilot Declared Goal"
+    result_description = "distance marker–declared goal"
     aliases = {"distances": "task.distances", "radius": "task.radius"}
 
     def __init__(self, config: PilotDeclaredGoalConfig, batch: Batch) -> None:
@@ -49,6 +50,7 @@ class PilotDeclaredGoal(Task):
         self.valid = np.zeros((len(self.offsets), *self.shape), dtype=bool)
         self.declaration = Declaration(self.shape)
         self.marks = Marks(1, self.shape)
+        self._candidates_obs: np.ndarray | None = None  # until the next launch
 
     def observation_keys(self) -> dict[str, ObservationKey]:
         return {
@@ -60,9 +62,12 @@ class PilotDeclaredGoal(Task):
         }
 
     def observe(self, world: World) -> dict[str, np.ndarray]:
-        shown = np.concatenate([self.candidates, self.valid[:, None]], axis=1)  # (K, 4, E, N)
+        if self._candidates_obs is None:  # the candidates change only at a launch
+            shown = np.concatenate([self.candidates, self.valid[:, None]], axis=1)  # (K, 4, E, N)
+            self._candidates_obs = shown.transpose(2, 3, 0, 1).astype(np.float32)
+            self._candidates_obs.flags.writeable = False
         return {
-            "candidates": shown.transpose(2, 3, 0, 1).astype(np.float32),
+            "candidates": self._candidates_obs,
             "declared": self.declaration.observe(),
             "marks": self.marks.observe(),
         }
@@ -71,11 +76,12 @@ class PilotDeclaredGoal(Task):
         points, valid = candidates_around(world.start_coords[:, env_ids], self.offsets)
         self.candidates[:, :, env_ids] = points
         self.valid[:, env_ids] = valid
+        self._candidates_obs = None
         self.declaration.reset(env_ids)
         self.marks.reset(env_ids)
 
     def decide(self, world: World, task_action: np.ndarray | None) -> None:
-        if task_action is None:
+        if task_action is None or world.steps.min() > 0:  # declarations come before launch
             return
         index = task_action - FIRST_CHOICE
         before_launch = (world.steps == 0)[:, None] & world.alive
@@ -86,6 +92,8 @@ class PilotDeclaredGoal(Task):
 
     def step(self, world: World, left: np.ndarray, task_action: np.ndarray | None) -> TaskStep:
         marked = self.marks.add(dropping(world, left, task_action), world.previous_coords, world)
+        if not marked.any():
+            return TaskStep(np.zeros(self.shape), marked)
         near = distance(self.marks.mark(0), self.declaration.point, horizontal=True)
         with np.errstate(invalid="ignore"):
             hit = marked & (near < self.config.radius)

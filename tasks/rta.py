@@ -29,6 +29,7 @@ class RaceToAnArea(Task):
     Config = RaceToAnAreaConfig
     better = "smaller"
     name = "Race to an Area"
+    result_description = "steps to reach the area"
 
     def __init__(self, config: RaceToAnAreaConfig, batch: Batch) -> None:
         super().__init__(config, batch)

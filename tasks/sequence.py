@@ -79,8 +79,8 @@ class MultiTaskFlight(Task):
     Each task is scored on its own (:meth:`parts`): its result is frozen when it finishes, and a
     task never reached has no result. The observation holds every task's entries, prefixed
     ``t1_``, ``t2_``, … and ``task_index`` (the current task / the number of tasks, 1 when all
-    are done). The task action is as wide as the widest task's; each task receives it on its
-    turn (a value beyond that task's actions means nothing). The sparse reward is the sum of
+    are done). Task action: the current task's, as wide as the widest task's (a value beyond
+    the current task's actions means nothing). The sparse reward is the sum of
     the tasks'; the result (:meth:`results`) is the number of tasks with a result (larger).
 
     A task that measures time or distance from the launch (RTA, XDT) still measures from the
@@ -90,6 +90,7 @@ class MultiTaskFlight(Task):
     Config = SequenceConfig
     better = "larger"
     name = "Multi-task flight"
+    result_description = "number of tasks with a result (each task is scored on its own)"
 
     @classmethod
     def reference(cls) -> dict[str, Any]:

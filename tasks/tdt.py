@@ -44,6 +44,7 @@ class ThreeDShape(Task):
     Config = ThreeDShapeConfig
     better = "larger"
     name = "3-D Shape"
+    result_description = "distance flown inside the airspace"
     aliases = {"time_limit": "task.time_limit"}
     result_scale = 0.5
 

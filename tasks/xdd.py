@@ -45,6 +45,7 @@ class MaximumDistanceDoubleDrop(Task):
     better = "larger"
     task_actions = 2
     name = "Maximum Distance Double Drop"
+    result_description = "distance between the two markers, both inside an area"
     aliases = {"target": "task.target"}
     result_scale = 0.5
 

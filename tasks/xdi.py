@@ -36,6 +36,7 @@ class MaximumDistance(Task):
     better = "larger"
     task_actions = 2
     name = "Maximum Distance"
+    result_description = "distance launch–marker, marker inside the area"
     aliases = {"target": "task.target"}
     result_scale = 0.5
 

@@ -33,6 +33,7 @@ class MaximumDistanceTime(Task):
     Config = MaximumDistanceTimeConfig
     better = "larger"
     name = "Maximum Distance Time"
+    result_description = "distance from the launch on the map"
     aliases = {"time_limit": "task.time_limit"}
     reward_default = "result"
     result_scale = 1.0  # the reward is the distance flown, in cube units

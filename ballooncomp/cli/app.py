@@ -27,8 +27,20 @@ app.command("compete")(compete_command)
 
 @app.command("tasks")
 @user_errors
-def tasks_command() -> None:
+def tasks_command(
+    markdown: Annotated[
+        bool,
+        typer.Option(
+            "--markdown", help="Print the catalogue page (docs/tasks/index.md) as Markdown."
+        ),
+    ] = False,
+) -> None:
     """List the registered competition tasks (built-in and plug-ins) and where they come from."""
+    if markdown:
+        from ballooncomp.report.catalogue import catalogue_markdown
+
+        typer.echo(catalogue_markdown(), nl=False)
+        return
     table = Table(title="ballooncomp tasks", show_lines=False)
     for column in ("id", "task", "better", "task action", "parameters", "source"):
         table.add_column(column)
@@ -46,7 +58,7 @@ def tasks_command() -> None:
             )
             continue
         params = ", ".join(task.Config.model_fields)
-        actions = "-" if task.task_actions == 1 else str(task.task_actions)
+        actions = "-" if task.task_actions == 1 else "yes"
         table.add_row(
             task_id, escape(task.name), task.better, actions, params, escape(f"{source} ({target})")
         )

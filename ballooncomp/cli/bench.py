@@ -131,3 +131,49 @@ def bench_multi_command(
     for row in figures["rows"]:
         table.add_row(row["workload"], str(row["n"]), f"{row['agent_steps_per_second']:,.0f}")
     finish(table, figures, json_path)
+
+
+@bench_app.command("tasks")
+@user_errors
+def bench_tasks_command(
+    seconds: Seconds = 0.5,
+    repeats: Repeats = 3,
+    episodes: Annotated[
+        int, typer.Option(min=1, help="Flights of the random pilot per task.")
+    ] = 200,
+    task: Annotated[
+        list[str] | None,
+        typer.Option(help="Task id(s) to measure (default: every registered task)."),
+    ] = None,
+    json_path: JsonPath = None,
+) -> None:
+    """Every task's env steps per second (single, and vector at N = 1024; also as a ratio to
+    JDG's in the same run) and the success rate and mean result of the random, hover and
+    planner pilots on its reference scenario."""
+    from ballooncomp.bench.tasks import VECTOR_SIZE, bench_tasks
+
+    figures = measure(
+        lambda say: bench_tasks(seconds, repeats, episodes, task, progress=say), json_path
+    )
+    table = Table(title=f"tasks on their reference scenarios (median of {repeats} × {seconds:g} s)")
+    columns = ("task", "single steps/s", "× JDG", f"vector N={VECTOR_SIZE} steps/s", "× JDG")
+    for column in (*columns, "random: success, mean result", "hover", "planner"):
+        table.add_column(column, justify="right")
+
+    def shown(score: dict[str, Any]) -> str:
+        mean = "—" if score["mean_result"] is None else f"{score['mean_result']:.3g}"
+        return f"{score['success']:.2f}, {mean}"
+
+    for row in figures["rows"]:
+        pilots = row["pilots"]
+        table.add_row(
+            row["task"],
+            f"{row['single']:,.0f}",
+            f"{row['single_vs_jdg']:.2f}",
+            f"{row['vector']:,.0f}",
+            f"{row['vector_vs_jdg']:.2f}",
+            shown(pilots["random"]),
+            shown(pilots["hover"]),
+            shown(pilots["planner"]),
+        )
+    finish(table, figures, json_path)

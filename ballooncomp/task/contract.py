@@ -118,7 +118,9 @@ class Task(ABC):
 
       * ``reward_default`` — the reward mode when the config leaves it unset (``sparse``);
       * ``result_scale`` — the result that scores 0 (smaller is better) or 1 (larger) in the
-        ``result`` reward mode, when the config leaves it unset.
+        ``result`` reward mode, when the config leaves it unset;
+      * ``result_description`` — what the result measures, for the catalogue and scoreboards,
+        e.g. "distance marker–goal".
 
     The call order in an episode: ``reset`` for the envs that start, then per step ``decide``
     (the pilots' decisions before the move), the world moves, and ``step`` judges it;
@@ -132,6 +134,7 @@ class Task(ABC):
     aliases: ClassVar[dict[str, str]] = {}
     reward_default: ClassVar[Literal["sparse", "result", "rank"]] = "sparse"
     result_scale: ClassVar[float] = 1.0
+    result_description: ClassVar[str] = ""
 
     def __init__(self, config: TaskConfig, batch: Batch) -> None:
         self.config = config

@@ -55,11 +55,13 @@ class Declaration:
         self.point = np.full((3, *shape), np.nan)
         self.chosen = np.full(shape, -1, dtype=np.int64)
         self.step = np.full(shape, -1, dtype=np.int64)
+        self._shown: np.ndarray | None = None  # the observation, until a declaration
 
     def reset(self, env_ids: np.ndarray | slice) -> None:
         self.point[:, env_ids] = np.nan
         self.chosen[env_ids] = -1
         self.step[env_ids] = -1
+        self._shown = None
 
     @property
     def made(self) -> np.ndarray:
@@ -80,12 +82,19 @@ class Declaration:
                 self.point[:, env, balloon] = candidates[picked, :, env, balloon].T
             self.chosen[env, balloon] = picked
             self.step[env, balloon] = world.steps[env]
+            self._shown = None
         return new
 
     def observe(self) -> np.ndarray:
-        """(E, N, 4) float32: the declared point (0 until declared) and the declared flag."""
-        shown = np.clip(np.nan_to_num(self.point, nan=0.0), 0.0, 1.0).transpose(1, 2, 0)
-        return np.concatenate([shown, self.made[..., None]], axis=-1).astype(np.float32)
+        """(E, N, 4) float32: the declared point (0 until declared) and the declared flag;
+        read-only, the same array until a declaration changes it."""
+        if self._shown is None:
+            # NaN (not declared) → 0, within the cube (tolerance round-off)
+            shown = np.clip(np.fmax(self.point, 0.0), 0.0, 1.0).transpose(1, 2, 0)
+            shown = np.concatenate([shown, self.made[..., None]], axis=-1)
+            self._shown = shown.astype(np.float32)
+            self._shown.flags.writeable = False
+        return self._shown
 
     def record(self, env: int, balloon: int) -> dict[str, Any] | None:
         if self.chosen[env, balloon] < 0:
@@ -101,6 +110,7 @@ class Declaration:
 
     def restore(self, state: dict[str, Any]) -> None:
         restore_arrays(self, state, ("point", "chosen", "step"))
+        self._shown = None
 
 
 class RingConfig(TaskConfig):

@@ -38,11 +38,13 @@ class Marks:
         self.positions = np.full((count, 3, *shape), np.nan)
         self.steps = np.full((count, *shape), -1, dtype=np.int64)
         self.made = np.zeros(shape, dtype=np.int64)
+        self._shown: np.ndarray | None = None  # the observation, until the marks change
 
     def reset(self, env_ids: np.ndarray | slice) -> None:
         self.positions[:, :, env_ids] = np.nan
         self.steps[:, env_ids] = -1
         self.made[env_ids] = 0
+        self._shown = None
 
     def add(
         self, marking: np.ndarray, where: np.ndarray, world: World, ground: bool = True
@@ -59,6 +61,7 @@ class Marks:
                 self.positions[slot, 2, env, balloon] = 0.0
             self.steps[slot, env, balloon] = world.steps[env]
             self.made[env, balloon] += 1
+            self._shown = None
         return marked
 
     def mark(self, number: int) -> np.ndarray:
@@ -81,13 +84,17 @@ class Marks:
         return self.made > number
 
     def observe(self) -> np.ndarray:
-        """(E, N, K × 4) float32: each mark (x, y, z, 1) once made, zeros before."""
-        shown = np.clip(np.nan_to_num(self.positions, nan=0.0), 0.0, 1.0)  # within tolerance
-        shown = shown.transpose(2, 3, 0, 1)  # (E, N, K, 3)
-        made = (np.arange(self.count)[None, None] < self.made[..., None])[..., None]
-        return (
-            np.concatenate([shown, made], axis=-1).reshape(*self.made.shape, -1).astype(np.float32)
-        )
+        """(E, N, K × 4) float32: each mark (x, y, z, 1) once made, zeros before. Read-only,
+        and the same array until the marks change (observers share it meanwhile)."""
+        if self._shown is None:
+            # NaN (not made) → 0, within the cube (tolerance round-off)
+            shown = np.clip(np.fmax(self.positions, 0.0), 0.0, 1.0)
+            shown = shown.transpose(2, 3, 0, 1)  # (E, N, K, 3)
+            made = (np.arange(self.count)[None, None] < self.made[..., None])[..., None]
+            shown = np.concatenate([shown, made], axis=-1).reshape(*self.made.shape, -1)
+            self._shown = shown.astype(np.float32)
+            self._shown.flags.writeable = False
+        return self._shown
 
     def record(self, env: int, balloon: int) -> list[list[float]]:
         """The balloon's marks as plain data: [step, x, y, z] each."""
@@ -105,3 +112,4 @@ class Marks:
 
     def restore(self, state: dict[str, Any]) -> None:
         restore_arrays(self, state, ("positions", "steps", "made"))
+        self._shown = None

@@ -149,7 +149,5 @@ def test_an_agent_that_does_not_fit_a_flight_is_refused_before_flying(tmp_path):
 def test_the_example_competition_is_valid():
     from pathlib import Path
 
-    competition, base = load_competition(
-        Path(__file__).parents[2] / "examples/competitions/cup.yaml"
-    )
+    competition, _ = load_competition(Path(__file__).parents[2] / "examples/competitions/cup.yaml")
     assert competition.balloons() == 6 and len(competition.flights) == 4
