@@ -60,7 +60,8 @@ def _flight_table(flight: FlightOutcome, names: list[str]) -> list[str]:
     header += ["penalty", "flight points", "outcome"]
     lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
     for number in np.argsort(-scores.points, kind="stable"):
-        row = [str(scores.rank[number]), names[number]]
+        rank = int(scores.rank[number])
+        row = [str(rank) if rank else "—", names[number]]
         for results, part in zip(scores.results, scores.parts, strict=True):
             row += [_result(results[number]), _points(part.points[number])]
         row += [

@@ -222,6 +222,8 @@ class Simulator:
         task = self.task
         if task.reward_mode == "result":
             ending = outcome.terminated | outcome.truncated
+            if not ending.any():  # the results are read only when a flight ends
+                return outcome._replace(reward=np.zeros(self.shape))
             reward = np.where(ending, result_rewards(self.results(), task.better, task.scale), 0.0)
             return outcome._replace(reward=reward)
         # rank: flights ended by the rules wait until their world's last flight ends

@@ -253,6 +253,7 @@ def test_missing_files_and_unknown_names():
 def test_every_documented_field_is_in_docs():
     """docs/scenarios.md stays true to the pydantic models: every field is documented."""
     from ballooncomp.scenario import models as config
+    from ballooncomp.task import rules
 
     text = (Path(__file__).parents[2] / "docs" / "scenarios.md").read_text()
     models = [
@@ -265,6 +266,11 @@ def test_every_documented_field_is_in_docs():
         config.ScheduleWindConfig,
         config.WindKeyframe,
         config.WindRandomizationConfig,
+        rules.RulesConfig,
+        rules.ProhibitedCylinder,
+        rules.ProhibitedBox,
+        rules.ScoringPeriod,
+        rules.AltitudeRule,
     ]
     for task_id in ("jdg", "hwz", "xdt"):  # the built-ins; plug-ins document their own
         models.append(ballooncomp.get_task(task_id).Config)
