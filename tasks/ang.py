@@ -43,6 +43,7 @@ class Angle(Task):
     task_actions = 2
     name = "Angle"
     result_description = "angle from the set direction, degrees"
+    result_unit = "degrees"
     aliases = {"direction_deg": "task.direction_deg"}
     result_scale = 180.0
 

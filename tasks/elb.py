@@ -44,6 +44,7 @@ class Elbow(Task):
     task_actions = 2
     name = "Elbow"
     result_description = "180° − angle ABC, degrees"
+    result_unit = "degrees"
     aliases = {"min_leg": "task.min_leg"}
     result_scale = 180.0
 

@@ -10,7 +10,7 @@ from pydantic import Field
 
 from ballooncomp.task import Batch, ObservationKey, Point, Task, TaskConfig, TaskStep, distance
 from ballooncomp.task.marks import MARK_SIZE, Marks, dropping
-from ballooncomp.world import CLIMB, World
+from ballooncomp.world import World
 
 
 class HareAndHoundsConfig(TaskConfig):
@@ -111,7 +111,7 @@ class HareAndHounds(Task):
         if not flying.any():
             return
         wind = world.wind_at(self.hare)[:, 0]
-        climb = CLIMB[world.num_actions][self.plan[np.minimum(world.steps, len(self.plan) - 1)]]
+        climb = world.climb[self.plan[np.minimum(world.steps, len(self.plan) - 1)]]
         move = np.stack([wind.real, wind.imag, climb * world.vertical_speed[:, 0]])
         self.hare[:, :, 0] = np.clip(self.hare[:, :, 0] + move * flying, 0.0, 1.0)
         down = flying & (world.steps + 1 >= len(self.plan))

@@ -45,6 +45,7 @@ class LandRun(Task):
     task_actions = 2
     name = "Land Run"
     result_description = "area of triangle ABC"
+    result_unit = "area"
     aliases = {"leg_steps": "task.leg_steps"}
     result_scale = 0.05
 

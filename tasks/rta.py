@@ -30,6 +30,7 @@ class RaceToAnArea(Task):
     better = "smaller"
     name = "Race to an Area"
     result_description = "steps to reach the area"
+    result_unit = "steps"
 
     def __init__(self, config: RaceToAnAreaConfig, batch: Batch) -> None:
         super().__init__(config, batch)

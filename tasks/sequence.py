@@ -91,6 +91,7 @@ class MultiTaskFlight(Task):
     better = "larger"
     name = "Multi-task flight"
     result_description = "number of tasks with a result (each task is scored on its own)"
+    result_unit = "count"
 
     @classmethod
     def reference(cls) -> dict[str, Any]:

@@ -15,6 +15,7 @@ PACKAGE = ROOT / "ballooncomp"
 LAYERS = {
     "ballooncomp.core": 0,
     "ballooncomp.world": 1,
+    "ballooncomp.weather": 1.5,  # file readers of measured and forecast wind
     "ballooncomp.task": 2,
     "ballooncomp.tasks": 3,  # the built-in plug-ins: the contract and the world only
     "ballooncomp.scenario": 4,

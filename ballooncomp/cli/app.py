@@ -102,12 +102,21 @@ def fly_command(
         console.print(f"planner: a planned flight of {chosen.steps} steps")
     flight = fly_one(loaded, chosen, seed)
     path = draw_flights(loaded, [flight], output)
-    result = "no result" if flight.result is None else f"result {flight.result:.4f}"
+    result = loaded.result_text(flight.result)
     success = "success" if flight.success else "no success"
     console.print(
         f"{loaded.name}: {flight.steps} steps, {flight.outcome}, {success}, reward "
-        f"{flight.reward:g}, {result}; figure written to {path}"
+        f"{flight.reward:g}, result {result}; figure written to {path}",
+        highlight=False,
     )
+    site = loaded.build_site()
+    if site is not None:
+        console.print(
+            f"  {site.name or 'site'}: {flight.steps * site.step_s / 60:.0f} min; launched at "
+            f"{site.position_text(flight.positions[0])}; ended at "
+            f"{site.position_text(flight.positions[-1])}",
+            highlight=False,
+        )
 
 
 Curriculum = Annotated[
@@ -283,7 +292,8 @@ def eval_command(
             f"agent version {report['version']} on {report['scenario']} ({mode}): success rate "
             f"{result.success:.3f} ({result.successes} of {result.episodes} episodes), test reward "
             f"{result.reward:.3f}; episode length mean {result.mean_length:.1f}, min "
-            f"{result.min_length}, max {result.max_length}",
+            f"{result.min_length}, max {result.max_length}; median result "
+            f"{report['target'].result_text(result.median_result)}",
             highlight=False,
         )
     competition = report.get("competition")

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from ballooncomp.task import Drawing
+from ballooncomp.world import Site
 
 TRAJECTORY = "tab:red"
 GOAL = "tab:green"
@@ -41,6 +42,38 @@ def _draw_areas(axes_xy: Any, axes_xz: Any, areas: Sequence[Any]) -> None:
             axes_xz.add_patch(Rectangle((x0, z0), x1 - x0, z1 - z0, **style))
 
 
+def site_ticks(axes: Any, site: Site | None, horizontal: str, vertical: str | None) -> None:
+    """Label a panel's axes in the site's units: km east/north, m above mean sea level.
+
+    ``horizontal``: the map axes to relabel ("x", or "xy"); ``vertical``: the axis showing
+    altitude ("y" in a side view, "z" in 3-D) or None.
+    """
+    if site is None:
+        return
+    from matplotlib.ticker import FuncFormatter, MaxNLocator
+
+    def label(axis: str, low: float, high: float, to_cube: Any, text: Any, name: str) -> None:
+        # ticks at round values in the site's units, placed where they fall in the cube
+        values = MaxNLocator(6).tick_values(low, high)
+        values = values[(values >= low - 1e-9) & (values <= high + 1e-9)]
+        getattr(axes, f"set_{axis}ticks")(to_cube(values))
+        getattr(axes, f"{axis}axis").set_major_formatter(FuncFormatter(text))
+        getattr(axes, f"set_{axis}label")(name)
+
+    km = site.size_m / 1000
+    for axis, name in zip(horizontal, ("x (km east)", "y (km north)"), strict=False):
+        label(axis, 0.0, km, lambda v: v / km, lambda v, _: f"{v * km:g}", name)
+    if vertical is not None:
+        label(
+            vertical,
+            site.floor_m,
+            site.ceiling_m,
+            site.altitude_to_cube,
+            lambda v, _: f"{float(site.altitude_m(v)):.0f}",
+            "altitude (m MSL)",
+        )
+
+
 def matplotlib_colormap(count: int) -> list:
     """``count`` distinct colours, low altitudes dark."""
     from matplotlib import colormaps
@@ -60,6 +93,7 @@ class FlightFigure:
         title: str = "",
         size: tuple[float, float] = (12.0, 4.0),
         dpi: int = 80,
+        site: Site | None = None,
     ) -> None:
         from matplotlib.figure import Figure
 
@@ -72,6 +106,9 @@ class FlightFigure:
         self._lines: list = []
         self._markers: list = []
         self._static(stations, station_winds, drawing)
+        site_ticks(self.axes3d, site, "xy", "z")
+        site_ticks(self.axes_xy, site, "xy", None)
+        site_ticks(self.axes_xz, site, "x", "y")
 
     def _static(self, stations: np.ndarray, winds: np.ndarray, drawing: Drawing) -> None:
         from matplotlib.patches import Circle
@@ -201,6 +238,7 @@ def figure_of(sim: Any, dpi: int = 80) -> FlightFigure:
         task.drawing(),
         title=f"{sim.scenario.name}: {task.name}",
         dpi=dpi,
+        site=sim.scenario.build_site(),
     )
 
 

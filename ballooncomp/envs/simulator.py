@@ -33,7 +33,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from pydantic import BaseModel, ValidationError
 
-from ballooncomp.core.errors import ConfigError, explain
+from ballooncomp.core.errors import ConfigError, FieldProblem, explain
 from ballooncomp.envs.conventions import (
     ActionSpec,
     Generators,
@@ -93,7 +93,8 @@ class Simulator:
             num_balloons,
             max_steps=scenario.max_steps,
             actions=scenario.actions,
-            randomization=None if randomization is None else randomization.build(),
+            randomization=None if randomization is None else randomization.build(scenario.max_steps),
+            descent_ratio=scenario.balloon.descent_ratio,
         )
         task_class = registry.get_task(scenario.task.id)
         self.task: Task = with_rules(
@@ -344,7 +345,10 @@ class Simulator:
         mapping (validated as in a scenario file). The stations and lookup must stay the same."""
         if isinstance(wind, Mapping):
             try:
-                wind = _WindHolder.model_validate({"wind": dict(wind)}).wind.build()
+                holder = _WindHolder.model_validate({"wind": dict(wind)})
+                wind = holder.wind.build(self.scenario.build_site())
             except ValidationError as error:
                 raise ConfigError(explain(error, _WindHolder)) from None
+            except FieldProblem as problem:
+                raise ConfigError([f"wind: {message}" for _, message in problem.problems]) from None
         self.world.set_wind(wind)

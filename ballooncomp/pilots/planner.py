@@ -6,9 +6,11 @@ reference scenario a few hundred states per depth instead of 2^depth sequences. 
 exact (bit for bit): states that differ by round-off can feel different winds.
 
 Memory is bounded by design: at most ``max_states`` states are kept per depth. Where states
-rarely coincide (an interpolated wind), the frontier would double every step; beyond the cap
-the search keeps an evenly spread subset (in the order of their action sequences), so it is no
-longer exhaustive, and says so when it finds nothing.
+rarely coincide (an interpolated wind, a sounding), the frontier would double every step;
+beyond the cap the search merges states that lie within one cell of each other (cells of
+``MERGE_CELL``, doubled until the states fit), and if that is not enough keeps an evenly spread subset (in the order of their action sequences),
+so it is no longer exhaustive, and says so when it finds nothing. A plan it finds is always a
+real flight: each kept state carries its own exact history.
 
 This works for tasks whose state is the world's (JDG, HWZ: stateless goals): a state of the
 search is a position and a step. Success is the task's own (:meth:`ballooncomp.task.Task.success`)
@@ -26,6 +28,9 @@ from ballooncomp.scenario import Scenario
 #: the most states the search keeps per depth: the reference scenario needs a few hundred;
 #: capped, a search of 200 steps takes about 5 s and 200 MB on this machine
 MAX_STATES = 20_000
+#: beyond MAX_STATES distinct states, states within one cell of this size (cube units: 10 m
+#: on a 10 km site) are merged, the cells doubled until the states fit
+MERGE_CELL = 1e-3
 
 
 class PlanNotFound(UserError):
@@ -72,6 +77,14 @@ def shortest_flight(
             break
         coords = sim.world.coords[:, flying, 0]
         _, first = np.unique(coords, axis=1, return_index=True)
+        cell = MERGE_CELL
+        while len(first) > max_states and cell < 1.0:
+            # Too many distinct states (an interpolated wind): merge those in the same cell,
+            # keeping one, in cells twice as large until they fit. The kept state's own
+            # flight is exact, so a plan found is a real one.
+            _, first = np.unique(np.floor(coords / cell), axis=1, return_index=True)
+            cell *= 2.0
+            capped = True
         first.sort()  # keep the earliest action sequence of each merged state
         if len(first) > max_states:  # bounded memory: an evenly spread subset, in order
             first = first[np.linspace(0, len(first) - 1, max_states).round().astype(np.intp)]

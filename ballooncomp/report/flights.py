@@ -60,6 +60,8 @@ def xz_panels(
     """One x–z panel per flight, with the goals and the station winds: the paper's Figure 4."""
     from matplotlib.figure import Figure
 
+    from ballooncomp.envs.render import site_ticks
+
     count = len(flights)
     figure = Figure(figsize=(3.2 * count, 3.4), dpi=110, layout="constrained")
     for number, (label, flight, scenario) in enumerate(flights):
@@ -94,6 +96,7 @@ def xz_panels(
             title=f"{label}\n{outcome}",
         )
         axes.set_aspect("equal")
+        site_ticks(axes, scenario.build_site(), "x", "y")
     if title:
         figure.suptitle(title)
     path = Path(path)

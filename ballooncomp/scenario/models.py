@@ -21,11 +21,17 @@ from pydantic import (
     model_validator,
 )
 
-from ballooncomp.core.errors import FieldProblem, problems
+from ballooncomp.core.errors import ConfigError, FieldProblem, problems
 from ballooncomp.core.schema import LISTS, StrictModel
 from ballooncomp.task import Point, TaskConfig, Unit, registry
 from ballooncomp.task.rules import RulesConfig
-from ballooncomp.world import GridWind, LayerWind, StationWind, WindField, WindSchedule
+from ballooncomp.scenario.site import SiteConfig, derived_balloon
+from ballooncomp.scenario.weather import (
+    EnsembleWindConfig,
+    ModelWindConfig,
+    SoundingWindConfig,
+)
+from ballooncomp.world import GridWind, LayerWind, Site, StationWind, WindField, WindSchedule
 from ballooncomp.world.schedule import WindRandomization
 
 Speed = Annotated[float, Field(ge=0.0, le=1.0)]
@@ -88,7 +94,7 @@ class GridWindConfig(StrictModel):
             raise FieldProblem(problems)
         return self
 
-    def build(self) -> WindField:
+    def build(self, site: Site | None = None) -> WindField:
         return GridWind(self.shape, self.direction_deg, self.speed, self.convention, self.lookup)
 
 
@@ -124,7 +130,7 @@ class StationsWindConfig(StrictModel):
             raise FieldProblem(problems)
         return self
 
-    def build(self) -> WindField:
+    def build(self, site: Site | None = None) -> WindField:
         return StationWind(
             self.positions, self.direction_deg, self.speed, self.convention, self.lookup, self.power
         )
@@ -161,14 +167,15 @@ class LayersWindConfig(StrictModel):
             raise FieldProblem(problems)
         return self
 
-    def build(self) -> WindField:
+    def build(self, site: Site | None = None) -> WindField:
         return LayerWind(
             self.altitudes, self.direction_deg, self.speed, self.convention, self.lookup
         )
 
 
 StaticWindConfig = Annotated[
-    GridWindConfig | StationsWindConfig | LayersWindConfig, Field(discriminator="kind")
+    GridWindConfig | StationsWindConfig | LayersWindConfig | SoundingWindConfig,
+    Field(discriminator="kind"),
 ]
 
 
@@ -195,25 +202,47 @@ class ScheduleWindConfig(StrictModel):
             raise FieldProblem.at(
                 ("keyframes",), f"steps must start at 0 and increase, got {steps}"
             )
-        first = self.keyframes[0].wind.build()
-        for number, frame in enumerate(self.keyframes[1:], start=1):
-            if not first.same_geometry(frame.wind.build()):
-                raise FieldProblem.at(
-                    ("keyframes", number, "wind"),
-                    "must have the same stations and lookup as keyframe 0 (only winds may change)",
-                )
+        if any(getattr(frame.wind, "needs_site", False) for frame in self.keyframes):
+            return self  # in metres: checked when the scenario builds it with its site
+        self.check_geometry(None)
         return self
 
-    def build(self) -> WindSchedule:
+    def check_geometry(self, site: Site | None) -> None:
+        first = self.keyframes[0].wind.build(site)
+        for number, frame in enumerate(self.keyframes[1:], start=1):
+            if not first.same_geometry(frame.wind.build(site)):
+                raise FieldProblem.at(
+                    ("keyframes", number, "wind"),
+                    "must have the same stations and lookup as keyframe 0 (only winds may "
+                    "change; give soundings the same `levels`)",
+                )
+
+    @property
+    def needs_site(self) -> bool:
+        return any(getattr(frame.wind, "needs_site", False) for frame in self.keyframes)
+
+    def surface_m(self) -> float | None:
+        first = self.keyframes[0].wind
+        return first.surface_m() if isinstance(first, SoundingWindConfig) else None
+
+    def build(self, site: Site | None = None) -> WindSchedule:
+        if self.needs_site:
+            self.check_geometry(site)
         return WindSchedule(
             [frame.step for frame in self.keyframes],
-            [frame.wind.build() for frame in self.keyframes],
+            [frame.wind.build(site) for frame in self.keyframes],
             self.interpolation,
         )
 
 
 WindConfig = Annotated[
-    GridWindConfig | StationsWindConfig | LayersWindConfig | ScheduleWindConfig,
+    GridWindConfig
+    | StationsWindConfig
+    | LayersWindConfig
+    | ScheduleWindConfig
+    | SoundingWindConfig
+    | ModelWindConfig
+    | EnsembleWindConfig,
     Field(discriminator="kind"),
 ]
 
@@ -226,6 +255,27 @@ class WindRandomizationConfig(StrictModel):
         tuple[Annotated[float, Field(ge=0.0)], Annotated[float, Field(ge=0.0)]], LISTS
     ] = Field((1.0, 1.0), description="multiply speeds by a factor drawn from [low, high]")
     noise: float = Field(0.0, ge=0.0, le=1.0, description="add up to ± this to each u and v")
+    layer_rotation_deg: float = Field(
+        0.0, ge=0.0, le=90.0, description="turn each altitude's wind by a Gaussian angle of this sd"
+    )
+    layer_speed_sd: float = Field(
+        0.0, ge=0.0, le=1.0, description="scale each altitude's speed by 1 + a Gaussian of this sd"
+    )
+    correlation: float = Field(
+        0.25,
+        gt=0.0,
+        le=100.0,
+        description="the altitude (cube units: floor to ceiling is 1) over which layer errors decorrelate by 1/e",
+    )
+    drift_deg: float = Field(
+        0.0, ge=0.0, le=180.0, description="by the episode's end the wind has turned by up to ± this"
+    )
+    drift_speed: float = Field(
+        0.0,
+        ge=0.0,
+        le=1.0,
+        description="by the episode's end speeds have changed by up to ± this fraction",
+    )
 
     @model_validator(mode="after")
     def _range(self) -> WindRandomizationConfig:
@@ -236,8 +286,18 @@ class WindRandomizationConfig(StrictModel):
             )
         return self
 
-    def build(self) -> WindRandomization:
-        return WindRandomization(self.rotation_deg, self.speed_scale, self.noise)
+    def build(self, max_steps: int = 1) -> WindRandomization:
+        return WindRandomization(
+            rotation_deg=self.rotation_deg,
+            speed_scale=self.speed_scale,
+            noise=self.noise,
+            layer_rotation_deg=self.layer_rotation_deg,
+            layer_speed_sd=self.layer_speed_sd,
+            correlation=self.correlation,
+            drift_deg=self.drift_deg,
+            drift_speed=self.drift_speed,
+            drift_steps=max_steps,
+        )
 
 
 class LaunchArea(StrictModel):
@@ -265,6 +325,9 @@ class BalloonConfig(StrictModel):
         gt=0.0,
         le=1.0,
         description="climb or sink per step in cube units; the paper's final task uses 0.025",
+    )
+    descent_ratio: float = Field(
+        1.0, gt=0.0, le=10.0, description="descent speed / climb speed (1: the same)"
     )
 
 
@@ -331,15 +394,46 @@ class Scenario(StrictModel):
         "dict",
         description="dict: a Dict of 1-D entries; flat: one float32 vector of them, in order",
     )
+    site: SiteConfig | None = Field(
+        None, description="the area in metres and seconds (needed by soundings and model grids)"
+    )
     wind: WindConfig
     wind_randomization: WindRandomizationConfig | None = Field(
-        None, description="per-episode rotation, speed scaling and noise of the wind"
+        None,
+        description="per-episode rotation, speed scaling and noise of the wind, per-layer errors and a drift",
     )
     balloon: BalloonConfig = BalloonConfig()
     task: TaskSpec
     rules: RulesConfig | None = Field(
         None, description="prohibited zones, a scoring period, altitude limits (any task)"
     )
+
+    @model_validator(mode="before")
+    @classmethod
+    def _site_speeds(cls, data: Any) -> Any:
+        return derived_balloon(data) if isinstance(data, dict) else data
+
+    @model_validator(mode="after")
+    def _wind_builds(self) -> Scenario:
+        """A wind in metres needs the site, and its files must read: refuse now, not later."""
+        if not getattr(self.wind, "needs_site", False):
+            return self
+        if self.site is None:
+            raise FieldProblem.at(
+                ("site",),
+                f"is required by wind kind {self.wind.kind!r} (its winds are in metres): give "
+                "size_m, ceiling_m and step_s at least",
+            )
+        try:
+            self.build_wind()
+        except FieldProblem as problem:
+            raise FieldProblem(
+                [(("wind", *path), message) for path, message in problem.problems]
+            ) from None
+        except (ConfigError, ValueError) as error:
+            lines = error.problems if isinstance(error, ConfigError) else [str(error)]
+            raise FieldProblem.at(("wind", "file"), "; ".join(lines)) from None
+        return self
 
     @model_validator(mode="after")
     def _task_fits(self) -> Scenario:
@@ -359,20 +453,38 @@ class Scenario(StrictModel):
         randomization = self.wind_randomization
         if randomization is None:
             return self
-        wind = self.wind.build()
+        wind = self.build_wind()
         tables = wind.tables if isinstance(wind, WindSchedule) else wind.table[None]
-        strongest = float(np.abs(tables).max()) * randomization.speed_scale[1]
+        strongest = float(np.abs(tables).max()) * randomization.build().largest_factor
         strongest += randomization.noise * np.sqrt(2)
         if strongest > 1.0:
             raise FieldProblem.at(
                 ("wind_randomization",),
                 f"the strongest wind could reach {strongest:.3g} cube units per step; keep "
-                "speed × speed_scale[1] + noise·√2 at most 1",
+                "speed × speed_scale[1] × (1 + 3·layer_speed_sd) × (1 + drift_speed) + noise·√2 "
+                "at most 1",
             )
         return self
 
+    def build_site(self) -> Site | None:
+        """The site, its ground defaulting to the sounding's surface; None without a site."""
+        if self.site is None:
+            return None
+        surface = getattr(self.wind, "surface_m", lambda: None)()
+        return self.site.build(surface)
+
     def build_wind(self) -> WindField | WindSchedule:
-        return self.wind.build()
+        return self.wind.build(self.build_site())
+
+    def result_text(self, value: float | None) -> str:
+        """A task's result as people read it: cube units, and the site's units with a site."""
+        if value is None or not np.isfinite(value):
+            return "no result"
+        site = self.build_site()
+        if site is None:
+            return f"{value:.4g}"
+        unit = _task_class(self.task.id).result_unit
+        return f"{value:.4g} ({site.result_text(value, unit)})"
 
     def to_dict(self) -> dict[str, Any]:
         """Plain data (JSON-safe) that :func:`load_scenario` turns back into this scenario."""

@@ -25,6 +25,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from ballooncomp.core.schema import LISTS
 from ballooncomp.world import World, copy_into
+from ballooncomp.world.site import ResultUnit
 
 #: a coordinate of the unit cube, validated to lie in [0, 1]
 Unit = Annotated[float, Field(ge=0.0, le=1.0)]
@@ -135,6 +136,9 @@ class Task(ABC):
     reward_default: ClassVar[Literal["sparse", "result", "rank"]] = "sparse"
     result_scale: ClassVar[float] = 1.0
     result_description: ClassVar[str] = ""
+    #: what the result measures, so that a site can state it in metres, minutes or km²:
+    #: distance (cube units), area (cube units²), steps, degrees or count
+    result_unit: ClassVar[ResultUnit] = "distance"
 
     def __init__(self, config: TaskConfig, batch: Batch) -> None:
         self.config = config

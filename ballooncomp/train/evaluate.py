@@ -37,6 +37,8 @@ class TestResult:
     mean_length: float
     min_length: int
     max_length: int
+    #: the median competition result of the episodes that have one (None: none has)
+    median_result: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -47,6 +49,7 @@ class TestResult:
             return cls(0.0, 0.0, 0, 0, 0.0, 0, 0)
         lengths = np.array([flight.steps for flight in flights])
         successes = sum(flight.success for flight in flights)
+        results = [flight.result for flight in flights if flight.result is not None]
         return cls(
             success=successes / len(flights),
             reward=float(np.mean([flight.reward for flight in flights])),
@@ -55,6 +58,7 @@ class TestResult:
             mean_length=float(lengths.mean()),
             min_length=int(lengths.min()),
             max_length=int(lengths.max()),
+            median_result=float(np.median(results)) if results else None,
         )
 
 
@@ -187,6 +191,7 @@ def evaluate_run(
     report: dict[str, Any] = {
         "version": checkpoint["task"],
         "scenario": target.name,
+        "target": target,
         "greedy": run_test(AgentPilot(policy, True), target, **test),
     }
     if not greedy:

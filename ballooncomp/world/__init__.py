@@ -1,13 +1,22 @@
 """The physics of ballooncomp. Imports numpy only: no gymnasium, pettingzoo, torch or typer."""
 
 from ballooncomp.world.schedule import WindRandomization, WindSchedule
-from ballooncomp.world.wind import GridWind, LayerWind, StationWind, WindField, wind_vectors
+from ballooncomp.world.site import Site
+from ballooncomp.world.wind import (
+    GridWind,
+    LayerWind,
+    StationWind,
+    WindField,
+    wind_vectors,
+    with_table,
+)
 from ballooncomp.world.world import CLIMB, World, WorldStep, copy_into, restore_arrays
 
 __all__ = [
     "CLIMB",
     "GridWind",
     "LayerWind",
+    "Site",
     "StationWind",
     "WindField",
     "WindRandomization",
@@ -17,4 +26,5 @@ __all__ = [
     "copy_into",
     "restore_arrays",
     "wind_vectors",
+    "with_table",
 ]

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import numpy as np
 
@@ -17,43 +17,72 @@ from ballooncomp.world.wind import WindField
 
 
 class WindSchedule:
-    """Wind tables keyed by step: held until the next keyframe, or blended linearly between them.
+    """Wind tables keyed by step: held until the next keyframe, or blended linearly between them;
+    optionally several *members* (an ensemble: soundings, forecast members), one per episode.
 
-    ``steps[0]`` must be 0; after the last keyframe its wind holds.
+    ``steps[0]`` must be 0; after the last keyframe its wind holds. ``fields`` is one sequence
+    of keyframe fields, or (``members``) one such sequence per member, all with the same steps.
     """
 
     def __init__(
         self,
         steps: Sequence[int],
-        fields: Sequence[WindField],
+        fields: Sequence[WindField] | None = None,
         interpolation: Literal["hold", "linear"] = "hold",
+        *,
+        members: Sequence[Sequence[WindField]] | None = None,
     ) -> None:
-        if len(steps) != len(fields) or not fields:
+        members = [list(fields or [])] if members is None else [list(m) for m in members]
+        if not members or any(len(steps) != len(m) or not m for m in members):
             raise ValueError("a schedule needs one field per keyframe step, at least one")
         self.steps = np.asarray(steps, dtype=np.int64)
         if self.steps[0] != 0 or np.any(np.diff(self.steps) <= 0):
             raise ValueError(f"keyframe steps must start at 0 and increase, got {list(steps)}")
-        for field in fields[1:]:
-            if not fields[0].same_geometry(field):
+        first = members[0][0]
+        for field in (field for member in members for field in member):
+            if not first.same_geometry(field):
                 raise ValueError(
-                    "every keyframe must use the same stations and lookup as the first"
+                    "every keyframe and member must use the same stations and lookup as the first"
                 )
         if interpolation not in ("hold", "linear"):
             raise ValueError(f"interpolation must be 'hold' or 'linear', got {interpolation!r}")
-        self.geometry = fields[0]
+        self.geometry = first
         self.interpolation = interpolation
-        self.tables = np.stack([field.table for field in fields])  # (K, S)
+        #: (M, K, S): member × keyframe × station
+        self.tables = np.stack([np.stack([field.table for field in m]) for m in members])
 
-    def table_at(self, step: np.ndarray) -> np.ndarray:
-        """Tables for each environment's step count, shape (E, S)."""
+    @property
+    def num_members(self) -> int:
+        return len(self.tables)
+
+    @property
+    def varies(self) -> bool:
+        """Whether the wind changes with the step (more than one keyframe)."""
+        return len(self.steps) > 1
+
+    def table_at(self, step: np.ndarray, member: np.ndarray | None = None) -> np.ndarray:
+        """Tables for each environment's step count (and member, default 0), shape (E, S)."""
         step = np.asarray(step)
+        member = np.zeros(len(step), dtype=np.intp) if member is None else member
         key = np.searchsorted(self.steps, step, side="right") - 1
         if self.interpolation == "hold" or len(self.steps) == 1:
-            return self.tables[key]
+            return self.tables[member, key]
         following = np.minimum(key + 1, len(self.steps) - 1)
         span = np.maximum(self.steps[following] - self.steps[key], 1)
         frac = np.where(following > key, (step - self.steps[key]) / span, 0.0)
-        return self.tables[key] * (1.0 - frac[:, None]) + self.tables[following] * frac[:, None]
+        return (
+            self.tables[member, key] * (1.0 - frac[:, None])
+            + self.tables[member, following] * frac[:, None]
+        )
+
+
+class Perturbation(NamedTuple):
+    """One episode's wind changes (see :class:`WindRandomization`)."""
+
+    factor: complex  # the whole field's rotation and scale
+    noise: np.ndarray  # (S,) complex, added to each station
+    profile: np.ndarray | None  # (S,) complex per-station factors correlated in altitude
+    drift: complex | None  # (rotation per step in radians) + i (speed change per step)
 
 
 @dataclass(frozen=True)
@@ -63,15 +92,72 @@ class WindRandomization:
     Each episode the whole field is turned by an angle uniform in ±``rotation_deg``, its speeds
     multiplied by a factor uniform in ``speed_scale``, and each station's (u, v) moved by a
     uniform amount in ±``noise`` per component.
+
+    What a forecast error looks like, on top: each altitude's wind turned by a Gaussian angle of
+    standard deviation ``layer_rotation_deg`` and scaled by 1 + a Gaussian of standard deviation
+    ``layer_speed_sd`` (clipped to [0, 1 + 3 sd]), both correlated in altitude with correlation
+    exp(−Δz / ``correlation``) (an AR(1) sequence up the column, exact for that correlation); and
+    a drift over time: by step ``drift_steps`` the wind has turned by an angle uniform in
+    ±``drift_deg`` and its speed changed by a fraction uniform in ±``drift_speed``, linearly.
     """
 
     rotation_deg: float = 0.0
     speed_scale: tuple[float, float] = (1.0, 1.0)
     noise: float = 0.0
+    layer_rotation_deg: float = 0.0
+    layer_speed_sd: float = 0.0
+    correlation: float = 0.25
+    drift_deg: float = 0.0
+    drift_speed: float = 0.0
+    drift_steps: int = 1
 
-    def draw(self, rng: np.random.Generator, num_stations: int) -> tuple[complex, np.ndarray]:
-        """One episode's (factor, additive noise): table' = factor · table + noise."""
+    @property
+    def layered(self) -> bool:
+        return self.layer_rotation_deg > 0 or self.layer_speed_sd > 0
+
+    @property
+    def drifts(self) -> bool:
+        return self.drift_deg > 0 or self.drift_speed > 0
+
+    @property
+    def largest_factor(self) -> float:
+        """The most a station's speed can be multiplied by."""
+        layer = 1.0 + 3.0 * self.layer_speed_sd
+        return self.speed_scale[1] * layer * (1.0 + self.drift_speed)
+
+    def draw(self, rng: np.random.Generator, altitudes: np.ndarray) -> Perturbation:
+        """One episode's changes for stations at ``altitudes`` (S,): table' = factor · profile ·
+        table + noise, turned and scaled by the drift as steps pass.
+
+        The draws of the first three parameters come first and in the same order as before the
+        others existed, so their seeded episodes are unchanged.
+        """
+        count = len(altitudes)
         angle = np.deg2rad(rng.uniform(-self.rotation_deg, self.rotation_deg))
         scale = rng.uniform(*self.speed_scale)
-        noise = rng.uniform(-self.noise, self.noise, size=(num_stations, 2))
-        return scale * np.exp(1j * angle), noise[:, 0] + 1j * noise[:, 1]
+        noise = rng.uniform(-self.noise, self.noise, size=(count, 2))
+        profile = drift = None
+        if self.layered:
+            levels, where = np.unique(altitudes, return_inverse=True)
+            turn = correlated(rng, levels, self.correlation)[where]
+            stretch = correlated(rng, levels, self.correlation)[where]
+            speed = np.clip(1.0 + self.layer_speed_sd * stretch, 0.0, 1.0 + 3 * self.layer_speed_sd)
+            profile = speed * np.exp(1j * np.deg2rad(self.layer_rotation_deg) * turn)
+        if self.drifts:
+            total = rng.uniform(-1.0, 1.0, size=2) * (np.deg2rad(self.drift_deg), self.drift_speed)
+            drift = complex(total[0], total[1]) / self.drift_steps
+        return Perturbation(scale * np.exp(1j * angle), noise[:, 0] + 1j * noise[:, 1], profile, drift)
+
+
+def correlated(rng: np.random.Generator, levels: np.ndarray, length: float) -> np.ndarray:
+    """Standard normal values at increasing ``levels`` with correlation exp(−Δ / length)."""
+    values = rng.standard_normal(len(levels))
+    for k in range(1, len(levels)):
+        rho = np.exp(-(levels[k] - levels[k - 1]) / length)
+        values[k] = rho * values[k - 1] + np.sqrt(1.0 - rho * rho) * values[k]
+    return values
+
+
+def drift_factor(drift: np.ndarray, steps: np.ndarray) -> np.ndarray:
+    """Each environment's drift after ``steps``: its rotation and speed change, complex (E,)."""
+    return np.exp(1j * drift.real * steps) * np.maximum(1.0 + drift.imag * steps, 0.0)

@@ -351,3 +351,15 @@ class LayerWind(WindField):
         span = self.altitudes[upper] - self.altitudes[lower]
         frac = np.clip((z - self.altitudes[lower]) / span, 0.0, 1.0)
         return np.stack([lower, upper]), np.stack([1.0 - frac, frac])
+
+
+def with_table(field: WindField, table: np.ndarray) -> WindField:
+    """A copy of ``field`` (same stations and lookup) whose winds are ``table`` (S,) complex
+    ``u + i v``: how measured winds, already in cube units, become a field."""
+    table = np.asarray(table, dtype=np.complex128).reshape(-1)
+    if table.shape != field.table.shape:
+        raise ValueError(f"{len(table)} winds for {field.num_stations} stations")
+    copy = object.__new__(type(field))
+    copy.__dict__.update(field.__dict__)
+    copy.table = table
+    return copy

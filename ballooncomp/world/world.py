@@ -11,7 +11,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ballooncomp.world.schedule import WindRandomization, WindSchedule
+from ballooncomp.world.schedule import WindRandomization, WindSchedule, drift_factor
 from ballooncomp.world.wind import WindField
 
 #: climb per action, in units of the balloon's vertical speed
@@ -49,9 +49,12 @@ class World:
         actions: int = 2,
         randomization: WindRandomization | None = None,
         bounds_tolerance: float = 1e-9,
+        descent_ratio: float = 1.0,
     ) -> None:
         if actions not in CLIMB:
             raise ValueError(f"actions must be 2 or 3, got {actions}")
+        if not descent_ratio > 0:
+            raise ValueError(f"descent_ratio must be positive, got {descent_ratio}")
         if num_envs < 1 or num_balloons < 1:
             raise ValueError(f"need at least one env and balloon, got {num_envs}×{num_balloons}")
         self.num_envs, self.num_balloons = int(num_envs), int(num_balloons)
@@ -71,7 +74,10 @@ class World:
         # Counts resets: values that change only at a launch (the vertical speed) can be cached
         # by observers until it moves.
         self.launches = 0
-        self._climb = CLIMB[actions]
+        #: climb per action in units of the vertical speed: descending may be slower or faster
+        #: than climbing (``descent_ratio``: descent speed / climb speed)
+        self.climb = CLIMB[actions] * np.where(CLIMB[actions] < 0, descent_ratio, 1.0)
+        self._climb = self.climb
         self._climb_list = self._climb.tolist()
         self._low, self._high = -self.bounds_tolerance, 1.0 + self.bounds_tolerance
         self.randomization = randomization
@@ -99,12 +105,26 @@ class World:
         )
         stations = geometry.num_stations
         self._base = geometry.table
-        if self.randomization is not None and not hasattr(self, "_factor"):
+        randomization = self.randomization
+        if randomization is not None and not hasattr(self, "_factor"):
             self._factor = np.ones(self.num_envs, dtype=np.complex128)
             self._noise = np.zeros((self.num_envs, stations), dtype=np.complex128)
+            if randomization.layered:
+                self._profile = np.ones((self.num_envs, stations), dtype=np.complex128)
+            if randomization.drifts:
+                self._drift = np.zeros(self.num_envs, dtype=np.complex128)
+        #: the ensemble member each environment flies in (drawn at its reset)
+        members = 1 if self.schedule is None else self.schedule.num_members
+        if not hasattr(self, "member"):
+            self.member = np.zeros(self.num_envs, dtype=np.intp)
+        np.minimum(self.member, members - 1, out=self.member)  # a new wind with fewer members
+        #: whether the tables change as steps pass (a schedule's keyframes, a drifting wind)
+        self._time_varying = (self.schedule is not None and self.schedule.varies) or (
+            randomization is not None and randomization.drifts
+        )
         # Envs read their own table when the wind varies per env or over time; otherwise all
         # share one table (no per-env memory).
-        self._per_env = self.schedule is not None or self.randomization is not None
+        self._per_env = self.schedule is not None or randomization is not None
         self._offsets = (
             np.repeat(np.arange(self.num_envs) * stations, self.num_balloons)
             if self._per_env
@@ -118,9 +138,14 @@ class World:
             self._flat_table = self._base
             self._table_list = self._base.tolist()
             return
-        base = self.schedule.table_at(self.steps) if self.schedule is not None else self._base
-        if self.randomization is not None:
+        schedule, randomization = self.schedule, self.randomization
+        base = schedule.table_at(self.steps, self.member) if schedule is not None else self._base
+        if randomization is not None:
+            if randomization.layered:
+                base = self._profile * base
             base = self._factor[:, None] * base + self._noise
+            if randomization.drifts:
+                base = base * drift_factor(self._drift, self.steps)[:, None]
         self.tables = np.ascontiguousarray(np.broadcast_to(base, (self.num_envs, len(self._base))))
         self._flat_table = self.tables.reshape(-1)
         self._table_list = self._flat_table.tolist() if self.one_balloon else None
@@ -136,7 +161,7 @@ class World:
     def set_steps(self, steps: np.ndarray | int) -> None:
         """Set every environment's step count (planning, restoring a state): the wind follows."""
         self.steps[:] = steps
-        if self.schedule is not None:
+        if self._time_varying:
             self._refresh_tables()
 
     def wind_at(self, coords: np.ndarray) -> np.ndarray:
@@ -180,13 +205,21 @@ class World:
         self.alive[env_ids] = True
         self.left_cube[env_ids] = False
         self.steps[env_ids] = 0
-        if self.randomization is not None:
-            if rngs is None:
-                raise ValueError("randomised wind needs the environments' generators")
-            for env in np.arange(self.num_envs)[env_ids]:
-                self._factor[env], self._noise[env] = self.randomization.draw(
-                    rngs[env], self.wind.num_stations
-                )
+        members = 1 if self.schedule is None else self.schedule.num_members
+        randomization = self.randomization
+        if (randomization is not None or members > 1) and rngs is None:
+            raise ValueError("randomised wind or an ensemble needs the environments' generators")
+        for env in np.arange(self.num_envs)[env_ids] if rngs is not None else ():
+            if members > 1:  # drawn before the perturbation: a member, then how it is wrong
+                self.member[env] = rngs[env].integers(members)
+            if randomization is None:
+                continue
+            drawn = randomization.draw(rngs[env], self.wind.stations[:, 2])
+            self._factor[env], self._noise[env] = drawn.factor, drawn.noise
+            if drawn.profile is not None:
+                self._profile[env] = drawn.profile
+            if drawn.drift is not None:
+                self._drift[env] = drawn.drift
         if self._per_env:
             self._refresh_tables()
 
@@ -213,7 +246,7 @@ class World:
         flat[1] += wind.imag
         flat[2] += climb.reshape(-1)
         self.steps += 1
-        if self.schedule is not None:
+        if self._time_varying:
             self._refresh_tables()  # the wind of the coming step, which observations show
         outside = (flat < self._low) | (flat > self._high)
         left = (outside[0] | outside[1] | outside[2]).reshape(self.alive.shape)
@@ -250,7 +283,7 @@ class World:
                 self.left_cube[0, 0] = True
         steps = self.steps.item() + 1
         self.steps[0] = steps
-        if self.schedule is not None:
+        if self._time_varying:
             self._refresh_tables()
         return left, steps >= self.max_steps
 
@@ -265,32 +298,39 @@ class World:
         "steps",
     )
 
+    def _drawn(self) -> dict[str, str]:
+        """The state's names of what the episode's draws set, and their attributes."""
+        names = {}
+        if self.randomization is not None:
+            names |= {"factor": "_factor", "noise": "_noise"}
+            if self.randomization.layered:
+                names["profile"] = "_profile"
+            if self.randomization.drifts:
+                names["drift"] = "_drift"
+        if self.schedule is not None and self.schedule.num_members > 1:
+            names["member"] = "member"
+        return names
+
     def state(self) -> dict[str, np.ndarray]:
         """Everything that changes as the world flies, as arrays (copies): with the same wind,
         :meth:`restore` puts a new world where this one is."""
         state = {name: getattr(self, name).copy() for name in self._STATE}
         state["launches"] = np.array(self.launches)
-        if self.randomization is not None:
-            state["factor"], state["noise"] = self._factor.copy(), self._noise.copy()
+        state |= {name: getattr(self, attr).copy() for name, attr in self._drawn().items()}
         return state
 
     def restore(self, state: dict[str, np.ndarray]) -> None:
         """Put the world where :meth:`state` was taken; arrays of other shapes or types are a
         ValueError, naming the first."""
-        names = [
-            *self._STATE,
-            "launches",
-            *(("factor", "noise") if self.randomization is not None else ()),
-        ]
-        missing = [name for name in names if name not in state]
+        drawn = self._drawn()
+        missing = [name for name in [*self._STATE, "launches", *drawn] if name not in state]
         if missing:
             raise ValueError(f"the world's state lacks {missing[0]!r}")
         for name in self._STATE:
             copy_into(getattr(self, name), state[name], name)
         self.launches = int(state["launches"])
-        if self.randomization is not None:
-            copy_into(self._factor, state["factor"], "factor")
-            copy_into(self._noise, state["noise"], "noise")
+        for name, attr in drawn.items():
+            copy_into(getattr(self, attr), state[name], name)
         self._refresh_tables()
 
     # --------------------------------------------------------------- memory
@@ -307,8 +347,7 @@ class World:
         ]
         if self._per_env:
             arrays += [self.tables, self._offsets]
-        if self.randomization is not None:
-            arrays += [self._factor, self._noise]
+        arrays += [getattr(self, attr) for attr in self._drawn().values()]
         return int(sum(a.nbytes for a in arrays)) + int(self._base.nbytes)
 
 

@@ -78,8 +78,8 @@ def test_set_wind_replaces_the_wind_mid_episode_and_keeps_the_stations():
 
 def test_randomisation_is_drawn_from_the_given_generator():
     randomization = WindRandomization(rotation_deg=90, speed_scale=(0.5, 1.5), noise=0.01)
-    first = randomization.draw(np.random.default_rng(7), 4)
-    second = randomization.draw(np.random.default_rng(7), 4)
+    first = randomization.draw(np.random.default_rng(7), np.zeros(4))
+    second = randomization.draw(np.random.default_rng(7), np.zeros(4))
     assert first[0] == second[0] and np.array_equal(first[1], second[1])
     assert abs(first[1].real).max() <= 0.01 and abs(first[1].imag).max() <= 0.01
     assert 0.5 <= abs(first[0]) <= 1.5
