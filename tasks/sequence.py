@@ -184,7 +184,7 @@ class MultiTaskFlight(Task):
         for number, task in enumerate(self.tasks):
             live = np.where(self.current == number, task.results(world), np.nan)
             results = np.where(self.current > number, self.frozen[number], live)
-            parts.append(Part(f"{number + 1}. {task.name}", task.better, results))
+            parts.append(Part(f"{number + 1}. {task.name}", task.better, results, task.result_unit))
         return parts
 
     def results(self, world: World) -> np.ndarray:

@@ -13,6 +13,7 @@ from rich.table import Table
 from ballooncomp.cli.bench import bench_app
 from ballooncomp.cli.common import Settings, console, err, fail, parse_settings, user_errors
 from ballooncomp.cli.compete import compete_command
+from ballooncomp.cli.wind import wind_app
 from ballooncomp.task import registry
 
 app = typer.Typer(
@@ -22,6 +23,7 @@ app = typer.Typer(
     add_completion=False,
 )
 app.add_typer(bench_app, name="bench")
+app.add_typer(wind_app, name="wind")
 app.command("compete")(compete_command)
 
 

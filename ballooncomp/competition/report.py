@@ -13,13 +13,21 @@ import numpy as np
 
 from ballooncomp.competition.fly import CompetitionOutcome, FlightOutcome
 from ballooncomp.core.files import atomic_write
+from ballooncomp.world import Site
 
 #: the files a competition writes (figures besides: flight-K.png, scoreboard.png)
 SCOREBOARD_MD, SCOREBOARD_CSV, MARKS = "scoreboard.md", "scoreboard.csv", "marks.json"
 
 
-def _result(value: float) -> str:
-    return "no result" if not np.isfinite(value) else f"{value:.4g}"
+def _result(value: float, site: Site | None = None, unit: str = "distance") -> str:
+    """A result in cube units, and in the site's units (metres …) when the flight has a site."""
+    if not np.isfinite(value):
+        return "no result"
+    return f"{value:.4g}" if site is None else f"{value:.4g} ({site.result_text(value, unit)})"
+
+
+def _site_result(value: float, site: Site, unit: str) -> float | None:
+    return float(site.result(value, unit)[0]) if np.isfinite(value) else None
 
 
 def _points(value: float) -> str:
@@ -52,6 +60,7 @@ def scoreboard_markdown(outcome: CompetitionOutcome) -> str:
 
 def _flight_table(flight: FlightOutcome, names: list[str]) -> list[str]:
     scores = flight.scores
+    site = flight.scenario.build_site()
     several = len(scores.names) > 1
     header = ["rank", "balloon"]
     for name, better in zip(scores.names, scores.betters, strict=True):
@@ -62,8 +71,8 @@ def _flight_table(flight: FlightOutcome, names: list[str]) -> list[str]:
     for number in np.argsort(-scores.points, kind="stable"):
         rank = int(scores.rank[number])
         row = [str(rank) if rank else "—", names[number]]
-        for results, part in zip(scores.results, scores.parts, strict=True):
-            row += [_result(results[number]), _points(part.points[number])]
+        for results, part, unit in zip(scores.results, scores.parts, scores.units, strict=True):
+            row += [_result(results[number], site, unit), _points(part.points[number])]
         row += [
             _points(scores.penalties[number]),
             f"**{_points(scores.points[number])}**",
@@ -77,9 +86,13 @@ def scoreboard_csv(outcome: CompetitionOutcome) -> str:
     """One row per balloon: rank, name, pilot; per flight and task the result and points; per
     flight the penalty and points; the total."""
     header = ["rank", "balloon", "pilot"]
-    for number, flight in enumerate(outcome.flights, start=1):
-        for part in flight.scores.names:
-            header += [f"flight {number} {part} result", f"flight {number} {part} points"]
+    sites = [flight.scenario.build_site() for flight in outcome.flights]
+    for number, (flight, site) in enumerate(zip(outcome.flights, sites, strict=True), start=1):
+        for part, unit in zip(flight.scores.names, flight.scores.units, strict=True):
+            header.append(f"flight {number} {part} result")
+            if site is not None:  # the same result in the site's units
+                header.append(f"flight {number} {part} result ({site.result(0.0, unit)[1]})")
+            header.append(f"flight {number} {part} points")
         header += [f"flight {number} penalty", f"flight {number} points"]
     header.append("total")
     buffer = io.StringIO()
@@ -88,11 +101,15 @@ def scoreboard_csv(outcome: CompetitionOutcome) -> str:
     totals, ranks = outcome.totals, outcome.ranks
     for number, balloon in enumerate(outcome.balloons):
         row: list[Any] = [int(ranks[number]), balloon.name, balloon.entry.pilot]
-        for flight in outcome.flights:
+        for flight, site in zip(outcome.flights, sites, strict=True):
             scores = flight.scores
-            for results, part in zip(scores.results, scores.parts, strict=True):
+            for results, part, unit in zip(scores.results, scores.parts, scores.units, strict=True):
                 value = results[number]
-                row += ["" if not np.isfinite(value) else float(value), int(part.points[number])]
+                row.append("" if not np.isfinite(value) else float(value))
+                if site is not None:
+                    converted = _site_result(value, site, unit)
+                    row.append("" if converted is None else round(converted, 3))
+                row.append(int(part.points[number]))
             row += [float(scores.penalties[number]), float(scores.points[number])]
         row.append(float(totals[number]))
         writer.writerow(row)
@@ -104,6 +121,7 @@ def marks_json(outcome: CompetitionOutcome) -> dict[str, Any]:
     flights = []
     for flight in outcome.flights:
         scores = flight.scores
+        site = flight.scenario.build_site()
         balloons = []
         for number, balloon in enumerate(outcome.balloons):
             flown = flight.flights[number]
@@ -117,6 +135,16 @@ def marks_json(outcome: CompetitionOutcome) -> dict[str, Any]:
                         None if not np.isfinite(r[number]) else float(r[number])
                         for r in scores.results
                     ],
+                    **(
+                        {}
+                        if site is None
+                        else {
+                            "results_site": [
+                                _site_result(r[number], site, unit)
+                                for r, unit in zip(scores.results, scores.units, strict=True)
+                            ]
+                        }
+                    ),
                     "points": [int(part.points[number]) for part in scores.parts],
                     "penalty": float(scores.penalties[number]),
                     "flight_points": float(scores.points[number]),
@@ -129,8 +157,15 @@ def marks_json(outcome: CompetitionOutcome) -> dict[str, Any]:
                 "name": flight.name,
                 "scenario": flight.scenario.to_dict(),
                 "tasks": [
-                    {"name": name, "better": better}
-                    for name, better in zip(scores.names, scores.betters, strict=True)
+                    {
+                        "name": name,
+                        "better": better,
+                        "unit": unit,
+                        **({} if site is None else {"site_unit": site.result(0.0, unit)[1]}),
+                    }
+                    for name, better, unit in zip(
+                        scores.names, scores.betters, scores.units, strict=True
+                    )
                 ],
                 "balloons": balloons,
             }

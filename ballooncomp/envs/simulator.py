@@ -289,7 +289,7 @@ class Simulator:
     def standings(self, env: int = 0) -> FlightScores:
         """The competition scores of environment ``env``'s field now: every scored part of the
         task (one, or one per task of a multi-task flight) and the penalties."""
-        parts = [Part(p.name, p.better, p.results[env]) for p in self.task.parts(self.world)]
+        parts = [Part(p.name, p.better, p.results[env], p.unit) for p in self.task.parts(self.world)]
         return flight_scores(parts, self.task.penalties(self.world)[env])
 
     def episode_ends(self, truncated: np.ndarray) -> dict[str, np.ndarray]:

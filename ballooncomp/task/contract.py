@@ -71,6 +71,7 @@ class Part:
     name: str
     better: Literal["smaller", "larger"]
     results: np.ndarray  # (E, N); NaN: no result
+    unit: ResultUnit = "distance"  # what the results measure (the task's ``result_unit``)
 
 
 @dataclass(frozen=True)
@@ -237,7 +238,7 @@ class Task(ABC):
     def parts(self, world: World) -> list[Part]:
         """The task's scored parts: one (its name, ``better``, ``results``) by default; a flight
         of several tasks gives one per task, each scored on its own."""
-        return [Part(self.name, self.better, self.results(world))]
+        return [Part(self.name, self.better, self.results(world), self.result_unit)]
 
     def penalties(self, world: World) -> np.ndarray:
         """Penalty points per balloon, (E, N), deducted from its competition points after

@@ -238,7 +238,7 @@ class RuledTask(Task):
 
     def parts(self, world: World) -> list[Part]:
         return [
-            Part(part.name, part.better, self._ruled(part.results, world))
+            Part(part.name, part.better, self._ruled(part.results, world), part.unit)
             for part in self.inner.parts(world)
         ]
 

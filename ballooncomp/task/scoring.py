@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Literal
 
 import numpy as np
@@ -108,6 +108,7 @@ class FlightScores:
     penalties: np.ndarray  # penalty points (P,)
     points: np.ndarray  # the flight's points: the parts' sum less penalties, at least 0 (P,)
     rank: np.ndarray  # one part: its rank (0: no result); several: by the flight's points
+    units: list[str] = field(default_factory=list)  # what each part's results measure
 
 
 def flight_scores(
@@ -132,6 +133,7 @@ def flight_scores(
         penalties,
         total,
         rank,
+        [getattr(part, "unit", "distance") for part in parts],
     )
 
 

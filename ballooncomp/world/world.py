@@ -164,6 +164,16 @@ class World:
         if self._time_varying:
             self._refresh_tables()
 
+    def set_members(self, members: np.ndarray | int) -> None:
+        """Choose the ensemble member each environment flies in (drawn at reset otherwise)."""
+        count = 1 if self.schedule is None else self.schedule.num_members
+        members = np.broadcast_to(np.asarray(members, dtype=np.intp), self.member.shape)
+        if members.min() < 0 or members.max() >= count:
+            raise ValueError(f"members must lie in [0, {count}), got {members.tolist()}")
+        self.member[:] = members
+        if self._per_env:
+            self._refresh_tables()
+
     def wind_at(self, coords: np.ndarray) -> np.ndarray:
         """Each environment's wind at other points, (3, E, M) → (E, M) complex u + iv: what a
         balloon there would feel in the coming step (a hare flown beside the batch, a probe)."""

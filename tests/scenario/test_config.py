@@ -76,7 +76,7 @@ def test_every_file_format_loads_the_same_scenario(tmp_path, suffix):
     assert load_scenario(path) == load_scenario("paper")
 
 
-@pytest.mark.parametrize("path", sorted(EXAMPLES.iterdir()), ids=lambda p: p.name)
+@pytest.mark.parametrize("path", sorted(EXAMPLES.glob("*.*")), ids=lambda p: p.name)
 def test_example_scenarios_load(path):
     scenario = load_scenario(path)
     assert scenario.name == path.stem
@@ -253,6 +253,7 @@ def test_missing_files_and_unknown_names():
 def test_every_documented_field_is_in_docs():
     """docs/scenarios.md stays true to the pydantic models: every field is documented."""
     from ballooncomp.scenario import models as config
+    from ballooncomp.scenario import site, weather
     from ballooncomp.task import rules
 
     text = (Path(__file__).parents[2] / "docs" / "scenarios.md").read_text()
@@ -271,6 +272,10 @@ def test_every_documented_field_is_in_docs():
         rules.ProhibitedBox,
         rules.ScoringPeriod,
         rules.AltitudeRule,
+        site.SiteConfig,
+        weather.SoundingWindConfig,
+        weather.ModelWindConfig,
+        weather.EnsembleWindConfig,
     ]
     for task_id in ("jdg", "hwz", "xdt"):  # the built-ins; plug-ins document their own
         models.append(ballooncomp.get_task(task_id).Config)
