@@ -26,15 +26,17 @@ SOUNDING_SUFFIXES = {".txt", ".csv", ".tsv", ".dat"}
 @user_errors
 def show_command(
     source: Annotated[str, typer.Argument(help=SOURCE_HELP)],
-    output: Annotated[
-        Path, typer.Option("--out", help="Where to write the figure (PNG).")
-    ] = Path("wind.png"),
+    output: Annotated[Path, typer.Option("--out", help="Where to write the figure (PNG).")] = Path(
+        "wind.png"
+    ),
     step: Annotated[
         int, typer.Option(min=0, help="The step whose wind to show (a wind that changes).")
     ] = 0,
     draws: Annotated[
         int,
-        typer.Option(min=0, max=100, help="Also draw this many perturbed episodes (randomised wind)."),
+        typer.Option(
+            min=0, max=100, help="Also draw this many perturbed episodes (randomised wind)."
+        ),
     ] = 0,
     seed: Annotated[int, typer.Option(min=0, help="Seed of the perturbed draws.")] = 0,
     up_to: Annotated[

@@ -93,7 +93,9 @@ class Simulator:
             num_balloons,
             max_steps=scenario.max_steps,
             actions=scenario.actions,
-            randomization=None if randomization is None else randomization.build(scenario.max_steps),
+            randomization=None
+            if randomization is None
+            else randomization.build(scenario.max_steps),
             descent_ratio=scenario.balloon.descent_ratio,
         )
         task_class = registry.get_task(scenario.task.id)
@@ -289,7 +291,9 @@ class Simulator:
     def standings(self, env: int = 0) -> FlightScores:
         """The competition scores of environment ``env``'s field now: every scored part of the
         task (one, or one per task of a multi-task flight) and the penalties."""
-        parts = [Part(p.name, p.better, p.results[env], p.unit) for p in self.task.parts(self.world)]
+        parts = [
+            Part(p.name, p.better, p.results[env], p.unit) for p in self.task.parts(self.world)
+        ]
         return flight_scores(parts, self.task.penalties(self.world)[env])
 
     def episode_ends(self, truncated: np.ndarray) -> dict[str, np.ndarray]:

@@ -47,7 +47,12 @@ def profile_columns(profile: Profile, up_to: float | None = None) -> Columns:
             f"at {profile.height_m[0]:.0f} m MSL; give a greater height"
         )
     return Columns(
-        profile.height_m[keep], profile.u_ms[None, keep], profile.v_ms[None, keep], [label], True, label
+        profile.height_m[keep],
+        profile.u_ms[None, keep],
+        profile.v_ms[None, keep],
+        [label],
+        True,
+        label,
     )
 
 
@@ -88,9 +93,9 @@ def wind_columns(scenario: Scenario, step: int = 0, draws: int = 0, seed: int = 
 def _column(world: World, scenario: Scenario) -> np.ndarray:
     x, y, _ = scenario.balloon.start
     count = len(SAMPLES)
-    coords = np.stack(
-        [np.full(count, x), np.full(count, y), SAMPLES]
-    )[:, None, :].repeat(world.num_envs, axis=1)
+    coords = np.stack([np.full(count, x), np.full(count, y), SAMPLES])[:, None, :].repeat(
+        world.num_envs, axis=1
+    )
     return world.wind_at(coords)
 
 
@@ -127,8 +132,11 @@ def draw_wind(columns: Columns, path: str | Path) -> Path:
                     textcoords="offset points",
                 )
     direction_axes.set(
-        xlim=(0, 360), xticks=range(0, 361, 90), xlabel="direction the wind comes from (°)",
-        ylabel=height_label, title="direction",
+        xlim=(0, 360),
+        xticks=range(0, 361, 90),
+        xlabel="direction the wind comes from (°)",
+        ylabel=height_label,
+        title="direction",
     )
     speed_axes.set(xlabel=f"speed ({speed_unit})", ylabel=height_label, title="speed")
     speed_axes.set_xlim(left=0)
@@ -140,8 +148,11 @@ def draw_wind(columns: Columns, path: str | Path) -> Path:
     hodograph.axhline(0, color="0.7", lw=0.8)
     hodograph.axvline(0, color="0.7", lw=0.8)
     hodograph.set(
-        xlim=(-limit, limit), ylim=(-limit, limit), aspect="equal",
-        xlabel=f"u, towards east ({speed_unit})", ylabel=f"v, towards north ({speed_unit})",
+        xlim=(-limit, limit),
+        ylim=(-limit, limit),
+        aspect="equal",
+        xlabel=f"u, towards east ({speed_unit})",
+        ylabel=f"v, towards north ({speed_unit})",
         title="hodograph (heights marked)",
     )
     if many or columns.labels[0] != "wind":
@@ -165,7 +176,9 @@ def steering(scenario: Scenario, minutes: float, bands: int) -> tuple[list[Band]
     """For ``bands`` altitudes evenly spaced floor to ceiling, the drift of a balloon held there
     from the launch point over ``minutes`` (steps without a site), and the steps flown."""
     site = scenario.build_site()
-    steps = max(1, round(minutes * 60.0 / site.step_s)) if site is not None else max(1, round(minutes))
+    steps = (
+        max(1, round(minutes * 60.0 / site.step_s)) if site is not None else max(1, round(minutes))
+    )
     world = World(
         scenario.build_wind(), bands, 1, max_steps=steps + 1, actions=3, bounds_tolerance=np.inf
     )
@@ -192,7 +205,9 @@ def bearing(vector: complex) -> float:
     return float(np.rad2deg(np.arctan2(vector.real, vector.imag)) % 360.0)
 
 
-def steering_rows(bands: list[Band], site: Site | None, steps: int) -> tuple[list[str], list[list[str]]]:
+def steering_rows(
+    bands: list[Band], site: Site | None, steps: int
+) -> tuple[list[str], list[list[str]]]:
     """The steering table as text: its header and one row per band, highest first."""
     if site is None:
         header = ["z", "wind from", "speed /step", "drift", "towards", "ends at (x, y)"]
@@ -203,10 +218,20 @@ def steering_rows(bands: list[Band], site: Site | None, steps: int) -> tuple[lis
         wind_from = (bearing(band.wind) + 180.0) % 360.0
         towards = f"{bearing(band.drift):03.0f}°"
         if site is None:
-            end = "leaves the cube" if band.left else f"{band.drift.real:+.3f}, {band.drift.imag:+.3f}"
+            end = (
+                "leaves the cube"
+                if band.left
+                else f"{band.drift.real:+.3f}, {band.drift.imag:+.3f}"
+            )
             rows.append(
-                [f"{band.z:.2f}", f"{wind_from:03.0f}°", f"{abs(band.wind):.4f}",
-                 f"{abs(band.drift):.3f}", towards, end]
+                [
+                    f"{band.z:.2f}",
+                    f"{wind_from:03.0f}°",
+                    f"{abs(band.wind):.4f}",
+                    f"{abs(band.drift):.3f}",
+                    towards,
+                    end,
+                ]
             )
             continue
         height = float(site.altitude_m(band.z))
@@ -216,9 +241,15 @@ def steering_rows(bands: list[Band], site: Site | None, steps: int) -> tuple[lis
         east, north = band.drift.real * site.size_m / 1000, band.drift.imag * site.size_m / 1000
         end = "out of the area" if band.left else f"{east:+.1f} E {north:+.1f} N"
         rows.append(
-            [f"{height:.0f}", f"{round(height - site.ground_m) or 0}", f"{wind_from:03.0f}°",
-             f"{speed_kt:.0f}", f"{metres / 1000:.1f}", towards, f"{metres / 1000 / hours:.1f}", end]
+            [
+                f"{height:.0f}",
+                f"{round(height - site.ground_m) or 0}",
+                f"{wind_from:03.0f}°",
+                f"{speed_kt:.0f}",
+                f"{metres / 1000:.1f}",
+                towards,
+                f"{metres / 1000 / hours:.1f}",
+                end,
+            ]
         )
     return header, rows
-
-

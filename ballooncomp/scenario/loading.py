@@ -65,7 +65,11 @@ def load_scenario(
     if overrides:
         data = apply_overrides(data, overrides, _aliases(data, overrides))
     # Files a scenario names (soundings, model grids) are found beside the scenario file.
-    is_file = isinstance(source, str | Path) and not isinstance(source, Scenario) and Path(source).is_file()
+    is_file = (
+        isinstance(source, str | Path)
+        and not isinstance(source, Scenario)
+        and Path(source).is_file()
+    )
     context = {"base": str(Path(source).resolve().parent)} if is_file else None
     try:
         return Scenario.model_validate(data, context=context)

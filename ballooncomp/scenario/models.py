@@ -268,7 +268,10 @@ class WindRandomizationConfig(StrictModel):
         description="the altitude (cube units: floor to ceiling is 1) over which layer errors decorrelate by 1/e",
     )
     drift_deg: float = Field(
-        0.0, ge=0.0, le=180.0, description="by the episode's end the wind has turned by up to ± this"
+        0.0,
+        ge=0.0,
+        le=180.0,
+        description="by the episode's end the wind has turned by up to ± this",
     )
     drift_speed: float = Field(
         0.0,

@@ -19,7 +19,9 @@ class SiteConfig(StrictModel):
     size_m: float = Field(
         gt=0.0, le=5_000_000.0, description="the side of the square area, metres (x east, y north)"
     )
-    floor_m: float = Field(0.0, ge=-500.0, le=30_000.0, description="altitude of the cube's floor, m")
+    floor_m: float = Field(
+        0.0, ge=-500.0, le=30_000.0, description="altitude of the cube's floor, m"
+    )
     ceiling_m: float = Field(gt=-500.0, le=30_000.0, description="altitude of the cube's top, m")
     altitudes: Literal["agl", "msl"] = Field(
         "agl",

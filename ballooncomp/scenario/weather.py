@@ -128,7 +128,10 @@ class SoundingWindConfig(FileWind):
         cover(heights[0], heights[-1], site, self.extend, f"the sounding {Path(self.file).name}")
         z = self.layers(site)
         altitudes = site.altitude_m(z)
-        u, v = np.interp(altitudes, heights, profile.u_ms), np.interp(altitudes, heights, profile.v_ms)
+        u, v = (
+            np.interp(altitudes, heights, profile.u_ms),
+            np.interp(altitudes, heights, profile.v_ms),
+        )
         field = LayerWind(z, np.zeros(len(z)), np.zeros(len(z)), lookup=self.lookup)
         return with_table(field, site.wind_to_cube(u, v))
 
@@ -212,15 +215,22 @@ class ModelWindConfig(FileWind):
             member=self.member,
         )
         name = Path(self.file).name
-        cover(columns.height_m[..., 0].max(), columns.height_m[..., -1].min(), site, self.extend,
-              f"the model grid {name}")
+        cover(
+            columns.height_m[..., 0].max(),
+            columns.height_m[..., -1].min(),
+            site,
+            self.extend,
+            f"the model grid {name}",
+        )
         altitudes = site.altitude_m(grid_coordinates(nz))
         # (M, T, P, L) columns → (M, T, P, nz) at the stations' heights, u and v separately
         u = interpolate_columns(columns.height_m, columns.u_ms, altitudes)
         v = interpolate_columns(columns.height_m, columns.v_ms, altitudes)
         tables = site.wind_to_cube(u, v).reshape(columns.num_members, len(columns.times), -1)
         steps, tables = keyframes(columns.times, tables, self.start, site.step_s, name)
-        geometry = GridWind((nx, ny, nz), np.zeros(self.shape), np.zeros(self.shape), lookup=self.lookup)
+        geometry = GridWind(
+            (nx, ny, nz), np.zeros(self.shape), np.zeros(self.shape), lookup=self.lookup
+        )
         members = [[with_table(geometry, table) for table in member] for member in tables]
         return WindSchedule(steps, interpolation=self.interpolation, members=members)
 
@@ -294,5 +304,7 @@ class EnsembleWindConfig(StrictModel):
                     [(("members", number, *path), message) for path, message in problem.problems]
                 ) from None
             except ConfigError as error:
-                raise FieldProblem.at(("members", number, "file"), "; ".join(error.problems)) from None
+                raise FieldProblem.at(
+                    ("members", number, "file"), "; ".join(error.problems)
+                ) from None
         return WindSchedule([0], members=fields)

@@ -41,10 +41,7 @@ def xarray() -> Any:
         import xarray
     except ImportError:
         raise ConfigError(
-            [
-                "model grids need xarray: install the extra with "
-                "pip install 'ballooncomp[weather]'"
-            ]
+            ["model grids need xarray: install the extra with pip install 'ballooncomp[weather]'"]
         ) from None
     return xarray
 
@@ -131,13 +128,19 @@ def read_columns(
         level = next((n for n in (variables.get("level"), *PRESSURE, *HEIGHT) if n in dims), None)
         if level is None:
             raise ConfigError(
-                [f"{label}: {u_name} has no level dimension ({', '.join(dims)}); name it in "
-                 "`variables.level`"]
+                [
+                    f"{label}: {u_name} has no level dimension ({', '.join(dims)}); name it in "
+                    "`variables.level`"
+                ]
             )
         extra = set(dims) - {lat, lon, time, member_dim, level}
         if extra:
-            raise ConfigError([f"{label}: {u_name} has dimensions {sorted(extra)} besides "
-                               "time, level, latitude, longitude and member"])
+            raise ConfigError(
+                [
+                    f"{label}: {u_name} has dimensions {sorted(extra)} besides "
+                    "time, level, latitude, longitude and member"
+                ]
+            )
         lons = np.asarray(longitudes, dtype=np.float64)
         if float(data[lon].max()) > 180.0:
             lons = lons % 360.0  # a 0–360° grid
@@ -155,8 +158,10 @@ def read_columns(
         if member_dim is not None and member != "all":
             if not 0 <= member < data.sizes[member_dim]:
                 raise ConfigError(
-                    [f"{label}: member {member} does not exist; it has "
-                     f"{data.sizes[member_dim]} ({member_dim} 0–{data.sizes[member_dim] - 1})"]
+                    [
+                        f"{label}: member {member} does not exist; it has "
+                        f"{data.sizes[member_dim]} ({member_dim} 0–{data.sizes[member_dim] - 1})"
+                    ]
                 )
         order = [d for d in (member_dim, time) if d is not None] + ["point", level]
         out = []
@@ -179,8 +184,10 @@ def read_columns(
     u_ms, v_ms = out[0], out[1]
     if np.isnan(u_ms).any() or np.isnan(v_ms).any():
         raise ConfigError(
-            [f"{label}: the site lies outside the grid or the grid has missing winds there; "
-             "give a file that covers the site's area"]
+            [
+                f"{label}: the site lies outside the grid or the grid has missing winds there; "
+                "give a file that covers the site's area"
+            ]
         )
     if pressure:
         if len(out) > 2:

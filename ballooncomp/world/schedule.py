@@ -146,7 +146,9 @@ class WindRandomization:
         if self.drifts:
             total = rng.uniform(-1.0, 1.0, size=2) * (np.deg2rad(self.drift_deg), self.drift_speed)
             drift = complex(total[0], total[1]) / self.drift_steps
-        return Perturbation(scale * np.exp(1j * angle), noise[:, 0] + 1j * noise[:, 1], profile, drift)
+        return Perturbation(
+            scale * np.exp(1j * angle), noise[:, 0] + 1j * noise[:, 1], profile, drift
+        )
 
 
 def correlated(rng: np.random.Generator, levels: np.ndarray, length: float) -> np.ndarray:
