@@ -18,7 +18,7 @@ from ballooncomp.core.files import output_path
 from ballooncomp.scenario import Scenario
 from ballooncomp.weather import Profile
 from ballooncomp.weather.profile import to_direction
-from ballooncomp.world import World, WindSchedule
+from ballooncomp.world import WindSchedule, World
 from ballooncomp.world.site import KNOT, Site
 
 #: heights at which a scenario's column is sampled (cube z)

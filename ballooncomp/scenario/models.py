@@ -23,14 +23,14 @@ from pydantic import (
 
 from ballooncomp.core.errors import ConfigError, FieldProblem, problems
 from ballooncomp.core.schema import LISTS, StrictModel
-from ballooncomp.task import Point, TaskConfig, Unit, registry
-from ballooncomp.task.rules import RulesConfig
 from ballooncomp.scenario.site import SiteConfig, derived_balloon
 from ballooncomp.scenario.weather import (
     EnsembleWindConfig,
     ModelWindConfig,
     SoundingWindConfig,
 )
+from ballooncomp.task import Point, TaskConfig, Unit, registry
+from ballooncomp.task.rules import RulesConfig
 from ballooncomp.world import GridWind, LayerWind, Site, StationWind, WindField, WindSchedule
 from ballooncomp.world.schedule import WindRandomization
 

@@ -155,14 +155,11 @@ def read_columns(
             height_name = next((n for n in GEOPOTENTIAL_HEIGHT if n in names), None)
             if geo is not None or height_name is not None:
                 fields.append(data[geo or height_name] / (GRAVITY if geo else 1.0))
-        if member_dim is not None and member != "all":
-            if not 0 <= member < data.sizes[member_dim]:
-                raise ConfigError(
-                    [
-                        f"{label}: member {member} does not exist; it has "
-                        f"{data.sizes[member_dim]} ({member_dim} 0–{data.sizes[member_dim] - 1})"
-                    ]
-                )
+        count = 1 if member_dim is None else data.sizes[member_dim]
+        if member != "all" and not 0 <= member < count:
+            raise ConfigError(
+                [f"{label}: member {member} does not exist; it has {count} (0–{count - 1})"]
+            )
         order = [d for d in (member_dim, time) if d is not None] + ["point", level]
         out = []
         for field in fields:

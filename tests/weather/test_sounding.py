@@ -18,7 +18,7 @@ EXAMPLE = Path(__file__).parents[2] / "examples" / "scenarios" / "winds" / "exam
 
 HEADER = """-----------------------------------------------------------------------------
    PRES   HGHT   TEMP   DWPT   RELH   MIXR   DRCT   SKNT   THTA   THTE   THTV
-    hPa     m      C      C      %    g/kg    deg   knot     K      K      K 
+    hPa     m      C      C      %    g/kg    deg   knot     K      K      K
 -----------------------------------------------------------------------------
 """
 

@@ -8,7 +8,7 @@ import pytest
 
 import ballooncomp
 from ballooncomp import ConfigError, load_scenario
-from ballooncomp.world import LayerWind, Site, World, WindRandomization
+from ballooncomp.world import LayerWind, Site, WindRandomization, World
 from ballooncomp.world.schedule import correlated
 
 
@@ -120,7 +120,7 @@ def test_an_ensemble_of_soundings_is_drawn_per_episode(tmp_path):
     for seed in range(30):
         env.reset(seed=seed)
         wind = env.unwrapped.sim.world.tables[0, 0]
-        seen.add(int(round(np.degrees(np.angle(wind)))) % 360)  # blowing west, north or east
+        seen.add(round(np.degrees(np.angle(wind))) % 360)  # blowing west, north or east
         member = int(env.unwrapped.sim.world.member[0])
         env.reset(seed=seed)
         assert env.unwrapped.sim.world.member[0] == member  # the same seed, the same member
