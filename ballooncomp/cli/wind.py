@@ -8,7 +8,7 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
-from ballooncomp.cli.common import Settings, console, parse_settings, user_errors
+from ballooncomp.cli.common import Settings, console, fail, parse_settings, user_errors
 
 wind_app = typer.Typer(
     help="Look at a wind: its profile and hodograph, and where each altitude steers a balloon.",
@@ -51,6 +51,11 @@ def show_command(
     from ballooncomp.scenario import load_scenario
     from ballooncomp.weather import read_sounding
 
+    if Path(source).suffix.lower() in {".nc", ".nc4", ".netcdf", ".grib", ".grib2"}:
+        fail(
+            f"{source} is a model grid: it needs a site to map it; write a scenario with a "
+            "site: and wind: {kind: model, file: ...} (docs/wind.md) and show that"
+        )
     if Path(source).suffix.lower() in SOUNDING_SUFFIXES:
         columns = profile_columns(read_sounding(source), up_to)
     else:

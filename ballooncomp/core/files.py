@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import stat
 import tempfile
 import tomllib
 from pathlib import Path
@@ -148,7 +149,12 @@ def read_text(path: Path, what: str = "file") -> str:
     """A UTF-8 text file within the size limit; problems are one ConfigError naming it."""
     path = Path(path)
     try:
-        size = path.stat().st_size
+        status = path.stat()
+        if path.is_dir():
+            raise IsADirectoryError
+        if not stat.S_ISREG(status.st_mode):  # a device or a pipe may never end
+            raise ConfigError([f"{path} is a device or a pipe, not a regular file; give a file"])
+        size = status.st_size
         if size > MAX_BYTES:
             raise ConfigError(
                 [f"{path} is {size:,} bytes, larger than the {MAX_BYTES:,} a {what} may be"]

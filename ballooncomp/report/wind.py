@@ -210,9 +210,18 @@ def steering_rows(
 ) -> tuple[list[str], list[list[str]]]:
     """The steering table as text: its header and one row per band, highest first."""
     if site is None:
-        header = ["z", "wind from", "speed /step", "drift", "towards", "ends at (x, y)"]
+        header = ["z", "wind from", "speed /step", "drift", "towards", "Δx, Δy"]
     else:
-        header = ["m MSL", "m AGL", "wind from", "kt", "drift km", "towards", "km/h", "ends at, km"]
+        header = [
+            "m MSL",
+            "m AGL",
+            "wind from",
+            "kt",
+            "drift km",
+            "towards",
+            "km/h",
+            "east, north km",
+        ]
     rows = []
     for band in reversed(bands):
         wind_from = (bearing(band.wind) + 180.0) % 360.0
@@ -239,7 +248,7 @@ def steering_rows(
         metres = abs(band.drift) * site.size_m
         hours = steps * site.step_s / 3600.0
         east, north = band.drift.real * site.size_m / 1000, band.drift.imag * site.size_m / 1000
-        end = "out of the area" if band.left else f"{east:+.1f} E {north:+.1f} N"
+        end = "out of the area" if band.left else f"{east:+.1f}, {north:+.1f}"
         rows.append(
             [
                 f"{height:.0f}",

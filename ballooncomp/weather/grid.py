@@ -75,6 +75,12 @@ def points(
     return latitudes, longitude + np.rad2deg(np.asarray(east_m) / scale)
 
 
+def _around(grid: np.ndarray, wanted: np.ndarray) -> slice:
+    """A slice of a sorted coordinate covering ``wanted`` with two grid cells to spare."""
+    spacing = float(np.median(np.abs(np.diff(np.sort(grid))))) if len(grid) > 1 else 0.0
+    return slice(float(wanted.min()) - 2 * spacing, float(wanted.max()) + 2 * spacing)
+
+
 def _find(names: tuple[str, ...], present: Any, what: str, label: str, given: str | None) -> str:
     if given is not None:
         if given not in present:
@@ -162,8 +168,23 @@ def read_columns(
             )
         order = [d for d in (member_dim, time) if d is not None] + ["point", level]
         out = []
+        for name in (lat, lon):
+            grid, wanted = data[name].values, where[name].values
+            if wanted.min() < grid.min() or wanted.max() > grid.max():
+                raise ConfigError(
+                    [
+                        f"{label}: the site lies outside the grid ({name} {wanted.min():.3f} to "
+                        f"{wanted.max():.3f}, the file covers {grid.min():.3f} to "
+                        f"{grid.max():.3f}); give a file that covers the site's area"
+                    ]
+                )
+        box = {
+            lat: _around(data[lat].values, where[lat].values),
+            lon: _around(data[lon].values, where[lon].values),
+        }
         for field in fields:
-            field = field.sortby(lat).sortby(lon)
+            # only the cells around the site are read: a large file is never loaded whole
+            field = field.sortby(lat).sortby(lon).sel(box)
             if member_dim is not None and member != "all":
                 field = field.isel({member_dim: [member]})
             picked = field.interp(where, method="linear").transpose(*order).values

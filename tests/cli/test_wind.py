@@ -43,9 +43,9 @@ def test_steer_gives_each_altitudes_drift_in_the_sites_units(tmp_path):
     # ground: 10 m/s from the west for 5 min = 3 km east; 36 km/h; 19 kt (10 m/s)
     ground = lines["0"]
     assert "270°" in ground and "19" in ground and "3.0" in ground and "090°" in ground
-    assert "+3.0 E +0.0 N" in ground and "36.0" in ground
+    assert "+3.0, +0.0" in ground and "36.0" in ground
     top = lines["1000"]  # from the north at 5 m/s: 1.5 km south
-    assert "000°" in top and "180°" in top and "+0.0 E -1.5 N" in top
+    assert "000°" in top and "180°" in top and "+0.0, -1.5" in top
 
 
 def test_steer_without_a_site_is_in_cube_units():
@@ -83,6 +83,8 @@ def test_wind_bad_input_is_one_message(tmp_path):
     assert not (tmp_path / "w.png").exists()
     result = run("wind", "steer", "paper", "--bands", "1")
     assert result.exit_code == 2
+    result = run("wind", "show", str(tmp_path / "era5.nc"))
+    assert result.exit_code == 2 and "is a model grid: it needs a site" in result.output
 
 
 def test_fly_on_the_sounding_example_reports_metres(tmp_path):

@@ -151,3 +151,28 @@ def test_the_example_competition_is_valid():
 
     competition, _ = load_competition(Path(__file__).parents[2] / "examples/competitions/cup.yaml")
     assert competition.balloons() == 6 and len(competition.flights) == 4
+
+
+def test_a_flight_on_a_site_states_results_in_metres(tmp_path):
+    from pathlib import Path
+
+    sounding = Path(__file__).parents[2] / "examples" / "scenarios" / "sounding.yaml"
+    cup = {
+        "name": "Site Cup",
+        "field": [{"name": "Planner", "pilot": "planner"}, {"name": "Hover", "pilot": "hover"}],
+        "flights": [{"name": "Morning JDG", "scenario": str(sounding)}],
+    }
+    competition, _ = load_competition(cup)
+    outcome = fly_competition(competition)
+    write_outputs(outcome, tmp_path)
+    result = outcome.flights[0].scores.results[0][0]  # the planner's: 3-D distance in the cube
+    metres = f"{result:.4g} ({result * 10_000:.0f} m)"
+    assert metres in (tmp_path / "scoreboard.md").read_text()
+    rows = list(csv.DictReader((tmp_path / "scoreboard.csv").open()))
+    planner = next(row for row in rows if row["balloon"] == "Planner")
+    assert float(planner["flight 1 Judge Declared Goal result (m)"]) == pytest.approx(
+        result * 10_000, abs=1e-3
+    )
+    marks = json.loads((tmp_path / "marks.json").read_text())["flights"][0]
+    assert marks["tasks"][0]["site_unit"] == "m"
+    assert marks["balloons"][0]["results_site"][0] == pytest.approx(result * 10_000)

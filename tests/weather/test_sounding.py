@@ -246,3 +246,8 @@ def test_the_norman_sounding():
     u, v = wind.velocity(np.array([0.5, 0.5, level]))
     assert np.hypot(u, v) * 10_000 / 60 / KNOT == pytest.approx(45.0)
     assert np.rad2deg(np.arctan2(-u, -v)) % 360 == pytest.approx(220.0)
+
+
+def test_a_device_is_not_read_as_a_sounding(tmp_path):
+    with pytest.raises(ConfigError, match="/dev/zero is a device or a pipe, not a regular file"):
+        load_scenario(sounding_scenario(Path("/dev/zero")))
