@@ -177,3 +177,26 @@ def bench_tasks_command(
             shown(pilots["planner"]),
         )
     finish(table, figures, json_path)
+
+
+@bench_app.command("wind")
+@user_errors
+def bench_wind_command(
+    seconds: Seconds = 0.5, repeats: Repeats = 7, json_path: JsonPath = None
+) -> None:
+    """The vector env's steps per second (N = 1024) on real winds: a sounding perturbed per
+    layer, drifting, an ensemble, and the paper's grid; each as a ratio to the plain sounding
+    in the same run."""
+    from ballooncomp.bench.wind import bench_wind
+
+    figures = measure(lambda say: bench_wind(seconds, repeats, progress=say), json_path)
+    table = Table(
+        title=f"vector env, N = {figures['n']}, steps/s (median of {repeats} × {seconds:g} s)"
+    )
+    for column in ("wind", "steps/s", f"{figures['reference']} steps/s", "ratio"):
+        table.add_column(column, justify="right")
+    for row in figures["rows"]:
+        table.add_row(
+            row["what"], f"{row['ours']:,.0f}", f"{row['reference']:,.0f}", f"{row['ratio']:.2f}×"
+        )
+    finish(table, figures, json_path)

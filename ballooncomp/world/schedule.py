@@ -7,6 +7,7 @@ and the wind it observes always come from the same numbers.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal, NamedTuple
@@ -77,12 +78,13 @@ class WindSchedule:
 
 
 class Perturbation(NamedTuple):
-    """One episode's wind changes (see :class:`WindRandomization`)."""
+    """One episode's wind changes (see :class:`WindRandomization`); from :meth:`draw_many`,
+    each with a leading axis, one row per environment."""
 
-    factor: complex  # the whole field's rotation and scale
+    factor: complex | np.ndarray  # the whole field's rotation and scale
     noise: np.ndarray  # (S,) complex, added to each station
     profile: np.ndarray | None  # (S,) complex per-station factors correlated in altitude
-    drift: complex | None  # (rotation per step in radians) + i (speed change per step)
+    drift: complex | np.ndarray | None  # (rotation per step, radians) + i (speed change per step)
 
 
 @dataclass(frozen=True)
@@ -127,37 +129,64 @@ class WindRandomization:
 
     def draw(self, rng: np.random.Generator, altitudes: np.ndarray) -> Perturbation:
         """One episode's changes for stations at ``altitudes`` (S,): table' = factor · profile ·
-        table + noise, turned and scaled by the drift as steps pass.
+        table + noise, turned and scaled by the drift as steps pass."""
+        drawn = self.draw_many([rng], altitudes)
+        return Perturbation(*(None if part is None else part[0] for part in drawn))
 
+    def draw_many(
+        self, rngs: Sequence[np.random.Generator], altitudes: np.ndarray
+    ) -> Perturbation:
+        """:meth:`draw` for several environments, each from its own generator: the same
+        numbers, with one axis more (one row per generator).
+
+        Each generator gives its raw numbers in turn; the arithmetic is done for all at once.
         The draws of the first three parameters come first and in the same order as before the
         others existed, so their seeded episodes are unchanged.
         """
         count = len(altitudes)
-        angle = np.deg2rad(rng.uniform(-self.rotation_deg, self.rotation_deg))
-        scale = rng.uniform(*self.speed_scale)
-        noise = rng.uniform(-self.noise, self.noise, size=(count, 2))
-        profile = drift = None
+        where = mixing = None
+        levels = 0
         if self.layered:
-            levels, where = np.unique(altitudes, return_inverse=True)
-            turn = correlated(rng, levels, self.correlation)[where]
-            stretch = correlated(rng, levels, self.correlation)[where]
+            where, mixing = layer_basis(np.ascontiguousarray(altitudes).tobytes(), self.correlation)
+            levels = len(mixing)
+        # One call per generator: rng.uniform(low, high) is low + (high − low) · rng.random(),
+        # so these uniforms are the very numbers the separate draws gave; the layers' normals
+        # come from further uniforms (Box–Muller), the drift's last.
+        size = 2 + 2 * count + 4 * levels + (2 if self.drifts else 0)
+        raw = np.array([rng.random(size) for rng in rngs]).reshape(len(rngs), size)
+        angle = np.deg2rad(-self.rotation_deg + 2 * self.rotation_deg * raw[:, 0])
+        low, high = self.speed_scale
+        factor = (low + (high - low) * raw[:, 1]) * np.exp(1j * angle)
+        noise = (-self.noise + 2 * self.noise * raw[:, 2 : 2 + 2 * count]).reshape(-1, count, 2)
+        profile = drift = None
+        if mixing is not None:
+            first, second = np.split(raw[:, 2 + 2 * count : 2 + 2 * count + 4 * levels], 2, axis=1)
+            normals = np.sqrt(-2.0 * np.log1p(-first)) * np.cos(2 * np.pi * second)  # (k, 2L)
+            correlated = normals.reshape(-1, 2, levels) @ mixing.T  # (k, 2, L), up the column
+            turn, stretch = correlated[:, 0, where], correlated[:, 1, where]
             speed = np.clip(1.0 + self.layer_speed_sd * stretch, 0.0, 1.0 + 3 * self.layer_speed_sd)
             profile = speed * np.exp(1j * np.deg2rad(self.layer_rotation_deg) * turn)
         if self.drifts:
-            total = rng.uniform(-1.0, 1.0, size=2) * (np.deg2rad(self.drift_deg), self.drift_speed)
-            drift = complex(total[0], total[1]) / self.drift_steps
-        return Perturbation(
-            scale * np.exp(1j * angle), noise[:, 0] + 1j * noise[:, 1], profile, drift
-        )
+            total = (-1.0 + 2.0 * raw[:, -2:]) * (np.deg2rad(self.drift_deg), self.drift_speed)
+            drift = (total[:, 0] + 1j * total[:, 1]) / self.drift_steps
+        return Perturbation(factor, noise[..., 0] + 1j * noise[..., 1], profile, drift)
 
 
-def correlated(rng: np.random.Generator, levels: np.ndarray, length: float) -> np.ndarray:
-    """Standard normal values at increasing ``levels`` with correlation exp(−Δ / length)."""
-    values = rng.standard_normal(len(levels))
+@functools.lru_cache(maxsize=64)
+def layer_basis(altitudes: bytes, length: float) -> tuple[np.ndarray, np.ndarray]:
+    """For station altitudes (float64 bytes): each station's level among the distinct ones, and
+    the (L, L) matrix that turns L independent standard normals into the AR(1) sequence up the
+    levels, x_k = ρ_k x_{k−1} + √(1 − ρ_k²) ε_k with ρ_k = exp(−Δz / length): unit variance and
+    correlation exp(−|Δz| / length) between any two levels. Computed once per wind."""
+    levels, where = np.unique(np.frombuffer(altitudes, dtype=np.float64), return_inverse=True)
+    rho = np.exp(-np.diff(levels) / length)
+    mixing = np.zeros((len(levels), len(levels)))
+    mixing[0, 0] = 1.0
     for k in range(1, len(levels)):
-        rho = np.exp(-(levels[k] - levels[k - 1]) / length)
-        values[k] = rho * values[k - 1] + np.sqrt(1.0 - rho * rho) * values[k]
-    return values
+        mixing[k] = rho[k - 1] * mixing[k - 1]
+        mixing[k, k] = np.sqrt(1.0 - rho[k - 1] ** 2)
+    mixing.flags.writeable = where.flags.writeable = False
+    return where, mixing
 
 
 def drift_factor(drift: np.ndarray, steps: np.ndarray) -> np.ndarray:

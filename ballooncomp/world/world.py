@@ -219,17 +219,18 @@ class World:
         randomization = self.randomization
         if (randomization is not None or members > 1) and rngs is None:
             raise ValueError("randomised wind or an ensemble needs the environments' generators")
-        for env in np.arange(self.num_envs)[env_ids] if rngs is not None else ():
-            if members > 1:  # drawn before the perturbation: a member, then how it is wrong
-                self.member[env] = rngs[env].integers(members)
-            if randomization is None:
-                continue
-            drawn = randomization.draw(rngs[env], self.wind.stations[:, 2])
-            self._factor[env], self._noise[env] = drawn.factor, drawn.noise
+        envs = np.arange(self.num_envs)[env_ids]
+        if members > 1:  # drawn before the perturbation: a member, then how it is wrong
+            # floor(u · M) of one uniform: a fifth of the cost of Generator.integers per env
+            uniform = np.array([rngs[env].random() for env in envs])
+            self.member[envs] = np.minimum((uniform * members).astype(np.intp), members - 1)
+        if randomization is not None and len(envs):
+            drawn = randomization.draw_many([rngs[env] for env in envs], self.wind.stations[:, 2])
+            self._factor[envs], self._noise[envs] = drawn.factor, drawn.noise
             if drawn.profile is not None:
-                self._profile[env] = drawn.profile
+                self._profile[envs] = drawn.profile
             if drawn.drift is not None:
-                self._drift[env] = drawn.drift
+                self._drift[envs] = drawn.drift
         if self._per_env:
             self._refresh_tables()
 

@@ -17,5 +17,5 @@ curriculum:
     - [0.28, 0.57, 0.28]
     - [0.19, 0.55, 0.16]
     - [0.15, 0.5, 0.0]     # the task's launch point
-  max_iterations: 40
+  max_iterations: 100
 seed: 0

@@ -9,7 +9,7 @@ import pytest
 import ballooncomp
 from ballooncomp import ConfigError, load_scenario
 from ballooncomp.world import LayerWind, Site, WindRandomization, World
-from ballooncomp.world.schedule import correlated
+from ballooncomp.world.schedule import layer_basis
 
 
 def layers(count: int = 11, speed: float = 0.02) -> LayerWind:
@@ -40,11 +40,11 @@ def test_layer_errors_follow_their_correlation_length():
 
     assert spread(100.0) < 1.0  # the column turns together: 20° × √(1 − e^(−0.002)) × 0.8 ≈ 0.7°
     assert spread(0.01) > 10.0  # neighbours 0.1 apart are independent
-    # the AR(1) sequence has unit variance and correlation exp(−Δ/L) between neighbours
-    rng = np.random.default_rng(0)
-    samples = np.array([correlated(rng, np.array([0.0, 0.2]), 0.2) for _ in range(20_000)])
-    assert samples.std(axis=0) == pytest.approx([1.0, 1.0], abs=0.03)
-    assert np.corrcoef(samples.T)[0, 1] == pytest.approx(np.exp(-1.0), abs=0.03)
+    # the AR(1) sequence has unit variance and correlation exp(−|Δz|/L) between any two levels
+    levels = np.array([0.0, 0.2, 0.5])
+    _, mixing = layer_basis(levels.tobytes(), 0.2)
+    covariance = mixing @ mixing.T
+    np.testing.assert_allclose(covariance, np.exp(-np.abs(levels[:, None] - levels) / 0.2))
 
 
 def test_speed_errors_stay_within_their_clip():
@@ -173,3 +173,13 @@ def test_a_sites_speeds_set_the_balloon_unless_it_gives_its_own(tmp_path):
     assert load_scenario(data, vertical_speed=0.05).balloon.vertical_speed == 0.05  # a curriculum's
     with pytest.raises(ConfigError, match="site.ceiling_m: 100 must lie above floor_m 200"):
         load_scenario({**data, "site": {**data["site"], "floor_m": 200, "ceiling_m": 100}})
+
+
+def test_the_whole_field_draws_are_the_uniforms_they_always_were():
+    """One random() call per generator gives the very numbers three uniform() calls gave."""
+    rng = np.random.default_rng(7)
+    angle, scale = rng.uniform(-90, 90), rng.uniform(0.5, 1.5)
+    noise = rng.uniform(-0.01, 0.01, size=(4, 2))
+    drawn = WindRandomization(90, (0.5, 1.5), 0.01).draw(np.random.default_rng(7), np.zeros(4))
+    assert drawn.factor == scale * np.exp(1j * np.deg2rad(angle))
+    np.testing.assert_array_equal(drawn.noise, noise[:, 0] + 1j * noise[:, 1])
