@@ -135,6 +135,7 @@ def test_the_world_imports_numpy_only_and_tasks_only_the_contract():
                 "typing",
                 "collections",
                 "dataclasses",
+                "functools",
             }, module
         if module.startswith("ballooncomp.tasks."):
             assert not external & {"gymnasium", "pettingzoo", "torch", "typer"}, module

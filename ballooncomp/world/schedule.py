@@ -133,9 +133,7 @@ class WindRandomization:
         drawn = self.draw_many([rng], altitudes)
         return Perturbation(*(None if part is None else part[0] for part in drawn))
 
-    def draw_many(
-        self, rngs: Sequence[np.random.Generator], altitudes: np.ndarray
-    ) -> Perturbation:
+    def draw_many(self, rngs: Sequence[np.random.Generator], altitudes: np.ndarray) -> Perturbation:
         """:meth:`draw` for several environments, each from its own generator: the same
         numbers, with one axis more (one row per generator).
 
