@@ -57,6 +57,23 @@ def _vector_rate(env: gymnasium.vector.VectorEnv, seconds: float, seed: int) -> 
             return steps * size / (now - start)
 
 
+def _render_rate(seconds: float, seed: int) -> float:
+    """Frames per second of ``env.render()`` (rgb_array, what RecordVideo records) on the
+    reference scenario, a frame after every step, episode resets included."""
+    env = gymnasium.make("ballooncomp/JDG-v0", render_mode="rgb_array")
+    env.reset(seed=seed)
+    env.render()  # the first frame draws the figure's background
+    frames, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        _, _, terminated, truncated, _ = env.step(frames % 2)
+        if terminated or truncated:
+            env.reset()
+        env.render()
+        frames += 1
+    env.close()
+    return frames / (time.perf_counter() - start)
+
+
 def _paired(
     ours: Callable[[], float], peer: Callable[[], float], repeats: int
 ) -> tuple[float, float]:
@@ -111,6 +128,9 @@ def bench_env(
     for row in rows:
         row["ratio"] = row["ours"] / row["peer"]
 
+    say("rendering (rgb_array)")
+    render_fps = statistics.median(_render_rate(seconds, seed) for _ in range(repeats))
+
     say("world state at N = 1,000,000")
     memory = {}
     wind = load_scenario("paper").build_wind()
@@ -126,7 +146,9 @@ def bench_env(
         "repeats": repeats,
         "rows": rows,
         "bytes_per_balloon": memory,
+        "render_fps": render_fps,
         "targets": {
+            "render (rgb_array, reference scenario) ≥ 20 frames/s": render_fps >= 20.0,
             "single env ≥ 0.5× CartPole (gymnasium.make)": rows[0]["ratio"] >= 0.5,
             "vector env at N=1024 ≥ 1.0× CartPole's": next(
                 (

@@ -67,6 +67,7 @@ def bench_env_command(
             f"{row['peer']:,.0f}",
             f"{row['ratio']:.2f}×",
         )
+    table.caption = f"rendering (rgb_array, reference): {figures['render_fps']:.1f} frames/s\n"
     for label, size in figures["bytes_per_balloon"].items():
         table.caption = (
             table.caption or ""

@@ -103,8 +103,12 @@ class FlightFigure:
         self.axes_xz = self.figure.add_subplot(1, 3, 3)
         if title:
             self.figure.suptitle(title)
-        self._lines: list = []
-        self._markers: list = []
+        #: per trajectory: its 3-D, x–y and x–z lines and its start and current markers
+        self._artists: list[tuple] = []
+        self._animated: list = []  # every artist redrawn each frame (and the legend)
+        self._key: tuple | None = None  # (trajectories, labels) the artists were made for
+        self._background: Any = None  # the drawn static parts, restored each frame
+        self._winds: np.ndarray | None = None
         self._static(stations, station_winds, drawing)
         site_ticks(self.axes3d, site, "xy", "z")
         site_ticks(self.axes_xy, site, "xy", None)
@@ -175,9 +179,14 @@ class FlightFigure:
 
     def show_winds(self, winds: np.ndarray) -> None:
         """Redraw the station arrows for new winds (S, 2): a schedule, a new episode's draw."""
+        winds = np.asarray(winds, dtype=np.float64)
+        if self._winds is not None and np.array_equal(winds, self._winds):
+            return  # unchanged: the drawn background still holds
+        self._winds = winds.copy()
         for arrows, here, view in self._arrows:
             v = winds[here, 1] if view == "xy" else np.zeros(int(here.sum()))
             arrows.set_UVC(winds[here, 0] * self._scale, v * self._scale)
+        self._background = None
 
     def draw(
         self,
@@ -186,47 +195,77 @@ class FlightFigure:
         winds: np.ndarray | None = None,
     ) -> np.ndarray:
         """Show trajectories, each (T, 3), and optionally the current station winds (S, 2);
-        returns the figure as (H, W, 3) uint8."""
+        returns the figure as (H, W, 3) uint8.
+
+        Only what moves is drawn again: the trajectories and markers are animated artists,
+        kept between calls and given new data, over a background (axes, stations, winds,
+        goals, areas) drawn once and restored from a copy — until the winds, the number of
+        trajectories or their labels change.
+        """
         if winds is not None:
             self.show_winds(winds)
-        for artist in self._lines + self._markers:
-            artist.remove()
-        self._lines, self._markers = [], []
-        colours = [TRAJECTORY] if len(trajectories) == 1 else [None] * len(trajectories)
+        key = (len(trajectories), tuple(labels) if labels else None)
+        if key != self._key:
+            self._make_artists(len(trajectories), labels)
+            self._key = key
         for number, path in enumerate(trajectories):
             path = np.asarray(path, dtype=np.float64).reshape(-1, 3)
-            colour = colours[number]
-            label = labels[number] if labels else None
-            (line3d,) = self.axes3d.plot(path[:, 0], path[:, 1], path[:, 2], color=colour, lw=1.5)
-            colour = line3d.get_color()
-            (line_xy,) = self.axes_xy.plot(
-                path[:, 0], path[:, 1], color=colour, lw=1.5, label=label
-            )
-            (line_xz,) = self.axes_xz.plot(
-                path[:, 0], path[:, 2], color=colour, lw=1.5, marker=".", ms=3
-            )
-            self._lines += [line3d, line_xy, line_xz]
-            start = self.axes_xz.plot(path[0, 0], path[0, 2], "o", color=colour, ms=5)[0]
-            now = self.axes_xz.plot(path[-1, 0], path[-1, 2], "^", color=colour, ms=7)[0]
-            self._markers += [start, now]
-        if labels:
-            self._markers.append(
-                self.axes_xz.legend(self._lines[2::3], labels, loc="upper right", fontsize=7)
-            )
+            line3d, line_xy, line_xz, start, now = self._artists[number]
+            line3d.set_data_3d(path[:, 0], path[:, 1], path[:, 2])
+            line_xy.set_data(path[:, 0], path[:, 1])
+            line_xz.set_data(path[:, 0], path[:, 2])
+            start.set_data([path[0, 0]], [path[0, 2]])
+            now.set_data([path[-1, 0]], [path[-1, 2]])
         return self.pixels()
 
+    def _make_artists(self, count: int, labels: Sequence[str] | None) -> None:
+        for artist in self._animated:
+            artist.remove()
+        self._artists, self._animated = [], []
+        colours = [TRAJECTORY] if count == 1 else [None] * count
+        empty = np.zeros(0)
+        for number in range(count):
+            label = labels[number] if labels else None
+            (line3d,) = self.axes3d.plot(empty, empty, empty, color=colours[number], lw=1.5)
+            colour = line3d.get_color()
+            (line_xy,) = self.axes_xy.plot(empty, empty, color=colour, lw=1.5, label=label)
+            (line_xz,) = self.axes_xz.plot(empty, empty, color=colour, lw=1.5, marker=".", ms=3)
+            (start,) = self.axes_xz.plot([], [], "o", color=colour, ms=5)
+            (now,) = self.axes_xz.plot([], [], "^", color=colour, ms=7)
+            self._artists.append((line3d, line_xy, line_xz, start, now))
+            self._animated += [line3d, line_xy, line_xz, start, now]
+        if labels:
+            lines = [artists[2] for artists in self._artists]
+            self._animated.append(self.axes_xz.legend(lines, labels, loc="upper right", fontsize=7))
+        for artist in self._animated:
+            artist.set_animated(True)
+        self._background = None
+
     def pixels(self) -> np.ndarray:
+        """The figure as (H, W, 3) uint8: the background (drawn when it changed), then the
+        animated artists over it."""
         from matplotlib.backends.backend_agg import FigureCanvasAgg
 
         canvas = self.figure.canvas
         if not isinstance(canvas, FigureCanvasAgg):
             canvas = FigureCanvasAgg(self.figure)
-        canvas.draw()
+        if self._background is None:
+            canvas.draw()  # everything but the animated artists
+            self._background = canvas.copy_from_bbox(self.figure.bbox)
+        else:
+            canvas.restore_region(self._background)
+        for artist in self._animated:
+            artist.axes.draw_artist(artist)
         return np.asarray(canvas.buffer_rgba())[..., :3].copy()
 
     def save(self, path: str) -> None:
         Path(path).parent.mkdir(parents=True, exist_ok=True)
+        for artist in self._animated:  # a saved figure draws everything, once
+            artist.set_animated(False)
         self.figure.savefig(path, dpi=120)
+        for artist in self._animated:
+            artist.set_animated(True)
+        self._background = None  # savefig redrew the canvas at another resolution
 
 
 def figure_of(sim: Any, dpi: int = 80) -> FlightFigure:
