@@ -25,6 +25,7 @@ LAYERS = {
     "ballooncomp.train": 8,
     "ballooncomp.report": 9,
     "ballooncomp.competition": 10,
+    "ballooncomp.viewer": 10.5,  # replay pages of runs, competitions and flights
     "ballooncomp.bench": 11,
     "ballooncomp.cli": 12,
     "ballooncomp": 13,  # the public façade, __init__.py

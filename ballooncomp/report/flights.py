@@ -127,14 +127,15 @@ def flight_video(flight: Flight, scenario: Scenario, path: str | Path, fps: int 
     return path
 
 
-def render_run(
+def agent_flights(
     run: Path,
     versions: Sequence[int] | None = None,
-    path: str | Path = "flights.png",
     attempts: int = 50,
     seed: int = 0,
-) -> Path:
-    """Fly agent versions of a run on their own tasks and draw them (PNG) or film one (MP4)."""
+) -> list[tuple[str, Flight, Scenario]]:
+    """Agent versions of a run, each flown on its own task (a successful flight where one is
+    found within ``attempts``): (label, flight, scenario); by default up to four across the
+    curriculum, as the paper's Figure 4 (tasks 1, 2, 6, 10 of ten)."""
     from ballooncomp.scenario import load_scenario
     from ballooncomp.train import rundir
     from ballooncomp.train.evaluate import load_policy, pilot_of
@@ -142,15 +143,10 @@ def render_run(
     run = rundir.require_run(run)
     available = rundir.versions(run)
     if not versions:
-        # As the paper's Figure 4 (tasks 1, 2, 6, 10 of ten): up to four across the curriculum.
         picks = np.unique(
             np.round(np.linspace(0, len(available) - 1, min(4, len(available)))).astype(int)
         )
         versions = [available[i] for i in picks] if available else []
-    path = Path(path)
-    video = path.suffix.lower() == ".mp4"
-    if video and len(versions) != 1:
-        versions = versions[-1:]
     flights = []
     for version in versions:
         policy, checkpoint = load_policy(run, version)
@@ -165,8 +161,24 @@ def render_run(
         flights.append((label, flight, scenario))
     if not flights:
         raise UserError(f"{run} has no agent checkpoints yet")
+    return flights
+
+
+def render_run(
+    run: Path,
+    versions: Sequence[int] | None = None,
+    path: str | Path = "flights.png",
+    attempts: int = 50,
+    seed: int = 0,
+) -> Path:
+    """Fly agent versions of a run on their own tasks and draw them (PNG) or film one (MP4)."""
+    path = Path(path)
+    video = path.suffix.lower() == ".mp4"
+    if video and versions and len(versions) != 1:
+        versions = list(versions)[-1:]
+    flights = agent_flights(run, versions, attempts, seed)
     if video:
-        return flight_video(flights[0][1], flights[0][2], path)
+        return flight_video(flights[-1][1], flights[-1][2], path)
     return xz_panels(
         flights, output_path(path, ".png"), title=f"{Path(run).name}: flights of agent versions"
     )
