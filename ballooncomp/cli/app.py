@@ -13,7 +13,7 @@ from rich.table import Table
 from ballooncomp.cli.bench import bench_app
 from ballooncomp.cli.common import Settings, console, err, fail, parse_settings, user_errors
 from ballooncomp.cli.compete import compete_command
-from ballooncomp.cli.viewer import replay_command
+from ballooncomp.cli.viewer import replay_command, serve_command
 from ballooncomp.cli.wind import wind_app
 from ballooncomp.task import registry
 
@@ -27,6 +27,7 @@ app.add_typer(bench_app, name="bench")
 app.add_typer(wind_app, name="wind")
 app.command("compete")(compete_command)
 app.command("replay")(replay_command)
+app.command("serve")(serve_command)
 
 
 @app.command("tasks")

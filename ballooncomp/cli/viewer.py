@@ -86,3 +86,28 @@ def replay_command(
         f"written to {path}",
         highlight=False,
     )
+
+
+@user_errors
+def serve_command(
+    folder: Annotated[Path, typer.Argument(help="The folder whose runs and competitions to show.")],
+    port: Annotated[int, typer.Option(min=0, max=65535, help="The port to listen on.")] = 8765,
+    host: Annotated[
+        str,
+        typer.Option(help="The address to listen on: 127.0.0.1 (this machine only) by default."),
+    ] = "127.0.0.1",
+) -> None:
+    """Serve a read-only page of the run directories and competition outputs under FOLDER:
+    their summaries and training curves, each opening its replay. Nothing under FOLDER can be
+    changed through it, and nothing outside it read. Stop it with Ctrl-C."""
+    from ballooncomp.viewer.serve import make_server
+
+    server = make_server(folder, host, port)
+    address, chosen = server.server_address[:2]
+    console.print(f"serving {folder} read-only at http://{address}:{chosen}/ (Ctrl-C stops)")
+    try:
+        server.serve_forever()
+    except KeyboardInterrupt:
+        console.print("stopped")
+    finally:
+        server.server_close()
