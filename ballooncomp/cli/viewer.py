@@ -76,16 +76,16 @@ def replay_command(
     if screenshot is not None:
         screenshot = output_path(screenshot, ".png")
     path = write_replay(data, output)
-    if screenshot is not None:
-        from ballooncomp.viewer.browser import screenshot as take
-
-        console.print(f"screenshot written to {take(path, screenshot)}")
     balloons = sum(len(scene["balloons"]) for scene in data["scenes"])
     console.print(
         f"{data['title']}: {len(data['scenes'])} flight(s), {balloons} balloon track(s); "
         f"written to {path}",
         highlight=False,
     )
+    if screenshot is not None:
+        from ballooncomp.viewer.browser import screenshot as take
+
+        console.print(f"screenshot written to {take(path, screenshot)}")
 
 
 @user_errors

@@ -73,8 +73,9 @@ def open_page(driver: Any, page: Path, timeout: float = 30.0) -> None:
 
 
 def screenshot(page: Path, png: Path, step: int | None = None) -> Path:
-    """A screenshot of a replay page (at ``step``, default the last) as PNG."""
-    with headless() as driver:
+    """A screenshot of a replay page (at ``step``, default the last) as PNG, tall enough for
+    its tables."""
+    with headless(1400, 1350) as driver:
         open_page(driver, page)
         driver.execute_script(
             "const s = document.getElementById('step');"
