@@ -59,13 +59,15 @@ def _vector_rate(env: gymnasium.vector.VectorEnv, seconds: float, seed: int) -> 
 
 def _render_rate(seconds: float, seed: int) -> float:
     """Frames per second of ``env.render()`` (rgb_array, what RecordVideo records) on the
-    reference scenario, a frame after every step, episode resets included."""
+    reference scenario, a frame after every step, episode resets included. The balloon climbs
+    20 steps and descends 20 (flights of 40 frames, as a real one's), so the trajectory drawn
+    grows as in a recorded episode."""
     env = gymnasium.make("ballooncomp/JDG-v0", render_mode="rgb_array")
     env.reset(seed=seed)
     env.render()  # the first frame draws the figure's background
     frames, start = 0, time.perf_counter()
     while time.perf_counter() - start < seconds:
-        _, _, terminated, truncated, _ = env.step(frames % 2)
+        _, _, terminated, truncated, _ = env.step(1 if frames % 40 < 20 else 0)
         if terminated or truncated:
             env.reset()
         env.render()
