@@ -11,6 +11,10 @@ const state = { scene: 0, step: 0, playing: false, timer: null, traces: null };
 
 function current() { return DATA.scenes[state.scene]; }
 
+// Plotly reads a few HTML tags in trace names (links among them): names from shared files are
+// shown as text, never as markup. (Tables are filled with textContent.)
+function plain(text) { return String(text).replace(/&/g, "&amp;").replace(/</g, "&lt;").replace(/>/g, "&gt;"); }
+
 // ------------------------------------------------------------------ units
 function units(scene) {
   const site = scene.site;
@@ -111,17 +115,17 @@ function build() {
   const first = { d3: data3d.length, map: dataMap.length };
   scene.balloons.forEach((b, i) => {
     const colour = COLOURS[i % COLOURS.length];
-    data3d.push({ type: "scatter3d", mode: "lines", name: b.name, x: [], y: [], z: [],
+    data3d.push({ type: "scatter3d", mode: "lines", name: plain(b.name), x: [], y: [], z: [],
       line: { color: colour, width: 4 }, hoverinfo: "skip" });
-    data3d.push({ type: "scatter3d", mode: "markers", name: `${b.name} now`, x: [], y: [], z: [],
+    data3d.push({ type: "scatter3d", mode: "markers", name: plain(`${b.name} now`), x: [], y: [], z: [],
       marker: { size: 5, color: colour }, showlegend: false });
-    data3d.push({ type: "scatter3d", mode: "markers", name: `${b.name} marks`, x: [], y: [], z: [],
+    data3d.push({ type: "scatter3d", mode: "markers", name: plain(`${b.name} marks`), x: [], y: [], z: [],
       marker: { size: 4, color: colour, symbol: "x" }, showlegend: false });
-    dataMap.push({ type: "scatter", mode: "lines", name: b.name, x: [], y: [],
+    dataMap.push({ type: "scatter", mode: "lines", name: plain(b.name), x: [], y: [],
       line: { color: colour, width: 2 }, hoverinfo: "skip" });
-    dataMap.push({ type: "scatter", mode: "markers", name: `${b.name} now`, x: [], y: [],
+    dataMap.push({ type: "scatter", mode: "markers", name: plain(`${b.name} now`), x: [], y: [],
       marker: { size: 9, color: colour }, showlegend: false });
-    dataMap.push({ type: "scatter", mode: "markers", name: `${b.name} marks`, x: [], y: [],
+    dataMap.push({ type: "scatter", mode: "markers", name: plain(`${b.name} marks`), x: [], y: [],
       marker: { size: 9, color: colour, symbol: "x" }, showlegend: false });
   });
   state.traces = first;

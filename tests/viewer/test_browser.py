@@ -137,3 +137,24 @@ def test_a_screenshot_of_the_page(browser, tmp_path):
     path = tmp_path / "replay.png"
     browser.save_screenshot(str(path))
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and path.stat().st_size > 20_000
+
+
+def test_names_from_shared_files_are_text_not_markup(tmp_path):
+    from ballooncomp.pilots.scripted import make_pilot
+    from ballooncomp.report.flights import fly_one
+    from ballooncomp.scenario import load_scenario
+    from ballooncomp.viewer.model import Entry, replay, scene
+
+    hostile = "<img src=x onerror=\"document.title='owned'\"></script><b>x</b>"
+    scenario = load_scenario("paper", vertical_speed=0.25)
+    flight = fly_one(scenario, make_pilot("planner", scenario), 0)
+    page = write_replay(
+        replay(hostile, [scene("s", scenario, [Entry(hostile, flight)])]), tmp_path / "p.html"
+    )
+    with headless() as driver:
+        open_page(driver, page)
+        assert driver.execute_script("return document.title") != "owned"
+        assert driver.execute_script("return document.querySelectorAll('img').length") == 0
+        cell = driver.find_element("css selector", "#balloons tbody td")
+        assert cell.text == hostile
+        assert [e for e in driver.get_log("browser") if e["level"] == "SEVERE"] == []
