@@ -79,6 +79,9 @@ def steer_command(
     bands: Annotated[
         int, typer.Option(min=2, max=200, help="Altitude bands, evenly spaced floor to ceiling.")
     ] = 11,
+    member: Annotated[
+        int, typer.Option(min=1, help="An ensemble: the member to steer in (1 = the first).")
+    ] = 1,
     settings: Settings = [],  # noqa: B006 - typer needs a literal default
 ) -> None:
     """For each altitude band, where a balloon held there from the launch point drifts over the
@@ -87,11 +90,15 @@ def steer_command(
     from ballooncomp.scenario import load_scenario
 
     loaded = load_scenario(scenario, **parse_settings(settings))
-    found, steps = steering(loaded, minutes, bands)
+    found, steps = steering(loaded, minutes, bands, member - 1)
     site = loaded.build_site()
     header, rows = steering_rows(found, site, steps)
     span = f"{steps} steps" if site is None else f"{steps * site.step_s / 60:g} min"
-    table = Table(title=f"{loaded.name}: drift of a balloon held at each altitude for {span}")
+    members = getattr(loaded.build_wind(), "num_members", 1)
+    which = f", ensemble member {member} of {members}" if members > 1 else ""
+    table = Table(
+        title=f"{loaded.name}: drift of a balloon held at each altitude for {span}{which}"
+    )
     for name in header:
         table.add_column(name, justify="right")
     for row in rows:

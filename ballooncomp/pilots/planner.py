@@ -24,6 +24,7 @@ import numpy as np
 from ballooncomp.core.errors import UserError
 from ballooncomp.envs.simulator import Simulator
 from ballooncomp.scenario import Scenario
+from ballooncomp.world import WindSchedule
 
 #: the most states the search keeps per depth: the reference scenario needs a few hundred;
 #: capped, a search of 200 steps takes about 5 s and 200 MB on this machine
@@ -31,6 +32,18 @@ MAX_STATES = 20_000
 #: beyond MAX_STATES distinct states, states within one cell of this size (cube units: 10 m
 #: on a 10 km site) are merged, the cells doubled until the states fit
 MERGE_CELL = 1e-3
+
+
+def require_one_wind(scenario: Scenario) -> None:
+    """Planning flies one wind: refuse one drawn per episode (randomised, an ensemble)."""
+    if scenario.wind_randomization is not None:
+        raise UserError("planning needs a deterministic wind: remove wind_randomization")
+    wind = scenario.build_wind()
+    if isinstance(wind, WindSchedule) and wind.num_members > 1:
+        raise UserError(
+            f"planning needs one wind, but this ensemble draws one of {wind.num_members} per "
+            "episode: plan on one member (a scenario with that sounding, or member: K)"
+        )
 
 
 class PlanNotFound(UserError):
@@ -47,8 +60,7 @@ def shortest_flight(
     frontier had to be capped at ``max_states`` and nothing was found, :class:`PlanNotFound`
     says so (None would claim that no flight exists).
     """
-    if scenario.wind_randomization is not None:
-        raise UserError("planning needs a deterministic wind: remove wind_randomization")
+    require_one_wind(scenario)
     actions = scenario.actions
     max_depth = scenario.max_steps if max_depth is None else min(max_depth, scenario.max_steps)
     frontier = np.array(scenario.balloon.start, dtype=np.float64).reshape(3, 1)

@@ -20,7 +20,7 @@ import numpy as np
 from ballooncomp.core.errors import UserError
 from ballooncomp.envs.rollout import View
 from ballooncomp.envs.simulator import Simulator
-from ballooncomp.pilots.planner import shortest_flight
+from ballooncomp.pilots.planner import require_one_wind, shortest_flight
 from ballooncomp.pilots.search import search_flight
 from ballooncomp.scenario import Scenario
 from ballooncomp.task.marks import DROP
@@ -117,8 +117,7 @@ def planned_pilot(scenario: Scenario) -> PlanPilot:
     cross-entropy search finds (:mod:`ballooncomp.pilots.search`), successful or not."""
     if scenario.balloon.launch_area is not None:
         raise UserError("the planner needs one launch point: remove balloon.launch_area")
-    if scenario.wind_randomization is not None:
-        raise UserError("planning needs a deterministic wind: remove wind_randomization")
+    require_one_wind(scenario)
     if not _searchable_by_states(scenario):
         return PlanPilot(search_flight(scenario).actions)
     plan = shortest_flight(scenario)

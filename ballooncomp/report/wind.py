@@ -172,20 +172,29 @@ class Band:
     left: bool  # it drifted out of the area
 
 
-def steering(scenario: Scenario, minutes: float, bands: int) -> tuple[list[Band], int]:
+def steering(
+    scenario: Scenario, minutes: float, bands: int, member: int = 0
+) -> tuple[list[Band], int]:
     """For ``bands`` altitudes evenly spaced floor to ceiling, the drift of a balloon held there
-    from the launch point over ``minutes`` (steps without a site), and the steps flown."""
+    from the launch point over ``minutes`` (steps without a site), and the steps flown; in an
+    ensemble's ``member`` (0-based), in the wind before any per-episode perturbation."""
     site = scenario.build_site()
     steps = (
         max(1, round(minutes * 60.0 / site.step_s)) if site is not None else max(1, round(minutes))
     )
-    world = World(
-        scenario.build_wind(), bands, 1, max_steps=steps + 1, actions=3, bounds_tolerance=np.inf
-    )
+    wind = scenario.build_wind()
+    members = wind.num_members if isinstance(wind, WindSchedule) else 1
+    if not 0 <= member < members:
+        raise UserError(
+            f"--member {member + 1}: the wind has {members} member(s); give 1 to {members}"
+        )
+    world = World(wind, bands, 1, max_steps=steps + 1, actions=3, bounds_tolerance=np.inf)
     z = np.linspace(0.0, 1.0, bands)
     x, y, _ = scenario.balloon.start
     start = np.stack([np.full(bands, x), np.full(bands, y), z], axis=-1)[:, None, :]
-    world.reset(slice(None), start, 0.0)
+    # an ensemble's reset draws a member from each generator: chosen below instead
+    world.reset(slice(None), start, 0.0, [np.random.default_rng(0)] * bands)
+    world.set_members(member)
     wind = world.wind_at(world.coords.copy())[:, 0]
     inside = np.ones(bands, dtype=bool)
     hold = np.ones((bands, 1), dtype=np.intp)

@@ -100,3 +100,13 @@ def _aliases(data: Mapping[str, Any], overrides: Mapping[str, Any]) -> dict[str,
                 f"one, or an alias; use one of {fields} (e.g. balloon.vertical_speed)"
             )
     return known
+
+
+def load_shared_scenario(data: Mapping[str, Any], folder: Path, label: str) -> Scenario:
+    """A scenario from a file someone shared (a competition's marks, a run directory): the
+    files it names (soundings, model grids) are found in ``folder`` and refused outside it."""
+    context = {"base": str(Path(folder).resolve()), "within": str(Path(folder).resolve())}
+    try:
+        return Scenario.model_validate(dict(data), context=context)
+    except ValidationError as error:
+        raise ConfigError(explain(error, Scenario), label) from None

@@ -479,14 +479,15 @@ class Scenario(StrictModel):
     def build_wind(self) -> WindField | WindSchedule:
         return self.wind.build(self.build_site())
 
-    def result_text(self, value: float | None) -> str:
-        """A task's result as people read it: cube units, and the site's units with a site."""
+    def result_text(self, value: float | None, unit: str | None = None) -> str:
+        """A task's result as people read it: cube units, and the site's units with a site.
+        ``unit``: what it measures (a part of a multi-task flight); default the task's."""
         if value is None or not np.isfinite(value):
             return "no result"
         site = self.build_site()
         if site is None:
             return f"{value:.4g}"
-        unit = _task_class(self.task.id).result_unit
+        unit = unit or _task_class(self.task.id).result_unit
         return f"{value:.4g} ({site.result_text(value, unit)})"
 
     def to_dict(self) -> dict[str, Any]:

@@ -75,10 +75,16 @@ class FileWind(StrictModel):
     @field_validator("file")
     @classmethod
     def _resolve(cls, value: str, info: ValidationInfo) -> str:
-        base = (info.context or {}).get("base")
-        path = Path(value).expanduser()
+        context = info.context or {}
+        base, within = context.get("base"), context.get("within")
+        path = Path(value) if within is not None else Path(value).expanduser()
         if base is not None and not path.is_absolute():
             path = Path(base) / path
+        if within is not None and not path.resolve().is_relative_to(Path(within).resolve()):
+            raise ValueError(
+                f"{value!r} lies outside the folder this scenario came with ({within}); a "
+                "shared file may name only files beside it"
+            )
         return str(path)
 
 
@@ -171,6 +177,10 @@ class ModelWindConfig(FileWind):
     heights: Literal["msl", "agl"] = Field(
         "agl", description="what height levels measure from (pressure levels need nothing)"
     )
+    levels: Literal["auto", "pressure", "height"] = Field(
+        "auto",
+        description="what the file's levels are; auto: by the level coordinate's units, else its name",
+    )
     lookup: Literal["linear", "nearest"] = Field(
         "linear", description="trilinear between stations, or the nearest station"
     )
@@ -202,7 +212,10 @@ class ModelWindConfig(FileWind):
 
     def _build(self, site: Site) -> WindSchedule:
         nx, ny, nz = self.shape
-        x, y = np.meshgrid(grid_coordinates(nx), grid_coordinates(ny), indexing="ij")
+        # where each station column reads the grid; a single column reads the site's centre
+        # (its station sits at 0 but feels its wind everywhere)
+        across = [grid_coordinates(n) if n > 1 else np.array([0.5]) for n in (nx, ny)]
+        x, y = np.meshgrid(*across, indexing="ij")
         east, north = (x.reshape(-1) - 0.5) * site.size_m, (y.reshape(-1) - 0.5) * site.size_m
         lats, lons = points(site.latitude, site.longitude, east, north)
         columns = read_columns(
@@ -213,6 +226,7 @@ class ModelWindConfig(FileWind):
             heights=self.heights,
             ground_m=site.ground_m,
             member=self.member,
+            level_kind=self.levels,
         )
         name = Path(self.file).name
         cover(

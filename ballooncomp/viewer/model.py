@@ -65,34 +65,43 @@ def _areas(drawing_areas: Sequence[Any]) -> list[dict[str, Any]]:
     return shapes
 
 
-def marks_of(record: Any, label: str = "") -> list[dict[str, Any]]:
-    """Marks and declarations in a task's flight record, by their shape (see the module)."""
+def _point(value: Any) -> list[float] | None:
+    """Three finite numbers, or None."""
+    if not isinstance(value, list | tuple) or len(value) != 3:
+        return None
+    if not all(isinstance(v, int | float) and not isinstance(v, bool) for v in value):
+        return None
+    return _rounded(value) if np.all(np.isfinite(value)) else None
+
+
+def _step(value: Any) -> int | None:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not np.isfinite(value):
+        return None
+    return int(value)
+
+
+def marks_of(record: Any, label: str = "", depth: int = 0) -> list[dict[str, Any]]:
+    """Marks and declarations in a task's flight record, by their shape (see the module).
+    What does not have the shape (a damaged shared file) is left out, never an error."""
     found: list[dict[str, Any]] = []
+    if depth > 8:
+        return found
     if isinstance(record, dict):
-        if "point" in record and "step" in record and len(record["point"]) == 3:
-            found.append(
-                {
-                    "label": label or "declared",
-                    "step": int(record["step"]),
-                    "point": _rounded(record["point"]),
-                }
-            )
+        point, step = _point(record.get("point")), _step(record.get("step"))
+        if point is not None and step is not None:
+            found.append({"label": label or "declared", "step": step, "point": point})
         for key, value in record.items():
             if key != "point":
-                found += marks_of(value, key)
+                found += marks_of(value, str(key), depth + 1)
     elif (
         isinstance(record, list)
         and record
         and all(isinstance(item, list) and len(item) == 4 for item in record)
     ):
         for number, (step, *point) in enumerate(record, start=1):
-            found.append(
-                {
-                    "label": f"{label or 'mark'} {number}",
-                    "step": int(step),
-                    "point": _rounded(point),
-                }
-            )
+            point, step = _point(point), _step(step)
+            if point is not None and step is not None:
+                found.append({"label": f"{label or 'mark'} {number}", "step": step, "point": point})
     return found
 
 
@@ -109,6 +118,34 @@ def _winds(scenario: Scenario, steps: int) -> tuple[list[int], list[Any], World]
     return keys, tables, world
 
 
+def _felt(world: World, track: np.ndarray) -> np.ndarray:
+    """The wind (u, v) at each track point in the step it was about to fly, (T, 2)."""
+    felt = np.zeros((len(track), 2))
+    for step, point in enumerate(track):
+        world.set_steps(min(step, world.max_steps - 1))
+        wind = world.wind_at(point.reshape(3, 1, 1))[0, 0]
+        felt[step] = wind.real, wind.imag
+    return felt
+
+
+def _flown_member(
+    world: World, track: np.ndarray, steps: int, members: int
+) -> tuple[int | None, list[list[float]]]:
+    """The wind each track point felt; in an ensemble, of the member whose winds explain the
+    track's horizontal moves best (a flight's record does not name its member)."""
+    if members == 1:
+        return None, np.round(_felt(world, track), 7).tolist()
+    moves = np.diff(track[:, :2], axis=0)[:steps]
+    best, chosen = np.inf, (0, np.zeros((len(track), 2)))
+    for member in range(members):
+        world.set_members(member)
+        felt = _felt(world, track)
+        error = float(np.abs(moves - felt[: len(moves)]).sum())
+        if error < best:
+            best, chosen = error, (member, felt)
+    return chosen[0], np.round(chosen[1], 7).tolist()
+
+
 def scene(
     name: str,
     scenario: Scenario,
@@ -122,14 +159,11 @@ def scene(
     steps = max((entry.flight.steps for entry in entries), default=0)
     wind_steps, winds, world = _winds(scenario, steps)
     site = scenario.build_site()
+    members = world.schedule.num_members if world.schedule is not None else 1
     balloons = []
     for entry in entries:
         track = np.asarray(entry.flight.positions, dtype=np.float64).reshape(-1, 3)
-        felt = []
-        for step, point in enumerate(track):
-            world.set_steps(min(step, steps))
-            wind = world.wind_at(point.reshape(3, 1, 1))[0, 0]
-            felt.append([round(float(wind.real), 7), round(float(wind.imag), 7)])
+        member, felt = _flown_member(world, track, entry.flight.steps, members)
         balloons.append(
             {
                 "name": entry.name,
@@ -144,14 +178,17 @@ def scene(
                 "points": entry.points,
                 "rank": entry.rank,
                 "marks": marks_of(entry.record),
+                "member": member,
             }
         )
+    world.set_members(0)
     return {
         "name": name,
         "scenario": scenario.name,
         "task": sim.task.name or scenario.task.id,
         "steps": steps,
         "randomised": scenario.wind_randomization is not None,
+        "members": members,
         "site": None
         if site is None
         else {

@@ -29,8 +29,14 @@ def render_page(data: dict[str, Any]) -> str:
     folder = resources.files("ballooncomp.viewer")
     template = folder.joinpath("replay.html").read_text(encoding="utf-8")
     script = folder.joinpath("replay.js").read_text(encoding="utf-8")
-    # "</" could close the script element the data sits in: JSON allows it escaped
-    payload = json.dumps(data, allow_nan=False, separators=(",", ":")).replace("</", "<\\/")
+    # "<", ">" and "&" could end the script element the data sits in or change how the parser
+    # reads it ("</script>", "<!--"): JSON spells them as \\u escapes, which mean the same
+    payload = (
+        json.dumps(data, allow_nan=False, separators=(",", ":"))
+        .replace("<", "\\u003c")
+        .replace(">", "\\u003e")
+        .replace("&", "\\u0026")
+    )
     title = data["title"].replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
     return template.format(
         title=title, plotly=plotly_js(), data=payload, script=script, version=_version()

@@ -165,8 +165,10 @@ function build() {
   Plotly.newPlot("viewmap", dataMap, layoutMap, config);
   const slider = document.getElementById("step");
   slider.max = String(scene.steps);
-  document.getElementById("note").textContent = scene.randomised
-    ? "The wind is randomised per episode: shown as the scenario gives it, before the draw." : "";
+  const notes = [];
+  if (scene.randomised) notes.push("The wind is randomised per episode: shown as the scenario gives it, before the draw.");
+  if (scene.members > 1) notes.push(`An ensemble of ${scene.members} winds: the arrows show member 1; each balloon's felt wind is the member it flew (found from its track).`);
+  document.getElementById("note").textContent = notes.join(" ");
   buildTables(scene);
   show(Math.min(state.step, scene.steps));
 }

@@ -76,7 +76,7 @@ def run_row(folder: Path) -> str:
         summary = RunSummary.read(summary_path)
     except UserError as error:
         return html.escape(str(error))
-    return (
+    return html.escape(
         f"{summary.curriculum} curriculum, {summary.preset} preset, seed {summary.seed}: "
         f"{summary.training_steps:,} steps, {summary.tasks} tasks; final success "
         f"{summary.final_success:.3f} stochastic, {summary.final_greedy_success:.3f} greedy; "
@@ -88,11 +88,19 @@ def training_curve(folder: Path) -> bytes:
     """A PNG of the run's test success against training steps (from test.jsonl)."""
     from matplotlib.figure import Figure
 
-    rows = [row for row in rundir.read_jsonl(folder / "test.jsonl") if row.get("kind") == "task"]
+    def number(value: Any) -> bool:
+        return isinstance(value, int | float) and not isinstance(value, bool)
+
+    rows = [
+        row
+        for row in rundir.read_jsonl(folder / "test.jsonl")
+        if row.get("kind") == "task"
+        and number(row.get("total_steps"))
+        and number(row.get("success"))
+    ]  # a damaged row is left out of the curve
     figure = Figure(figsize=(4.2, 2.2), dpi=90, layout="constrained")
     axes = figure.add_subplot()
-    steps = [row.get("total_steps", 0) for row in rows]
-    axes.plot(steps, [row.get("success", 0.0) for row in rows], lw=1.2)
+    axes.plot([row["total_steps"] for row in rows], [row["success"] for row in rows], lw=1.2)
     axes.set(xlabel="training steps", ylabel="test success", ylim=(-0.02, 1.02))
     buffer = io.BytesIO()
     figure.savefig(buffer, format="png")
@@ -123,8 +131,12 @@ class Site:
         self._lock = threading.Lock()
 
     def resolve(self, relative: str) -> Path:
+        """The folder ``relative`` names, when it and every file in it lie inside the root
+        (a link to a file elsewhere would let the page read it)."""
         path = (self.root / relative).resolve()
         if not inside(self.root, path) or not path.is_dir():
+            raise PermissionError(relative)
+        if any(not inside(self.root, child) for child in path.iterdir()):
             raise PermissionError(relative)
         return path
 
@@ -224,6 +236,13 @@ def handler(site: Site) -> type[BaseHTTPRequestHandler]:
             except UserError as error:
                 message = html.escape(str(error)).encode("utf-8")
                 self._send(HTTPStatus.UNPROCESSABLE_ENTITY, message, "text/plain; charset=utf-8")
+            except Exception as error:  # a damaged folder must not take the server down
+                message = f"cannot show this folder: {type(error).__name__}: {error}"
+                self._send(
+                    HTTPStatus.INTERNAL_SERVER_ERROR,
+                    html.escape(message).encode("utf-8"),
+                    "text/plain; charset=utf-8",
+                )
 
         do_HEAD = do_GET
 

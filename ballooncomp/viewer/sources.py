@@ -11,7 +11,7 @@ import csv
 import io
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
@@ -22,7 +22,7 @@ from ballooncomp.core.files import read_config_file, read_text
 from ballooncomp.envs.rollout import Flight
 from ballooncomp.pilots.scripted import make_pilot
 from ballooncomp.report.flights import agent_flights, fly_one
-from ballooncomp.scenario import Scenario, load_scenario
+from ballooncomp.scenario import Scenario, load_shared_scenario
 from ballooncomp.viewer.model import Entry, replay, scene
 
 #: the most balloons × steps a replay draws (each a point of every trace it is in)
@@ -47,9 +47,15 @@ class _Balloon(_Loose):
     track: list[tuple[float, float, float]] = Field(min_length=1)
 
 
+class _Task(_Loose):
+    name: str = ""
+    unit: Literal["distance", "area", "steps", "degrees", "count"] = "distance"
+
+
 class _Flight(_Loose):
     name: str
     scenario: dict[str, Any]
+    tasks: list[_Task] = []
     balloons: list[_Balloon] = Field(min_length=1)
 
 
@@ -93,9 +99,10 @@ def from_competition(folder: Path) -> dict[str, Any]:
     scenes = []
     for number, flight in enumerate(marks.flights, start=1):
         try:
-            scenario = load_scenario(flight.scenario)
+            scenario = load_shared_scenario(flight.scenario, folder, f"{path}, flight {number}")
         except ConfigError as error:
             raise UserError(f"{path}: flight {number}'s scenario is invalid: {error}") from None
+        units = [task.unit for task in flight.tasks]
         order = np.argsort([-b.flight_points for b in flight.balloons], kind="stable")
         entries = [
             Entry(b.balloon, _flight(b), b.pilot, b.task, points=b.flight_points)
@@ -105,9 +112,10 @@ def from_competition(folder: Path) -> dict[str, Any]:
             [
                 flight.balloons[i].balloon,
                 entries[i].flight.result,
-                scenario.result_text(entries[i].flight.result)
-                if len(flight.balloons[i].results) == 1
-                else ", ".join(scenario.result_text(r) for r in flight.balloons[i].results),
+                ", ".join(
+                    scenario.result_text(result, units[k] if k < len(units) else None)
+                    for k, result in enumerate(flight.balloons[i].results)
+                ),
                 flight.balloons[i].flight_points,
             ]
             for i in order

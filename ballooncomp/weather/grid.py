@@ -75,6 +75,32 @@ def points(
     return latitudes, longitude + np.rad2deg(np.asarray(east_m) / scale)
 
 
+PRESSURE_UNITS = {"hpa", "pa", "mbar", "millibar", "millibars", "mb", "hectopascal", "pascal"}
+HEIGHT_UNITS = {"m", "metre", "metres", "meter", "meters", "km"}
+
+
+def _is_pressure(coordinate: Any, name: str, kind: str, label: str) -> bool:
+    if kind != "auto":
+        return kind == "pressure"
+    units = str(coordinate.attrs.get("units", "")).strip().lower()
+    if units in PRESSURE_UNITS:
+        return True
+    if units in HEIGHT_UNITS:
+        if units == "km":
+            raise ConfigError([f"{label}: height levels in km; give them in metres"])
+        return False
+    if name in HEIGHT:
+        return False
+    if name in PRESSURE:
+        return True
+    raise ConfigError(
+        [
+            f"{label}: cannot tell whether level {name!r} (units {units or 'none'}) is pressure "
+            "or height; set the wind's levels: pressure or levels: height"
+        ]
+    )
+
+
 def _around(grid: np.ndarray, wanted: np.ndarray) -> slice:
     """A slice of a sorted coordinate covering ``wanted`` with two grid cells to spare."""
     spacing = float(np.median(np.abs(np.diff(np.sort(grid))))) if len(grid) > 1 else 0.0
@@ -106,11 +132,14 @@ def read_columns(
     heights: Literal["msl", "agl"] = "agl",
     ground_m: float = 0.0,
     member: int | Literal["all"] = "all",
+    level_kind: Literal["auto", "pressure", "height"] = "auto",
 ) -> Columns:
     """u, v and level heights at the given points, interpolated bilinearly on the grid.
 
     ``heights``: what height levels measure from (pressure levels give heights above MSL).
-    ``member``: one ensemble member's index, or all of them.
+    ``member``: one ensemble member's index, or all of them. ``level_kind``: pressure or
+    height levels; ``auto`` reads the level coordinate's ``units`` (hPa, Pa, mbar → pressure;
+    m, km → height), else its name.
     """
     xr = xarray()
     label = str(path)
@@ -148,14 +177,27 @@ def read_columns(
                 ]
             )
         lons = np.asarray(longitudes, dtype=np.float64)
-        if float(data[lon].max()) > 180.0:
-            lons = lons % 360.0  # a 0–360° grid
+        grid_lons = np.sort(np.asarray(data[lon].values, dtype=np.float64))
+        # the site's longitudes in the grid's convention: 0–360° or −180–180°
+        lons = lons % 360.0 if grid_lons.max() > 180.0 else (lons + 180.0) % 360.0 - 180.0
+        spacing = float(np.median(np.diff(grid_lons))) if len(grid_lons) > 1 else 0.0
+        in_seam = (lons < grid_lons[0]).any() or (lons > grid_lons[-1]).any()
+        if in_seam and len(grid_lons) > 3 and grid_lons[-1] - grid_lons[0] + 1.5 * spacing >= 360:
+            # a global grid and a site across its seam (0° on a 0–360° grid, 180° on the
+            # other): its last columns and its first ones one turn on, side by side (only
+            # these few columns, so a large file is still not loaded whole)
+            data = data.sortby(lon)
+            tail = data.sel({lon: slice(grid_lons[-1] - 3 * spacing, None)})
+            head = data.isel({lon: slice(0, 3)})
+            data = xr.concat([tail, head.assign_coords({lon: head[lon] + 360.0})], dim=lon)
+            lons = np.where(lons < grid_lons[0] + 180.0, lons + 360.0, lons)
+            u, v = data[u_name], data[v_name]
         where = {
             lat: xr.DataArray(np.asarray(latitudes, dtype=np.float64), dims="point"),
             lon: xr.DataArray(lons, dims="point"),
         }
         fields = [u, v]
-        pressure = level not in HEIGHT
+        pressure = _is_pressure(data[level], level, level_kind, label)
         if pressure:
             geo = next((n for n in GEOPOTENTIAL if n in names), None)
             height_name = next((n for n in GEOPOTENTIAL_HEIGHT if n in names), None)
@@ -187,7 +229,15 @@ def read_columns(
             field = field.sortby(lat).sortby(lon).sel(box)
             if member_dim is not None and member != "all":
                 field = field.isel({member_dim: [member]})
-            picked = field.interp(where, method="linear").transpose(*order).values
+            try:
+                picked = field.interp(where, method="linear").transpose(*order).values
+            except (ValueError, KeyError, IndexError) as error:
+                raise ConfigError(
+                    [
+                        f"{label}: {field.name or 'a variable'} cannot be read at the site with "
+                        f"dimensions {list(field.dims)} (u has {dims}): {error}"
+                    ]
+                ) from None
             if member_dim is None:
                 picked = picked[None]
             if time is None:

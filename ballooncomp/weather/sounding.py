@@ -41,7 +41,7 @@ def read_sounding(path: str | Path, format: SoundingFormat = "auto") -> Profile:
     path = Path(path)
     if format == "auto":
         format = "csv" if path.suffix.lower() == ".csv" else "wyoming"
-    text = read_text(path, "sounding")
+    text = read_text(path, "sounding").removeprefix("\ufeff")  # a spreadsheet's BOM
     return read_csv(text, str(path)) if format == "csv" else read_wyoming(text, str(path))
 
 

@@ -145,7 +145,7 @@ def test_names_from_shared_files_are_text_not_markup(tmp_path):
     from ballooncomp.scenario import load_scenario
     from ballooncomp.viewer.model import Entry, replay, scene
 
-    hostile = "<img src=x onerror=\"document.title='owned'\"></script><b>x</b>"
+    hostile = "<!--<script><img src=x onerror=\"document.title='owned'\"></script><b>x</b>"
     scenario = load_scenario("paper", vertical_speed=0.25)
     flight = fly_one(scenario, make_pilot("planner", scenario), 0)
     page = write_replay(

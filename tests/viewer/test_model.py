@@ -27,7 +27,7 @@ def page_data(path: Path) -> dict:
     found = re.search(
         r'<script type="application/json" id="replay-data">(.*?)</script>', text, re.S
     )
-    return json.loads(found.group(1).replace("<\\/", "</"))
+    return json.loads(found.group(1))
 
 
 def test_marks_and_declarations_are_found_by_their_shape():
@@ -129,3 +129,87 @@ def test_the_page_needs_plotly_or_says_which_extra(monkeypatch, tmp_path, bad):
     monkeypatch.setattr(builtins, "__import__", blocked)
     result = run("replay", "paper", "--out", str(tmp_path / "r.html"))
     assert result.exit_code == 2 and "pip install 'ballooncomp[viewer]'" in result.output
+
+
+def sounding_cup(tmp_path: Path) -> Path:
+    from ballooncomp.competition import fly_competition, load_competition
+    from ballooncomp.competition.report import write_outputs
+
+    cup = {
+        "name": "Sounding Cup",
+        "field": [{"name": "Planner", "pilot": "planner"}, {"name": "Hover", "pilot": "hover"}],
+        "flights": [
+            {"name": "Morning", "scenario": str(EXAMPLES / "sounding.yaml")},
+            {"name": "Three", "scenario": "task:sequence"},
+        ],
+    }
+    competition, _ = load_competition(cup)
+    write_outputs(fly_competition(competition), tmp_path / "out", figures=False)
+    return tmp_path / "out"
+
+
+def test_a_competitions_wind_files_travel_with_it(tmp_path):
+    import shutil
+
+    folder = sounding_cup(tmp_path)
+    marks = json.loads((folder / "marks.json").read_text())
+    wind = marks["flights"][0]["scenario"]["wind"]
+    assert wind["file"].startswith("winds/example-sounding-") and (folder / wind["file"]).is_file()
+    moved = shutil.copytree(folder, tmp_path / "elsewhere" / "cup")  # shared: another place
+    shutil.rmtree(folder)
+    result = run("replay", str(moved), "--out", str(tmp_path / "r.html"))
+    assert result.exit_code == 0, result.output
+    scenes = page_data(tmp_path / "r.html")["scenes"]
+    assert scenes[0]["site"]["size_m"] == 10_000
+    # a multi-task flight's results in each part's own unit (XDT's distance in cube units)
+    assert scenes[1]["table"]["rows"][0][2].count(",") == 2
+
+
+def test_a_shared_scenario_may_not_read_outside_its_folder(tmp_path):
+    folder = sounding_cup(tmp_path)
+    marks = json.loads((folder / "marks.json").read_text())
+    marks["flights"][0]["scenario"]["wind"]["file"] = "/etc/passwd"
+    (folder / "marks.json").write_text(json.dumps(marks))
+    result = run("replay", str(folder), "--out", str(tmp_path / "r.html"))
+    assert (
+        result.exit_code == 2 and "lies outside the folder this scenario came with" in result.output
+    )
+    assert "root:" not in result.output
+
+
+def test_damaged_marks_records_are_left_out(tmp_path):
+    folder = sounding_cup(tmp_path)
+    marks = json.loads((folder / "marks.json").read_text())
+    marks["flights"][0]["balloons"][0]["task"] = {
+        "declared": {"step": "soon", "point": [0.1, 0.2, 0.3]},
+        "other": {"point": 5, "step": 1},
+        "marks": [["a", 0.1, 0.2, 0.3], [4, 0.1, 0.2, 0.3]],
+    }
+    (folder / "marks.json").write_text(json.dumps(marks))
+    result = run("replay", str(folder), "--out", str(tmp_path / "r.html"))
+    assert result.exit_code == 0, result.output
+    (balloon, _) = page_data(tmp_path / "r.html")["scenes"][0]["balloons"]
+    assert balloon["marks"] == [{"label": "marks 2", "step": 4, "point": [0.1, 0.2, 0.3]}]
+
+
+def test_markup_in_names_never_reaches_the_page_as_markup(tmp_path):
+    from ballooncomp.pilots.scripted import make_pilot
+    from ballooncomp.report.flights import fly_one
+    from ballooncomp.viewer.model import Entry, replay, scene
+    from ballooncomp.viewer.page import render_page
+
+    scenario = load_scenario("paper", vertical_speed=0.25)
+    flight = fly_one(scenario, make_pilot("planner", scenario), 0)
+    name = "<!--<script></script>&"
+    text = render_page(replay("t", [scene("s", scenario, [Entry(name, flight)])]))
+    data = text[text.index('id="replay-data">') :]
+    data = data[: data.index("</script>")]
+    assert "<!--" not in data and "<script" not in data and "&" not in data.replace("&quot;", "")
+    assert page_data_of(text)["scenes"][0]["balloons"][0]["name"] == name
+
+
+def page_data_of(text: str) -> dict:
+    found = re.search(
+        r'<script type="application/json" id="replay-data">(.*?)</script>', text, re.S
+    )
+    return json.loads(found.group(1))

@@ -86,3 +86,50 @@ def test_nothing_outside_the_folder_and_nothing_written(served):
 def test_a_folder_that_is_not_one_is_refused(tmp_path):
     with pytest.raises(UserError, match="is not a folder"):
         make_server(tmp_path / "missing", port=0)
+
+
+def test_damaged_and_hostile_runs_are_shown_as_text(tmp_path):
+    root = tmp_path / "root"
+    run = root / "hostile"
+    run.mkdir(parents=True)
+    (run / "run.json").write_text('{"format": "ballooncomp run", "version": 1}')
+    summary = {
+        "format_version": 1, "trial": 0, "seed": 0, "preset": "<img src=x onerror=alert(1)>",
+        "curriculum": "<b>bold</b>", "parameter": "p", "training_steps": 1, "tasks": 1,
+        "episodes": 1, "final_test_reward": 0.0, "final_success": 0.0,
+        "final_retest_reward": 0.0, "final_greedy_success": 0.0, "final_greedy_reward": 0.0,
+        "solved": False, "wall_seconds": 1.0, "finished_at": 0.0, "task_list": [],
+    }  # fmt: skip
+    import json as _json
+
+    (run / "summary.json").write_text(_json.dumps(summary))
+    (run / "test.jsonl").write_text('{"kind": "task", "total_steps": {"x": 1}, "success": [1]}\n')
+    server = make_server(root, port=0)
+    thread = threading.Thread(target=server.serve_forever, daemon=True)
+    thread.start()
+    try:
+        url = f"http://127.0.0.1:{server.server_address[1]}"
+        text = get(url + "/")[1].decode()
+        assert "<img src=x" not in text and "&lt;img src=x" in text and "<b>" not in text
+        status, body = get(url + "/curve?path=hostile")  # the damaged row is left out
+        assert status == 200 and body[:8] == b"\x89PNG\r\n\x1a\n"
+        status, body = get(url + "/replay?path=hostile")  # no checkpoints: one message
+        assert status in (422, 500) and body
+    finally:
+        server.shutdown()
+        server.server_close()
+
+
+def test_a_file_linked_from_outside_is_not_read(tmp_path, served):
+    root, url, _ = served
+    outside = tmp_path / "elsewhere"
+    outside.mkdir()
+    (outside / "marks.json").write_text("{}")
+    inner = root / "linked"
+    inner.mkdir()
+    (inner / "marks.json").symlink_to(outside / "marks.json")
+    try:
+        assert get(f"{url}/replay?path=linked")[0] == 403
+    finally:
+        (inner / "marks.json").unlink()
+        inner.rmdir()

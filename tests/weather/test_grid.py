@@ -149,3 +149,66 @@ def test_bad_grids_say_what_is_wrong(tmp_path):
     high["site"]["ceiling_m"] = 3000
     with pytest.raises(ConfigError, match="reaches only 1500 m MSL"):
         load_scenario(high)
+
+
+def global_grid(path, lon: np.ndarray) -> None:
+    """A global grid whose u is 5 + cos(longitude): smooth across any seam."""
+    times = np.array(["2024-05-22T06:00"], dtype="datetime64[ns]")
+    dims = ("time", "level", "lat", "lon")
+    east = np.broadcast_to(5 + np.cos(np.deg2rad(lon))[None, None, None, :], (1, 2, 3, len(lon)))
+    data = xr.Dataset(
+        {"u": (dims, east.copy()), "v": (dims, np.zeros(east.shape))},
+        coords={"time": times, "level": [0.0, 3000.0], "lat": [47.0, 48.0, 49.0], "lon": lon},
+    )
+    data["level"].attrs["units"] = "m"
+    data.to_netcdf(path)
+
+
+@pytest.mark.parametrize(
+    ("site", "grid"),
+    [
+        (-0.01, "0-360"),
+        (359.99, "0-360"),
+        (0.3, "0-360"),
+        (179.99, "-180-180"),
+        (-179.99, "-180-180"),
+        (200.0, "-180-180"),
+    ],
+)
+def test_a_site_on_a_global_grids_seam(tmp_path, site, grid):
+    lon = np.arange(0.0, 360.0, 1.0) if grid == "0-360" else np.arange(-180.0, 180.0, 1.0)
+    global_grid(tmp_path / "g.nc", lon)
+    data = scenario(tmp_path / "g.nc", shape=[1, 1, 2], heights="msl")
+    data["site"] = {**data["site"], "longitude": site}
+    u = load_scenario(data).build_wind().tables[0, 0].real * 10_000 / 60
+    # one station column reads the site's centre; linear between whole degrees, within 1e-4
+    np.testing.assert_allclose(u, 5 + np.cos(np.deg2rad(site)), atol=1e-4)
+
+
+def test_level_kinds_from_units_or_said(tmp_path):
+    path = tmp_path / "h.nc"
+    times = np.array(["2024-05-22T06:00"], dtype="datetime64[ns]")
+    dims = ("time", "h_agl", "latitude", "longitude")
+    u = np.broadcast_to(np.array([1.0, 2.0, 3.0])[None, :, None, None], (1, 3, 2, 2)).copy()
+    dataset = xr.Dataset(
+        {"u": (dims, u), "v": (dims, np.zeros_like(u))},
+        coords={
+            "time": times,
+            "h_agl": [0.0, 700.0, 1500.0],
+            "latitude": [47.0, 49.0],
+            "longitude": [15.0, 17.0],
+        },
+    )
+    dataset.to_netcdf(path)
+    data = scenario(path, variables={"level": "h_agl"}, heights="msl")
+    with pytest.raises(ConfigError, match="cannot tell whether level 'h_agl'"):
+        load_scenario(data)
+    wind = load_scenario({**data, "wind": {**data["wind"], "levels": "height"}}).build_wind()
+    column = wind.tables[0, 0].reshape(3, 3, 3)[1, 1].real * 10_000 / 60
+    np.testing.assert_allclose(column, [1.0 + 100 / 700, 2.0 + 100 / 800, 3.0])  # 100, 800, 1500 m
+    dataset["h_agl"].attrs["units"] = "m"
+    dataset.to_netcdf(tmp_path / "h2.nc")
+    by_units = load_scenario(
+        scenario(tmp_path / "h2.nc", variables={"level": "h_agl"}, heights="msl")
+    )
+    np.testing.assert_allclose(by_units.build_wind().tables, wind.tables)

@@ -251,3 +251,9 @@ def test_the_norman_sounding():
 def test_a_device_is_not_read_as_a_sounding(tmp_path):
     with pytest.raises(ConfigError, match="/dev/zero is a device or a pipe, not a regular file"):
         load_scenario(sounding_scenario(Path("/dev/zero")))
+
+
+def test_a_csv_saved_with_a_byte_order_mark(tmp_path):
+    path = tmp_path / "s.csv"
+    path.write_text("\ufeffheight_m,direction_deg,speed_ms\n0,180,5\n", encoding="utf-8")
+    assert read_sounding(path).v_ms.tolist() == pytest.approx([5.0])

@@ -183,3 +183,53 @@ def test_the_whole_field_draws_are_the_uniforms_they_always_were():
     drawn = WindRandomization(90, (0.5, 1.5), 0.01).draw(np.random.default_rng(7), np.zeros(4))
     assert drawn.factor == scale * np.exp(1j * np.deg2rad(angle))
     np.testing.assert_array_equal(drawn.noise, noise[:, 0] + 1j * noise[:, 1])
+
+
+def ensemble_scenario(tmp_path) -> dict:
+    members = [
+        {"kind": "sounding", "file": sounding_file(tmp_path, f"{d}.csv", d)} for d in (90, 270)
+    ]
+    return {
+        "site": {"size_m": 10_000, "ceiling_m": 1000, "step_s": 60},
+        "wind": {"kind": "ensemble", "members": members, "levels": 5},
+        "task": {"id": "jdg"},
+        "actions": 3,
+    }
+
+
+def test_planning_refuses_a_wind_drawn_per_episode(tmp_path):
+    from ballooncomp.core.errors import UserError
+    from ballooncomp.pilots.scripted import make_pilot
+
+    with pytest.raises(UserError, match="this ensemble draws one of 2 per episode"):
+        make_pilot("planner", load_scenario(ensemble_scenario(tmp_path)))
+
+
+def test_steering_in_each_member_of_an_ensemble(tmp_path):
+    from ballooncomp.report.wind import steering
+
+    scenario = load_scenario(ensemble_scenario(tmp_path))
+    east, _ = steering(scenario, 5, 2, member=0)  # from 90°: blows west
+    west, _ = steering(scenario, 5, 2, member=1)
+    assert east[0].drift.real < 0 < west[0].drift.real
+    from ballooncomp.core.errors import UserError
+
+    with pytest.raises(UserError, match="has 2 member"):
+        steering(scenario, 5, 2, member=2)
+
+
+def test_a_replay_finds_the_member_each_balloon_flew(tmp_path):
+    from ballooncomp.pilots.scripted import make_pilot
+    from ballooncomp.report.flights import fly_one
+    from ballooncomp.viewer.model import Entry, scene
+
+    scenario = load_scenario(ensemble_scenario(tmp_path))
+    entries = []
+    for seed in range(8):
+        flight = fly_one(scenario, make_pilot("hover", scenario), seed)
+        entries.append(Entry(f"seed {seed}", flight))
+    data = scene("s", scenario, entries)
+    for entry, balloon in zip(entries, data["balloons"], strict=True):
+        moves = np.diff(entry.flight.positions[:, :2], axis=0)[: entry.flight.steps]
+        np.testing.assert_allclose(np.array(balloon["felt"])[: len(moves)], moves, atol=1e-6)
+    assert {b["member"] for b in data["balloons"]} == {0, 1}
