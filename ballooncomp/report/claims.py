@@ -17,6 +17,15 @@ import numpy as np
 from ballooncomp.report.figures import moving_average, task_switches
 
 REPRODUCED, PARTLY, NOT = "reproduced", "partly", "not reproduced"
+#: a task counts as learned when its training reward (a moving mean over episodes, exploration
+#: included, so below the test's) reaches this: a reward cannot collapse without it. The runs of
+#: docs/reproduction.md stood at 0.49–0.74 before their collapse; the run that never learned at
+#: 0.03.
+LEARNED = 0.3
+#: an agent is "about equally good" on its tasks only with test rewards of at least this mean
+GOOD = 0.5
+#: a from-scratch trial must have trained this long before its silence counts
+FROM_SCRATCH_STEPS = 100_000
 
 
 @dataclass(frozen=True)
@@ -42,11 +51,12 @@ def table_claims(rows: Sequence[Any], paper: dict[str, dict[str, float]]) -> lis
         tasks = row.spreads["tasks"].mean
         close_steps = abs(steps - reference["training_steps"]) <= 0.25 * reference["training_steps"]
         close_reward = abs(reward - reference["final_test_reward"]) <= 0.15
+        learned = reward >= 0.5 * reference["final_test_reward"]  # the floor of "partly"
         verdict = (
             REPRODUCED
             if close_steps and close_reward
             else PARTLY
-            if close_steps or close_reward
+            if (close_steps or close_reward) and learned
             else NOT
         )
         claims.append(
@@ -55,7 +65,8 @@ def table_claims(rows: Sequence[Any], paper: dict[str, dict[str, float]]) -> lis
                 f"{reference['tasks']:.1f} tasks, test reward {reference['final_test_reward']:.2f}",
                 f"ours over {row.trials} trials: {steps:,.1f} steps, {tasks:.1f} tasks, test reward {reward:.3f}",
                 verdict,
-                "steps within ±25 % and test reward within ±0.15 of the paper's: reproduced; one of the two: partly",
+                "steps within ±25 % and test reward within ±0.15 of the paper's: reproduced; one of "
+                "the two, with a test reward at least half the paper's: partly",
             )
         )
     return claims
@@ -70,13 +81,17 @@ def from_scratch_claim(runs: Sequence[Any]) -> Claim | None:
     ]
     successes = [sum(e["reward"] > 0 for e in run.episodes()) for run in runs]
     finals = [run.summary.final_test_reward for run in runs]
-    verdict = REPRODUCED if max(peaks) < 0.05 and _mean(finals) < 0.05 else NOT
+    trained = [run.summary.training_steps for run in runs]
+    long_enough = min(trained) >= FROM_SCRATCH_STEPS
+    verdict = REPRODUCED if max(peaks) < 0.05 and _mean(finals) < 0.05 and long_enough else NOT
     return Claim(
         "From scratch (vertical speed 0.025 only) shows no signs of life within the iteration limit",
         f"{len(runs)} trials: the best 100-episode moving average of training reward {max(peaks):.3f}; "
-        f"successful training episodes per trial {successes}; final test reward mean {_mean(finals):.3f}",
+        f"successful training episodes per trial {successes}; final test reward mean {_mean(finals):.3f}; "
+        f"training steps per trial {min(trained):,}–{max(trained):,}",
         verdict,
-        "best moving average and mean final test reward both below 0.05: reproduced",
+        f"best moving average and mean final test reward both below 0.05, every trial having "
+        f"trained at least {FROM_SCRATCH_STEPS:,} steps: reproduced",
     )
 
 
@@ -98,13 +113,21 @@ def forgetting_claims(heatmaps: dict[str, Any]) -> list[Claim]:
     if 10 in versions:
         row = matrix[versions.index(10)]
         values = ", ".join(f"task {t}: {v:.2f}" for t, v in zip(tasks, row, strict=True))
-        spread = float(row.max() - row.min())
+        spread, level = float(row.max() - row.min()), float(row.mean())
+        good = level >= GOOD  # an agent bad everywhere is "equal" everywhere too
         claims.append(
             Claim(
                 "Fast curriculum: no catastrophic forgetting — agent version 10 does about equally well on tasks 1, 3, 6, 8 and 10",
-                f"version 10 (mean over trials): {values}; spread {spread:.2f}",
-                REPRODUCED if spread <= 0.15 else PARTLY if spread <= 0.3 else NOT,
-                "spread of version 10's rewards at most 0.15: reproduced; at most 0.3: partly",
+                f"version 10 (mean over trials): {values}; spread {spread:.2f}, mean {level:.2f}",
+                NOT
+                if not good
+                else REPRODUCED
+                if spread <= 0.15
+                else PARTLY
+                if spread <= 0.3
+                else NOT,
+                f"mean of version 10's rewards at least {GOOD} and their spread at most 0.15: "
+                "reproduced; spread at most 0.3: partly",
             )
         )
     if 10 in tasks and {6, 8} <= set(versions):
@@ -139,13 +162,23 @@ def collapse_claim(experiment: str, runs: Sequence[Any]) -> Claim | None:
     if not befores:
         return None
     before, after = _mean(befores), _mean(afters)
-    verdict = REPRODUCED if after < 0.5 * before else PARTLY if after < before else NOT
+    learned = before >= LEARNED  # a run that never learned cannot collapse
+    verdict = (
+        NOT
+        if not learned
+        else REPRODUCED
+        if after < 0.5 * before
+        else PARTLY
+        if after < before
+        else NOT
+    )
     return Claim(
         f"{experiment.replace('_', ' ').capitalize()}: the average reward collapses when the last task starts",
         f"{len(befores)} trials: mean training reward over the last 100 episodes before the last task "
         f"{before:.3f}, over its first 100 episodes {after:.3f}",
         verdict,
-        "after below half of before: reproduced; below before: partly",
+        f"before at least {LEARNED} and after below half of it: reproduced; after below before "
+        "(same floor): partly",
     )
 
 
@@ -171,15 +204,18 @@ def adaptive_claims(runs: Sequence[Any], steps_by_experiment: dict[str, float]) 
         Claim(
             "Adaptive: the goal speed is reached within at most 5 tasks, 4.4 on average",
             f"tasks per trial {tasks} (mean {_mean(tasks):.1f}); the goal speed trained in {len(reached)} of {len(runs)} trials",
-            REPRODUCED
+            NOT
+            if len(reached) < len(runs)
+            else REPRODUCED
             if max(tasks) <= 5 and abs(_mean(tasks) - 4.4) <= 1.0
             else PARTLY
             if max(tasks) <= 5
             else NOT,
-            "at most 5 tasks and a mean within 4.4 ± 1: reproduced; at most 5 tasks: partly",
+            "the goal speed trained in every trial, with at most 5 tasks and a mean within "
+            "4.4 ± 1: reproduced; at most 5 tasks: partly",
         ),
     ]
-    if place is not None:
+    if place is not None and len(ranking) >= 3:  # a place among fewer says nothing
         order = ", ".join(f"{name} {steps_by_experiment[name]:,.0f}" for name in ranking)
         claims.append(
             Claim(

@@ -39,12 +39,19 @@ PAPER_TABLE1: dict[str, dict[str, float]] = {
     "adaptive": {"training_steps": 177_922.9, "tasks": 4.4, "final_test_reward": 0.75},
 }
 #: Table 1's columns: summary.json field → heading
-METRICS = {"training_steps": "training steps", "tasks": "tasks", "final_test_reward": "test reward"}
+METRICS = {
+    "training_steps": "training steps",
+    "tasks": "tasks",
+    "final_test_reward": "test reward",
+    # the paper reports none: its agents act by sampling; ours are also tested greedily
+    "final_greedy_success": "greedy success",
+}
 #: per metric: Markdown formats of (mean and std, min and max, the paper's number)
 FORMATS = {
     "training_steps": ("{:,.1f}", "{:,.0f}", "{:,.1f}"),
     "tasks": ("{:.1f}", "{:g}", "{:.1f}"),
     "final_test_reward": ("{:.3f}", "{:.3f}", "{:.2f}"),
+    "final_greedy_success": ("{:.3f}", "{:.3f}", "{:.2f}"),
 }
 STATISTICS = ("mean", "std", "min", "max")
 CSV_COLUMNS = [
