@@ -213,3 +213,29 @@ def page_data_of(text: str) -> dict:
         r'<script type="application/json" id="replay-data">(.*?)</script>', text, re.S
     )
     return json.loads(found.group(1))
+
+
+def test_a_runs_replay_flies_each_agent_version_on_its_own_task(tmp_path):
+    from ballooncomp.train.config import TrainConfig
+    from ballooncomp.train.runner import Trial
+
+    short = {
+        "preset": "paper",
+        "ppo": {"steps_per_iteration": 250, "epochs": 2},
+        "curriculum": {
+            "schedule": "custom",
+            "values": [0.25, 0.125],
+            "max_iterations": 2,
+            "test": {"steps": 400, "envs": 5},
+        },
+        "seed": 3,
+    }
+    Trial(TrainConfig(**short), tmp_path / "run").run()
+    result = run(
+        "replay", str(tmp_path / "run"), "--out", str(tmp_path / "r.html"), "--attempts", "3"
+    )
+    assert result.exit_code == 0, result.output
+    scenes = page_data(tmp_path / "r.html")["scenes"]
+    assert [s["name"] for s in scenes] == ["version 1: 0.25", "version 2: 0.125"]
+    speeds = [s["balloons"][0]["track"][1][2] - s["balloons"][0]["track"][0][2] for s in scenes]
+    assert [abs(v) for v in speeds] == pytest.approx([0.25, 0.125])  # each its own task's speed
