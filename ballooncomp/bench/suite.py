@@ -41,7 +41,7 @@ def _single_rate(env: gymnasium.Env, seconds: float, seed: int) -> float:
             return count / (now - start)
 
 
-def _vector_rate(env: gymnasium.vector.VectorEnv, seconds: float, seed: int) -> float:
+def vector_rate(env: gymnasium.vector.VectorEnv, seconds: float, seed: int) -> float:
     size = env.num_envs
     actions = np.random.default_rng(seed).integers(0, 2, (64, size))
     env.reset(seed=seed)
@@ -76,7 +76,7 @@ def _render_rate(seconds: float, seed: int) -> float:
     return frames / (time.perf_counter() - start)
 
 
-def _paired(
+def paired(
     ours: Callable[[], float], peer: Callable[[], float], repeats: int
 ) -> tuple[float, float]:
     ours_runs, peer_runs = [], []
@@ -100,7 +100,7 @@ def bench_env(
     say("single env through gymnasium.make")
     ours_env = gymnasium.make("ballooncomp/JDG-v0")
     peer_env = gymnasium.make(PEER)
-    ours, peer = _paired(
+    ours, peer = paired(
         lambda: _single_rate(ours_env, seconds, seed),
         lambda: _single_rate(peer_env, seconds, seed),
         repeats,
@@ -108,7 +108,7 @@ def bench_env(
     rows.append({"what": "single env, gymnasium.make", "n": 1, "ours": ours, "peer": peer})
 
     say("unwrapped single env")
-    ours, peer = _paired(
+    ours, peer = paired(
         lambda: _single_rate(ours_env.unwrapped, seconds, seed),
         lambda: _single_rate(peer_env.unwrapped, seconds, seed),
         repeats,
@@ -121,9 +121,9 @@ def bench_env(
             "ballooncomp/JDG-v0", num_envs=size, vectorization_mode="vector_entry_point"
         )
         peer_vec = gymnasium.make_vec(PEER, num_envs=size, vectorization_mode="vector_entry_point")
-        ours, peer = _paired(
-            lambda v=ours_vec: _vector_rate(v, seconds, seed),
-            lambda v=peer_vec: _vector_rate(v, seconds, seed),
+        ours, peer = paired(
+            lambda v=ours_vec: vector_rate(v, seconds, seed),
+            lambda v=peer_vec: vector_rate(v, seconds, seed),
             repeats,
         )
         rows.append({"what": "native vector env", "n": size, "ours": ours, "peer": peer})

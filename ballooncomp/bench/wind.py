@@ -15,7 +15,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from ballooncomp.bench.suite import _paired, _vector_rate
+from ballooncomp.bench.suite import paired, vector_rate
 from ballooncomp.envs.vector import BalloonVectorEnv
 from ballooncomp.scenario import load_scenario
 
@@ -83,9 +83,9 @@ def bench_wind(
         for label, data in scenarios.items():
             say(label)
             env = BalloonVectorEnv(VECTOR_SIZE, load_scenario(data))
-            ours, peer = _paired(
-                lambda e=env: _vector_rate(e, seconds, seed),
-                lambda: _vector_rate(reference, seconds, seed),
+            ours, peer = paired(
+                lambda e=env: vector_rate(e, seconds, seed),
+                lambda: vector_rate(reference, seconds, seed),
                 repeats,
             )
             rows.append({"what": label, "ours": ours, "reference": peer, "ratio": ours / peer})

@@ -94,7 +94,7 @@ def steer_command(
     site = loaded.build_site()
     header, rows = steering_rows(found, site, steps)
     span = f"{steps} steps" if site is None else f"{steps * site.step_s / 60:g} min"
-    members = getattr(loaded.build_wind(), "num_members", 1)
+    members = loaded.build_wind().num_members
     which = f", ensemble member {member} of {members}" if members > 1 else ""
     table = Table(
         title=f"{loaded.name}: drift of a balloon held at each altitude for {span}{which}"

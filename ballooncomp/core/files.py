@@ -225,6 +225,14 @@ def atomic_write(path: Path, data: bytes) -> None:
         raise
 
 
+def inside(folder: str | Path, path: str | Path) -> bool:
+    """Whether ``path``, links followed, lies in ``folder``: what a shared file may name."""
+    try:
+        return Path(path).resolve().is_relative_to(Path(folder).resolve())
+    except (OSError, RuntimeError):  # a loop of links
+        return False
+
+
 def output_path(path: str | Path, suffix: str) -> Path:
     """Where an output file will be written: ``suffix`` added when the name has none. Checked
     first — not a directory, in a folder that exists or can be made — so that a bad path fails

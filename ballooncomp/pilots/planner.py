@@ -24,7 +24,6 @@ import numpy as np
 from ballooncomp.core.errors import UserError
 from ballooncomp.envs.simulator import Simulator
 from ballooncomp.scenario import Scenario
-from ballooncomp.world import WindSchedule
 
 #: the most states the search keeps per depth: the reference scenario needs a few hundred;
 #: capped, a search of 200 steps takes about 5 s and 200 MB on this machine
@@ -39,7 +38,7 @@ def require_one_wind(scenario: Scenario) -> None:
     if scenario.wind_randomization is not None:
         raise UserError("planning needs a deterministic wind: remove wind_randomization")
     wind = scenario.build_wind()
-    if isinstance(wind, WindSchedule) and wind.num_members > 1:
+    if wind.num_members > 1:
         raise UserError(
             f"planning needs one wind, but this ensemble draws one of {wind.num_members} per "
             "episode: plan on one member (a scenario with that sounding, or member: K)"

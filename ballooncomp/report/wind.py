@@ -18,7 +18,7 @@ from ballooncomp.core.files import output_path
 from ballooncomp.scenario import Scenario
 from ballooncomp.weather import Profile
 from ballooncomp.weather.profile import to_direction
-from ballooncomp.world import WindSchedule, World
+from ballooncomp.world import World
 from ballooncomp.world.site import KNOT, Site
 
 #: heights at which a scenario's column is sampled (cube z)
@@ -60,7 +60,7 @@ def wind_columns(scenario: Scenario, step: int = 0, draws: int = 0, seed: int = 
     """The scenario's wind above the launch point at ``step``: each ensemble member's, and
     ``draws`` perturbed episodes' when the wind is randomised (seeded by ``seed``)."""
     wind = scenario.build_wind()
-    members = wind.num_members if isinstance(wind, WindSchedule) else 1
+    members = wind.num_members
     columns, labels = [], []
     plain = World(wind, members, 1, max_steps=scenario.max_steps + step + 1)
     plain.set_members(np.arange(members))
@@ -183,7 +183,7 @@ def steering(
         max(1, round(minutes * 60.0 / site.step_s)) if site is not None else max(1, round(minutes))
     )
     wind = scenario.build_wind()
-    members = wind.num_members if isinstance(wind, WindSchedule) else 1
+    members = wind.num_members
     if not 0 <= member < members:
         raise UserError(
             f"--member {member + 1}: the wind has {members} member(s); give 1 to {members}"

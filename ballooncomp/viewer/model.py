@@ -159,7 +159,7 @@ def scene(
     steps = max((entry.flight.steps for entry in entries), default=0)
     wind_steps, winds, world = _winds(scenario, steps)
     site = scenario.build_site()
-    members = world.schedule.num_members if world.schedule is not None else 1
+    members = world.num_members
     balloons = []
     for entry in entries:
         track = np.asarray(entry.flight.positions, dtype=np.float64).reshape(-1, 3)

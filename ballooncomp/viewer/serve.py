@@ -21,6 +21,7 @@ from typing import Any
 from urllib.parse import parse_qs, quote, urlparse
 
 from ballooncomp.core.errors import UserError
+from ballooncomp.core.files import inside
 from ballooncomp.train import rundir
 from ballooncomp.train.summary import RunSummary
 from ballooncomp.viewer import sources
@@ -57,14 +58,6 @@ def found(root: Path) -> Iterator[tuple[str, Path]]:
             except OSError:
                 continue
         level = following
-
-
-def inside(root: Path, path: Path) -> bool:
-    """Whether ``path`` (links followed) lies in ``root``."""
-    try:
-        return path.resolve().is_relative_to(root.resolve())
-    except (OSError, RuntimeError):
-        return False
 
 
 def run_row(folder: Path) -> str:

@@ -45,7 +45,9 @@ def read_sounding(path: str | Path, format: SoundingFormat = "auto") -> Profile:
     return read_csv(text, str(path)) if format == "csv" else read_wyoming(text, str(path))
 
 
-def _levels(rows: list[tuple[int, float, float, float]], label: str, what: str) -> Profile:
+def _levels(
+    rows: list[tuple[int, float, float, float]], label: str, what: str
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """A profile from (line, height, u, v) rows in file order; heights must increase."""
     if not rows:
         raise ConfigError([f"{label}: no level with a height and a wind; is this {what}?"])

@@ -78,6 +78,8 @@ class WindField(ABC):
     table: np.ndarray
     #: the lookup rule's name, e.g. ``"nearest"``
     lookup_mode: str
+    #: winds drawn from per episode: one for a field (a :class:`WindSchedule` may hold more)
+    num_members: int = 1
 
     @property
     def num_stations(self) -> int:

@@ -114,7 +114,7 @@ class World:
             if randomization.drifts:
                 self._drift = np.zeros(self.num_envs, dtype=np.complex128)
         #: the ensemble member each environment flies in (drawn at its reset)
-        members = 1 if self.schedule is None else self.schedule.num_members
+        members = self.num_members
         if not hasattr(self, "member"):
             self.member = np.zeros(self.num_envs, dtype=np.intp)
         np.minimum(self.member, members - 1, out=self.member)  # a new wind with fewer members
@@ -164,9 +164,14 @@ class World:
         if self._time_varying:
             self._refresh_tables()
 
+    @property
+    def num_members(self) -> int:
+        """The winds an episode's is drawn from (an ensemble's members; 1 otherwise)."""
+        return 1 if self.schedule is None else self.schedule.num_members
+
     def set_members(self, members: np.ndarray | int) -> None:
         """Choose the ensemble member each environment flies in (drawn at reset otherwise)."""
-        count = 1 if self.schedule is None else self.schedule.num_members
+        count = self.num_members
         members = np.broadcast_to(np.asarray(members, dtype=np.intp), self.member.shape)
         if members.min() < 0 or members.max() >= count:
             raise ValueError(f"members must lie in [0, {count}), got {members.tolist()}")
@@ -215,7 +220,7 @@ class World:
         self.alive[env_ids] = True
         self.left_cube[env_ids] = False
         self.steps[env_ids] = 0
-        members = 1 if self.schedule is None else self.schedule.num_members
+        members = self.num_members
         randomization = self.randomization
         if (randomization is not None or members > 1) and rngs is None:
             raise ValueError("randomised wind or an ensemble needs the environments' generators")
@@ -318,7 +323,7 @@ class World:
                 names["profile"] = "_profile"
             if self.randomization.drifts:
                 names["drift"] = "_drift"
-        if self.schedule is not None and self.schedule.num_members > 1:
+        if self.num_members > 1:
             names["member"] = "member"
         return names
 
