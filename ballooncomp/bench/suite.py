@@ -165,33 +165,77 @@ def bench_env(
     }
 
 
+#: CartPole-v1 steps per second through gymnasium.make on the machine wall-time targets are
+#: stated for: a trial's wall time is scaled by (this machine's rate / this) to compare with them
+REFERENCE_CARTPOLE = 142_500
+
+
+def cartpole_rate(seconds: float = 0.5, repeats: int = 5, seed: int = 0) -> float:
+    """Median steps per second of CartPole-v1 through gymnasium.make, random actions."""
+    env = gymnasium.make(PEER)
+    return statistics.median(_single_rate(env, seconds, seed) for _ in range(repeats))
+
+
+def _curve(run: Path) -> list[dict[str, Any]]:
+    """A run's mastery tests after every iteration: the task, the training steps, the success."""
+    from ballooncomp.train import rundir
+
+    return [
+        {"task": row["task"], "total_steps": row["total_steps"], "success": row["success"]}
+        for row in rundir.read_jsonl(run / rundir.TEST)
+        if row["kind"] == "task"
+    ]
+
+
+def _medians(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    medians: dict[str, Any] = {
+        key: statistics.median(r[key] for r in rows)
+        for key in ("wall_seconds", "normalized_seconds", "training_steps", "success")
+    }
+    medians["greedy_success"] = statistics.median(r["greedy_success"] for r in rows)
+    medians["solved"] = sum(r["solved"] for r in rows)
+    return medians
+
+
 def bench_train(
     seeds: int = 5,
     presets: tuple[str, ...] = ("paper", "fast"),
     curriculum: str = "fast",
     out: Path | None = None,
     jobs: int = 1,
+    peers: tuple[str, ...] = (),
+    overrides: dict[str, Any] | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> dict[str, Any]:
-    """Trials of ``curriculum`` per preset: medians of wall time, steps and final test rewards.
+    """Trials of ``curriculum`` per preset (and per peer): medians of wall time, training steps
+    and final success, sampling and greedy.
 
-    The trials are a reproduction (:func:`ballooncomp.train.sweep.reproduce`) of one experiment
+    Our trials are a reproduction (:func:`ballooncomp.train.sweep.reproduce`) of one experiment
     with ``seeds`` trials per preset, seeds 0, 1, ...: each runs on one core, ``jobs`` side by
-    side, and ``wall_seconds`` is the trial's own training time, from its summary. The run
-    directories stay in ``out`` (default: a new temporary folder).
+    side, and ``wall_seconds`` is the trial's own training time, from its summary;
+    ``overrides`` (dotted fields) change every trial's config. ``peers``
+    (:mod:`ballooncomp.bench.peers`) train the paper preset's configs with SB3. CartPole is
+    timed before and after, and every wall time is also given normalised to a machine where
+    it runs :data:`REFERENCE_CARTPOLE` steps/s. The run directories stay in ``out`` (default:
+    a new temporary folder).
     """
     import tempfile
 
-    from ballooncomp.train.sweep import reproduce
+    from ballooncomp.bench.peers import check_peers, peer_trials
+    from ballooncomp.train.sweep import TrialJob, reproduce, trial_dir
 
+    check_peers(peers)
     say = progress or (lambda _: None)
     root = Path(out) if out is not None else Path(tempfile.mkdtemp(prefix="ballooncomp-bench-"))
+    say("CartPole-v1, before")
+    cartpole = [cartpole_rate()]
     summaries = reproduce(
         root,
         presets=presets,
         experiments=[curriculum],
         trials=seeds,
         jobs=jobs,
+        overrides=overrides or {},
         progress=lambda counts: say(
             f"{curriculum} trials: {counts['done']} of {counts['total']} done, "
             f"{counts['running']} running"
@@ -203,20 +247,26 @@ def bench_train(
             "seed": summary.seed,
             "wall_seconds": summary.wall_seconds,
             "training_steps": summary.training_steps,
+            "tasks": summary.tasks,
             "success": summary.final_success,
             "greedy_success": summary.final_greedy_success,
             "solved": summary.solved,
+            "curve": _curve(trial_dir(root, summary.preset, curriculum, summary.trial)),
         }
         for summary in summaries
     ]
-    medians = {}
-    for preset in presets:
-        mine = [r for r in rows if r["preset"] == preset]
-        medians[preset] = {
-            key: statistics.median(r[key] for r in mine)
-            for key in ("wall_seconds", "training_steps", "success", "greedy_success")
-        }
-        medians[preset]["solved"] = sum(r["solved"] for r in mine)
+    if peers:
+        frozen = tuple(sorted((overrides or {}).items()))
+        configs = [TrialJob("paper", curriculum, n, n, "", frozen).config() for n in range(seeds)]
+        rows += peer_trials(peers, configs, jobs, progress=say)
+    say("CartPole-v1, after")
+    cartpole.append(cartpole_rate())
+    rate = statistics.mean(cartpole)
+    for row in rows:
+        row["normalized_seconds"] = row["wall_seconds"] * rate / REFERENCE_CARTPOLE
+    medians = {
+        name: _medians([r for r in rows if r["preset"] == name]) for name in (*presets, *peers)
+    }
     targets = {}
     if "paper" in medians:
         targets["paper preset: fast-curriculum trial ≤ 60 s median"] = (
@@ -224,12 +274,19 @@ def bench_train(
         )
     if "fast" in medians:
         fast = medians["fast"]
-        targets["fast preset: ≤ 10 s median"] = fast["wall_seconds"] <= 10
+        targets["fast preset: ≤ 10 s median, normalised to CartPole at 142,500 steps/s"] = (
+            fast["normalized_seconds"] <= 10
+        )
         targets["fast preset: ≤ 71,000 training steps median"] = fast["training_steps"] <= 71_000
         targets["fast preset: greedy success ≥ 0.95 median"] = fast["greedy_success"] >= 0.95
+        if "paper" in medians:
+            targets["fast preset: ≥ 5× faster than the paper preset (median wall time)"] = (
+                medians["paper"]["wall_seconds"] >= 5 * fast["wall_seconds"]
+            )
     return {
         "curriculum": curriculum,
         "seeds": seeds,
+        "cartpole_steps_per_second": cartpole,
         "rows": rows,
         "medians": medians,
         "targets": targets,

@@ -166,6 +166,12 @@ def train_command(
         typer.Option(help="Also log TensorBoard scalars here (needs the \\[tensorboard] extra)."),
     ] = None,
     quiet: Annotated[bool, typer.Option("--quiet", help="No progress bar.")] = False,
+    figure: Annotated[
+        bool,
+        typer.Option(
+            help="Write RUN/flight.png: the final agent's greedy flight beside the planner's."
+        ),
+    ] = True,
     settings: Annotated[
         list[str],
         typer.Option(
@@ -174,7 +180,10 @@ def train_command(
         ),
     ] = [],  # noqa: B006
 ) -> None:
-    """Train one trial: PPO on a curriculum of tasks, written to a run directory."""
+    """Train one trial: PPO on a curriculum of tasks, written to a run directory.
+
+    Ends with the final agent's success, sampling and greedy, and (unless --no-figure) a
+    figure of its greedy flight beside the planner's shortest one."""
     from ballooncomp.train import rundir
     from ballooncomp.train.config import load_train_config
     from ballooncomp.train.runner import Trial
@@ -197,6 +206,11 @@ def train_command(
     trial = Trial(loaded, out, tensorboard=tensorboard)
     summary = run_with_progress(trial, resume, quiet)
     print_summary(loaded, summary, out)
+    if figure:
+        from ballooncomp.report.flights import learned_and_planned
+
+        path = learned_and_planned(out, out / rundir.FLIGHT, seed=loaded.seed)
+        console.print(f"its flight beside the planner's: {path}", highlight=False)
 
 
 def print_summary(config: Any, summary: Any, run: Path) -> None:

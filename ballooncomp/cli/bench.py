@@ -10,7 +10,7 @@ from typing import Annotated, Any
 import typer
 from rich.table import Table
 
-from ballooncomp.cli.common import console, err, fail, finite, user_errors
+from ballooncomp.cli.common import console, err, fail, finite, parse_settings, user_errors
 
 bench_app = typer.Typer(
     help="Throughput benchmarks (measured, never asserted).", no_args_is_help=True
@@ -88,32 +88,63 @@ def bench_train_command(
         Path | None,
         typer.Option(help="Keep the run directories here (default: a temporary folder)."),
     ] = None,
+    peer: Annotated[
+        list[str] | None,
+        typer.Option(
+            help="Also train SB3's PPO on the same configs: sb3-default, sb3-paper (repeatable; "
+            "the \\[peers] extra)."
+        ),
+    ] = None,
+    figure: Annotated[
+        Path | None,
+        typer.Option(help="Draw every trial's test success against training steps (PNG)."),
+    ] = None,
+    settings: Annotated[
+        list[str],
+        typer.Option("--set", help="Change a field of every trial, KEY=VALUE (as `train --set`)."),
+    ] = [],  # noqa: B006
     json_path: JsonPath = None,
 ) -> None:
-    """Median wall time, training steps and final test rewards of training trials per preset."""
+    """Median wall time (also normalised by CartPole), training steps and final success,
+    sampling and greedy, of training trials per preset and peer, measured in one run."""
+    from ballooncomp.bench.peers import check_peers
     from ballooncomp.bench.suite import bench_train
 
     presets = tuple(preset or ("paper", "fast"))
+    peers = tuple(peer or ())
+    check_peers(peers)  # before any trial runs
     figures = measure(
-        lambda say: bench_train(seeds, presets, curriculum, out, jobs, progress=say), json_path
+        lambda say: bench_train(
+            seeds, presets, curriculum, out, jobs, peers, parse_settings(settings), progress=say
+        ),
+        json_path,
     )
-    table = Table(title=f"{curriculum} curriculum, {seeds} seeds per preset (medians)")
-    for column in ("preset", "wall s", "training steps", "success", "greedy success", "solved"):
+    table = Table(title=f"{curriculum} curriculum, {seeds} seeds each (medians)")
+    columns = ("trainer", "wall s", "normalised s", "training steps", "success", "greedy", "solved")
+    for column in columns:
         table.add_column(column, justify="right")
     for name, row in figures["medians"].items():
         table.add_row(
             name,
             f"{row['wall_seconds']:.1f}",
+            f"{row['normalized_seconds']:.1f}",
             f"{row['training_steps']:,.0f}",
             f"{row['success']:.3f}",
             f"{row['greedy_success']:.3f}",
             f"{row['solved']}/{seeds}",
         )
+    rates = " and ".join(f"{rate:,.0f}" for rate in figures["cartpole_steps_per_second"])
+    table.caption = f"CartPole-v1: {rates} steps/s before and after (normalised: to 142,500)"
     for row in figures["rows"]:
         console.print(
-            f"{row['preset']} seed {row['seed']}: {row['training_steps']:,} steps, {row['wall_seconds']:.1f} s",
+            f"{row['preset']} seed {row['seed']}: {row['training_steps']:,} steps, "
+            f"{row['wall_seconds']:.1f} s, greedy {row['greedy_success']:.2f}",
             highlight=False,
         )
+    if figure is not None:
+        from ballooncomp.bench.figure import success_figure
+
+        console.print(f"figure written to {success_figure(figures, figure)}")
     finish(table, figures, json_path)
 
 

@@ -64,6 +64,7 @@ class RolloutStep:
     actions: np.ndarray  # (E·N,) or (E·N, 2)
     outcome: Outcome  # of the simulator, each (E, N)
     next_observation: np.ndarray  # (E·N, D) after the step, before any world started again
+    next_positions: np.ndarray  # (E·N, 3) where the balloons were then
     active: np.ndarray  # (E·N,) the slot was flying at the step's start: a real transition
     flights: list[Flight]  # the flights that ended in this step
 
@@ -149,6 +150,7 @@ class Rollout:
             self.tracks.step(ended, actions)
         self.flying &= ~ended
         next_observation = self._flat()
+        next_positions = sim.world.positions.reshape(-1, 3).copy()
         flights = self._flights(ended, outcome.truncated) if ended.any() else []
         # A world starts again when none of its balloons flies (its time running out ends all).
         over = ~self.flying.any(axis=1)
@@ -167,6 +169,7 @@ class Rollout:
             actions.reshape(-1, *actions.shape[2:]),
             outcome,
             next_observation,
+            next_positions,
             active.reshape(-1),
             flights,
         )

@@ -182,3 +182,25 @@ def render_run(
     return xz_panels(
         flights, output_path(path, ".png"), title=f"{Path(run).name}: flights of agent versions"
     )
+
+
+def learned_and_planned(run: Path, path: str | Path, seed: int = 0) -> Path:
+    """The run's final agent flying the final task greedily, beside the planner's shortest
+    flight of the same task (left out, and said so in the title, where the task has no plan:
+    a wind drawn per episode, a launch area, no flight that succeeds)."""
+    from ballooncomp.pilots.scripted import planned_pilot
+    from ballooncomp.scenario import load_scenario
+    from ballooncomp.train.config import run_config
+    from ballooncomp.train.evaluate import load_policy, pilot_of
+
+    scenario = load_scenario(run_config(run).scenario)
+    policy, _ = load_policy(run)
+    flights = [("learned (greedy)", fly_one(scenario, pilot_of(policy, True, scenario), seed))]
+    title = f"{Path(run).name}: the final agent on the final task"
+    try:
+        planner = planned_pilot(scenario)
+    except UserError:  # why is the planner's own message; the figure only says that it has none
+        title += " (the planner has no flight for it)"
+    else:
+        flights.append(("planner's shortest", fly_one(scenario, planner, seed)))
+    return xz_panels(flights, output_path(path, ".png"), title=title)

@@ -6,6 +6,7 @@ Every field has a one-line description; the CLI's help and docs/training.md come
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -15,6 +16,7 @@ from ballooncomp.core.errors import ConfigError, FieldProblem, explain
 from ballooncomp.core.schema import LISTS, StrictModel
 from ballooncomp.scenario import load_scenario
 from ballooncomp.scenario.overrides import changed_fields
+from ballooncomp.train.explore import ExplorationConfig
 from ballooncomp.train.schedules import fixed_schedule
 
 
@@ -72,18 +74,6 @@ class PPOConfig(StrictModel):
         return self
 
 
-PRESETS: dict[str, dict[str, Any]] = {
-    # The paper's protocol, exactly (docs/paper.md).
-    "paper": {},
-    # Our tuning: the paper's protocol with a 4× learning rate and GAE λ 0.95, the most
-    # sample-efficient of the variants we measured on the fast curriculum (more environments,
-    # larger minibatches, advantage normalisation, orthogonal init, entropy bonuses, other
-    # learning rates, γ, λ and clip ranges all needed more samples or failed more often here;
-    # see docs/performance.md).
-    "fast": {"learning_rate": 1e-3, "gae_lambda": 0.95},
-}
-
-
 class TestConfig(StrictModel):
     """The test after every iteration (the paper's by default): a success rate."""
 
@@ -100,6 +90,29 @@ class TestConfig(StrictModel):
     episodes: int | None = Field(
         None, ge=1, le=1_000_000, description="test this many episodes instead of `steps` steps"
     )
+
+
+@dataclass(frozen=True)
+class Preset:
+    """A named protocol: PPO's settings and, unless a config gives its own, the test that
+    judges mastery."""
+
+    ppo: dict[str, Any]
+    test: dict[str, Any]
+
+
+PRESETS: dict[str, Preset] = {
+    # The paper's protocol, exactly (docs/paper.md).
+    "paper": Preset(ppo={}, test={}),
+    # Ours (docs/performance.md has every variant measured): the paper's PPO with a 4× learning
+    # rate and GAE λ 0.95, and mastery judged on the greedy policy, so that the agent a trial
+    # ends with lands with its most likely actions; ten greedy episodes side by side are the
+    # test (in a deterministic world all ten fly alike, and the batch costs about one).
+    "fast": Preset(
+        ppo={"learning_rate": 1e-3, "gae_lambda": 0.95, "entropy_coef": 0.005},
+        test={"greedy": True, "envs": 10, "episodes": 10},
+    ),
+}
 
 
 class AdaptiveConfig(StrictModel):
@@ -190,7 +203,9 @@ class TrainConfig(StrictModel):
         "paper", description="the final task's scenario: a built-in name, a file, or a mapping"
     )
     preset: Literal["paper", "fast"] = Field(
-        "paper", description="PPO preset; `ppo` overrides its fields"
+        "paper",
+        description="protocol preset: PPO's settings (`ppo` overrides its fields) and, unless "
+        "curriculum.test is given, the mastery test (paper: the paper's; fast: ours, greedy)",
     )
     ppo: dict[str, Any] = Field(
         default_factory=dict, description="PPO fields that differ from the preset"
@@ -202,6 +217,9 @@ class TrainConfig(StrictModel):
     trial: int = Field(
         0, ge=0, le=1_000_000, description="the trial's number, recorded in the metrics"
     )
+    exploration: ExplorationConfig = Field(
+        ExplorationConfig(), description="an exploration bonus on training rewards"
+    )
     device: str = Field("cpu", description="torch device, e.g. cpu or cuda")
     balloons: int = Field(
         1,
@@ -209,6 +227,30 @@ class TrainConfig(StrictModel):
         le=100_000,
         description="balloons per environment; >1 trains one shared policy for all",
     )
+
+    @model_validator(mode="before")
+    @classmethod
+    def _preset_test(cls, data: Any) -> Any:
+        """The preset's test where the config gives none (a config's own test is kept whole:
+        setting one of its fields starts from the paper's test, not from the preset's)."""
+        if not isinstance(data, Mapping):
+            return data
+        name = data.get("preset", "paper")
+        preset = PRESETS.get(name) if isinstance(name, str) else None
+        if preset is None or not preset.test:
+            return data  # the paper's test, or a bad preset name the field's check reports
+        curriculum = data.get("curriculum", {})
+        if isinstance(curriculum, CurriculumConfig):
+            if "test" in curriculum.model_fields_set:
+                return data
+            curriculum = curriculum.model_copy(update={"test": TestConfig(**preset.test)})
+        elif isinstance(curriculum, Mapping):
+            if "test" in curriculum:
+                return data
+            curriculum = {**curriculum, "test": dict(preset.test)}
+        else:
+            return data
+        return {**data, "curriculum": curriculum}
 
     @field_validator("scenario")
     @classmethod
@@ -266,7 +308,7 @@ class TrainConfig(StrictModel):
         from ballooncomp.core.errors import problems
 
         try:
-            return PPOConfig.model_validate({**PRESETS[self.preset], **self.ppo})
+            return PPOConfig.model_validate({**PRESETS[self.preset].ppo, **self.ppo})
         except ValidationError as error:
             raise FieldProblem(
                 [(("ppo", *path), message) for path, message in problems(error, PPOConfig)]

@@ -33,6 +33,7 @@ from torch import nn
 from ballooncomp.envs.rollout import Rollout, View
 from ballooncomp.envs.simulator import Simulator
 from ballooncomp.train.config import PPOConfig
+from ballooncomp.train.explore import CountBonus
 
 ACTIVATIONS: dict[str, type[nn.Module]] = {"relu": nn.ReLU, "tanh": nn.Tanh}
 
@@ -282,9 +283,11 @@ class Collector:
     """Collects PPO's samples from a rollout of E environments × N balloons (one policy flies
     every balloon), carrying episodes across iterations."""
 
-    def __init__(self, sim: Simulator, seed: int) -> None:
+    def __init__(self, sim: Simulator, seed: int, bonus: CountBonus | None = None) -> None:
         self.pilot = AgentPilot(None)  # its policy is set at each collection
         self.rollout = Rollout(sim, self.pilot, seed=seed, record=False)
+        #: an exploration bonus added to the rewards learned from (not to episode rewards)
+        self.bonus = bonus
 
     def collect(self, policy: Policy, steps: int, rng: np.random.Generator) -> Samples:
         rollout = self.rollout
@@ -307,6 +310,8 @@ class Collector:
             samples.observations[row] = step.observation
             samples.actions[row] = step.actions.reshape(count, parts)
             samples.rewards[row] = outcome.reward.reshape(-1)
+            if self.bonus is not None:
+                samples.rewards[row] += self.bonus(step.next_positions, step.active)
             samples.next_observations[row] = step.next_observation
             samples.terminated[row] = outcome.terminated.reshape(-1)
             # Slots that were not flying (a finished balloon waiting for the others of its

@@ -8,6 +8,8 @@ A run directory holds::
     test.jsonl           one line per test
     checkpoints/         version-KK.pt: the best agent of task KK (tensors and plain data)
     summary.json         the trial's result, written when it ends
+    flight.png           (`ballooncomp train`) the final agent's greedy flight beside the
+                         planner's shortest
     state.json           while it runs: counters, tasks, generator states, file offsets ...
     state-NNNNNN.pt      ... and the tensors (weights, optimizer, torch's generator, the
                          episodes in flight) that state.json names
@@ -49,6 +51,7 @@ MARKER, CONFIG, TRAIN, TEST, SUMMARY, STATE = (
     "state.json",
 )
 CHECKPOINTS, LOCK = "checkpoints", ".lock"
+FLIGHT = "flight.png"  # `ballooncomp train`'s figure: the final agent's flight and the planner's
 FORMAT = "ballooncomp run"
 VERSION = 1
 _TENSORS = re.compile(r"state-\d{6}\.pt")

@@ -31,6 +31,7 @@ from ballooncomp.train import curriculum as schedules
 from ballooncomp.train import rundir
 from ballooncomp.train.config import TestConfig, TrainConfig, config_changes
 from ballooncomp.train.evaluate import TestResult, pilot_of, run_test
+from ballooncomp.train.explore import make_bonus
 from ballooncomp.train.ppo import PPO, Agent, Collector
 from ballooncomp.train.summary import GoalTest, RunSummary, TaskSummary
 
@@ -237,6 +238,7 @@ class Trial:
             ppo.orthogonal_init,
         )
         self.learner = PPO(self.agent, self.ppo_config, self.config.device)
+        self.bonus = make_bonus(self.config.exploration)  # one for the trial: counts carry on
         saved = resume and (self.out / rundir.STATE).exists()
         if saved:
             state = self._restore()  # everything checked and in memory before a file changes
@@ -302,6 +304,8 @@ class Trial:
             self.agent.load_state_dict(tensors["agent"])
             self.learner.load_optimizer(tensors["optimizer"])
             torch.set_rng_state(tensors["torch_rng"])
+            if self.bonus is not None:
+                self.bonus.restore(_to_arrays(tensors["exploration"]))
             if saved.collector_rngs is not None:
                 task = state.tasks[-1]
                 state.collector = self._collector(task)
@@ -342,6 +346,7 @@ class Trial:
             "optimizer": self.learner.optimizer.state_dict(),
             "torch_rng": torch.get_rng_state(),
             "collector": None if collector_arrays is None else _to_tensors(collector_arrays),
+            "exploration": None if self.bonus is None else torch.from_numpy(self.bonus.state()),
         }
         rundir.save_state(self.out, plain, tensors)
         if self.writer is not None:
@@ -472,7 +477,7 @@ class Trial:
         simulator = Simulator(
             self.scenario_for(task.value), self.ppo_config.num_envs, self.config.balloons
         )
-        return Collector(simulator, derive_seed(self.config.seed, "train", task.number))
+        return Collector(simulator, derive_seed(self.config.seed, "train", task.number), self.bonus)
 
     def _checkpoint(self, task: TaskRecord, result: TestResult) -> None:
         rundir.save_checkpoint(
@@ -491,7 +496,14 @@ class Trial:
     def _goal(self) -> None:
         """Adaptive: test on the goal task after training; stop or sample the next task."""
         state, task = self.state, self.state.tasks[-1]
-        result = self._test(self.goal_value, "goal", state.sampling_iteration, protocol=True)
+        # The paper's test size, with the policy (greedy or sampling) that judges mastery.
+        result = self._test(
+            self.goal_value,
+            "goal",
+            state.sampling_iteration,
+            greedy=self.curriculum.test.greedy,
+            protocol=True,
+        )
         state.goal_tests.append(
             {
                 "sampling_iteration": state.sampling_iteration,
@@ -559,10 +571,13 @@ class Trial:
     def _summary(self) -> RunSummary:
         state, final = self.state, self.state.final
         reward, success = final["reward"], final["success"]
-        if self.adaptive and state.goal_tests:
+        greedy = self.curriculum.test.greedy
+        if self.adaptive and state.goal_tests and not greedy:
             # As the paper reports it: the goal-task test after the last sampling iteration;
             # the fresh retest of the same agent stays in the summary beside it.
             reward, success = state.goal_tests[-1]["reward"], state.goal_tests[-1]["success"]
+        # Solved by the policy that judged mastery: sampling (the paper's) or greedy.
+        judged = final["greedy_success"] if greedy else success
         return RunSummary(
             trial=self.config.trial,
             seed=self.config.seed,
@@ -577,7 +592,7 @@ class Trial:
             final_retest_reward=final["reward"],
             final_greedy_success=final["greedy_success"],
             final_greedy_reward=final["greedy_reward"],
-            solved=success >= self.curriculum.threshold,
+            solved=judged >= self.curriculum.threshold,
             wall_seconds=round(state.wall_seconds, 3),
             finished_at=time.time(),  # when the trial ended (reproductions time presets by it)
             task_list=[TaskSummary(**asdict(task)) for task in state.tasks],

@@ -60,7 +60,10 @@ class RunSummary(StrictModel):
     final_retest_reward: float = Field(description="a fresh stochastic test of the final agent")
     final_greedy_success: float = Field(description="the final agent's greedy success rate")
     final_greedy_reward: float = Field(description="the final agent's greedy test reward")
-    solved: bool = Field(description="final_success reached the curriculum's threshold")
+    solved: bool = Field(
+        description="the final test of the policy that judged mastery (greedy with a greedy "
+        "test, else sampling) reached the curriculum's threshold"
+    )
     wall_seconds: float = Field(description="training time, tests included")
     finished_at: float = Field(description="when the trial ended (seconds since the epoch)")
     task_list: list[TaskSummary]

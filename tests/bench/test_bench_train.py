@@ -1,0 +1,84 @@
+"""`bench train`: our presets and SB3's PPO on the same configs, measured in one run."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from typer.testing import CliRunner
+
+from ballooncomp.bench.peers import PEERS, peer_trial
+from ballooncomp.cli import app
+from ballooncomp.train.config import TrainConfig
+
+pytest.importorskip("stable_baselines3")
+
+# Two tasks, one iteration each at most, small tests: a whole bench in seconds.
+SMALL = {
+    "curriculum.max_iterations": 1,
+    "ppo.steps_per_iteration": 250,
+    "curriculum.test.steps": 300,
+    "curriculum.test.envs": 5,
+}
+
+
+def test_a_peer_trains_our_curriculum_with_our_tests():
+    config = TrainConfig(
+        preset="paper",
+        seed=3,
+        curriculum={
+            "schedule": "custom",
+            "values": [0.25, 0.125],
+            "max_iterations": 2,
+            "test": {"steps": 300, "envs": 5},
+        },
+        ppo={"steps_per_iteration": 500},
+    )
+    row = peer_trial("sb3-paper", config)
+    # The budget per task is ours (2 × 500 steps): one SB3 iteration of the paper's 1000.
+    assert [point["task"] for point in row["curve"]] == [1, 2]
+    assert [point["total_steps"] for point in row["curve"]] == [1000, 2000]
+    assert row["training_steps"] == 2000
+    assert row["tasks"] == 2
+    assert 0.0 <= row["success"] <= 1.0 and 0.0 <= row["greedy_success"] <= 1.0
+    assert row["solved"] == (row["success"] >= 0.75)  # the paper's test judges: sampling
+    assert set(PEERS) == {"sb3-default", "sb3-paper"}
+
+
+def test_bench_train_measures_ours_and_a_peer_in_one_run(tmp_path):
+    settings = [arg for key, value in SMALL.items() for arg in ("--set", f"{key}={value}")]
+    result = CliRunner().invoke(
+        app,
+        [
+            "bench", "train", "--seeds", "1", "--curriculum", "two_steps",
+            "--peer", "sb3-paper", "--out", str(tmp_path / "runs"),
+            "--json", str(tmp_path / "bench.json"), "--figure", str(tmp_path / "curve.png"),
+            *settings,
+        ],
+        env={"COLUMNS": "200"},
+    )  # fmt: skip
+    assert result.exit_code == 0, result.output
+    figures = json.loads((tmp_path / "bench.json").read_text())
+    assert list(figures["medians"]) == ["paper", "fast", "sb3-paper"]
+    rates = figures["cartpole_steps_per_second"]
+    assert len(rates) == 2 and min(rates) > 0
+    for row in figures["rows"]:
+        assert row["curve"], row["preset"]
+        assert row["normalized_seconds"] == pytest.approx(
+            row["wall_seconds"] * sum(rates) / 2 / 142_500
+        )
+    steps = {row["preset"]: row["training_steps"] for row in figures["rows"]}
+    assert steps["paper"] == 500 and steps["fast"] == 500  # one 250-step iteration per task
+    assert steps["sb3-paper"] == 2000  # its own iteration (1000 steps) per task
+    assert "≥ 5× faster than the paper preset" in " ".join(figures["targets"])
+    assert (tmp_path / "curve.png").read_bytes()[:4] == b"\x89PNG"
+    assert "sb3-paper" in result.output and "normalised" in result.output
+
+
+def test_an_unknown_peer_is_refused_before_anything_runs(tmp_path):
+    result = CliRunner().invoke(
+        app, ["bench", "train", "--peer", "sb3-turbo", "--out", str(tmp_path / "runs")]
+    )
+    assert result.exit_code == 2
+    assert "--peer 'sb3-turbo' is not a peer; use sb3-default, sb3-paper" in result.output
+    assert not (tmp_path / "runs").exists()

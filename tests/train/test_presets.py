@@ -1,0 +1,58 @@
+"""Presets: PPO's settings and the mastery test they bring, and what a config keeps its own."""
+
+from __future__ import annotations
+
+from ballooncomp.train import config as configs
+from ballooncomp.train.config import PRESETS, CurriculumConfig, TrainConfig, load_train_config
+from ballooncomp.train.runner import TaskRecord, Trial, TrialState
+
+MasteryTest = configs.TestConfig  # a name pytest does not take for a test class
+
+
+def test_the_fast_preset_judges_mastery_greedily():
+    config = TrainConfig(preset="fast")
+    assert config.curriculum.test == MasteryTest(**PRESETS["fast"].test)
+    assert config.curriculum.test.greedy
+    assert config.resolved_ppo().learning_rate == PRESETS["fast"].ppo["learning_rate"]
+
+
+def test_the_paper_preset_keeps_the_papers_test():
+    assert TrainConfig(preset="paper").curriculum.test == MasteryTest()
+    assert TrainConfig().curriculum.test == MasteryTest()
+
+
+def test_a_configs_own_test_is_kept_whole():
+    # One field set: the rest are the paper's test, not the preset's (no 10-episode sampling test).
+    config = load_train_config(None, preset="fast", **{"curriculum.test.greedy": False})
+    assert config.curriculum.test == MasteryTest(greedy=False)
+    given = CurriculumConfig(schedule="two_steps", test=MasteryTest(steps=400))
+    assert TrainConfig(preset="fast", curriculum=given).curriculum.test == MasteryTest(steps=400)
+
+
+def test_a_curriculum_without_a_test_gets_the_presets():
+    config = TrainConfig(preset="fast", curriculum=CurriculumConfig(schedule="two_steps"))
+    assert config.curriculum.schedule == "two_steps"
+    assert config.curriculum.test == MasteryTest(**PRESETS["fast"].test)
+
+
+def test_a_config_as_run_reads_back_as_the_same_run():
+    config = TrainConfig(preset="fast", curriculum={"schedule": "linear"})
+    again = load_train_config(config.as_run())
+    assert again.as_run() == config.as_run()
+
+
+def _summary_with(tmp_path, preset: str, final: dict) -> object:
+    trial = Trial(TrainConfig(preset=preset, curriculum={"schedule": "from_scratch"}), tmp_path)
+    trial.state = TrialState(phase="done", tasks=[TaskRecord(1, 0.025)], final=final)
+    return trial._summary()
+
+
+def test_solved_is_judged_by_the_policy_that_judged_mastery(tmp_path):
+    # The sampling policy lands 9 times in 10, the greedy one never: the paper's protocol
+    # (a sampling test) calls that solved, a greedy test does not; and the other way round.
+    sampling_lands = {"reward": 0.9, "success": 0.9, "greedy_reward": 0.0, "greedy_success": 0.0}
+    greedy_lands = {"reward": 0.2, "success": 0.2, "greedy_reward": 1.0, "greedy_success": 1.0}
+    assert _summary_with(tmp_path, "paper", sampling_lands).solved
+    assert not _summary_with(tmp_path, "fast", sampling_lands).solved
+    assert not _summary_with(tmp_path, "paper", greedy_lands).solved
+    assert _summary_with(tmp_path, "fast", greedy_lands).solved
