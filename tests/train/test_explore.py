@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 import torch
 
+from ballooncomp.core.errors import ConfigError
 from ballooncomp.envs.simulator import Simulator
 from ballooncomp.scenario import load_scenario
 from ballooncomp.train import rundir
@@ -13,7 +14,6 @@ from ballooncomp.train.config import TrainConfig, load_train_config
 from ballooncomp.train.explore import CountBonus, ExplorationConfig, make_bonus
 from ballooncomp.train.ppo import Agent, Collector
 from ballooncomp.train.runner import Trial
-from ballooncomp.core.errors import ConfigError
 
 COUNT = ExplorationConfig(kind="count", scale=0.2, cell=0.5)  # 2 × 2 × 2 cells
 
