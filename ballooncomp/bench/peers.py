@@ -110,6 +110,8 @@ def peer_trial(peer: str, config: TrainConfig) -> dict[str, Any]:
     values = schedules.schedule_values(curriculum)
     ours = config.resolved_ppo()
     budget = curriculum.max_iterations * ours.steps_per_iteration
+    if curriculum.max_steps is not None:
+        budget = min(budget, curriculum.max_steps)
     test: TestConfig = curriculum.test
 
     def environment(value: Any) -> tuple[Any, Any]:

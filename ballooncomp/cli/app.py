@@ -372,7 +372,8 @@ def reproduce_command(
     experiments: Annotated[
         str | None,
         typer.Option(
-            help="Comma-separated curricula (default: fast,slow,linear,two_steps,from_scratch,adaptive)."
+            help="Comma-separated experiments (default: every one: fast, slow, linear, "
+            "two_steps, from_scratch, adaptive, from_scratch_explore)."
         ),
     ] = None,
     preset: Annotated[

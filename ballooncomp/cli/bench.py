@@ -82,7 +82,10 @@ def bench_train_command(
     preset: Annotated[
         list[str] | None, typer.Option(help="Preset(s) to measure (default: paper and fast).")
     ] = None,
-    curriculum: Annotated[str, typer.Option(help="The curriculum of every trial.")] = "fast",
+    curriculum: Annotated[
+        str,
+        typer.Option(help="The experiment of every trial (a curriculum, or from_scratch_explore)."),
+    ] = "fast",
     jobs: Annotated[int, typer.Option(min=1, help="Trials side by side, one core each.")] = 1,
     out: Annotated[
         Path | None,

@@ -95,6 +95,34 @@ def from_scratch_claim(runs: Sequence[Any]) -> Claim | None:
     )
 
 
+#: "no curriculum is needed" with exploration: the final task mastered greedily within this
+EXPLORE_STEPS = 300_000
+#: ... with at least this greedy success, median over the trials
+EXPLORE_GREEDY = 0.95
+
+
+def explore_claim(runs: Sequence[Any]) -> Claim | None:
+    """Ours, not the paper's: with an exploration bonus the final task needs no curriculum."""
+    if not runs:
+        return None
+    greedy = [run.summary.final_greedy_success for run in runs]
+    steps = [run.summary.training_steps for run in runs]
+    met = (
+        statistics.median(greedy) >= EXPLORE_GREEDY
+        and statistics.median(steps) <= EXPLORE_STEPS
+        and len(runs) >= 3
+    )
+    return Claim(
+        "With exploration (a count bonus), no curriculum is needed: the final task alone is "
+        "mastered (ours, beyond the paper)",
+        f"{len(runs)} trials: greedy success per trial {[round(g, 3) for g in greedy]}; "
+        f"training steps per trial {steps}",
+        REPRODUCED if met else NOT,
+        f"median greedy success ≥ {EXPLORE_GREEDY} and median training steps ≤ "
+        f"{EXPLORE_STEPS:,}, over at least 3 trials: reproduced",
+    )
+
+
 def _matrix(
     heatmaps: dict[str, Any], experiment: str
 ) -> tuple[np.ndarray, list[int], list[int]] | None:

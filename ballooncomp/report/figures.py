@@ -29,7 +29,11 @@ if TYPE_CHECKING:
 FIXED = ("fast", "slow", "linear", "two_steps")
 #: fast-curriculum tasks whose flights Figure 4 shows
 FLIGHT_TASKS = (1, 2, 6, 10)
-LABELS = {"two_steps": "two steps", "from_scratch": "from scratch"}
+LABELS = {
+    "two_steps": "two steps",
+    "from_scratch": "from scratch",
+    "from_scratch_explore": "from scratch, exploring",
+}
 SWITCH = "tab:red"
 
 

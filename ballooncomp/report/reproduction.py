@@ -328,6 +328,7 @@ def claims_report(
     steps = {row.experiment: row.spreads["training_steps"].mean for row in rows}
     found = checks.table_claims(rows, PAPER_TABLE1)
     found += [c for c in [checks.from_scratch_claim(runs.trials.get("from_scratch", []))] if c]
+    found += [c for c in [checks.explore_claim(runs.trials.get("from_scratch_explore", []))] if c]
     found += checks.forgetting_claims(heatmaps)
     for experiment in ("slow", "two_steps"):
         claim = checks.collapse_claim(experiment, runs.trials.get(experiment, []))

@@ -105,11 +105,17 @@ PRESETS: dict[str, Preset] = {
     # The paper's protocol, exactly (docs/paper.md).
     "paper": Preset(ppo={}, test={}),
     # Ours (docs/performance.md has every variant measured): the paper's PPO with a 4× learning
-    # rate and GAE λ 0.95, and mastery judged on the greedy policy, so that the agent a trial
-    # ends with lands with its most likely actions; ten greedy episodes side by side are the
-    # test (in a deterministic world all ten fly alike, and the batch costs about one).
+    # rate, GAE λ 0.95, a small entropy bonus and iterations of 500 steps (mastery is seen
+    # sooner), and mastery judged on the greedy policy, so that the agent a trial ends with
+    # lands with its most likely actions; ten greedy episodes side by side are the test (in a
+    # deterministic world all ten fly alike, and the batch costs about one).
     "fast": Preset(
-        ppo={"learning_rate": 1e-3, "gae_lambda": 0.95, "entropy_coef": 0.005},
+        ppo={
+            "learning_rate": 1e-3,
+            "gae_lambda": 0.95,
+            "entropy_coef": 0.01,
+            "steps_per_iteration": 500,
+        },
         test={"greedy": True, "envs": 10, "episodes": 10},
     ),
 }
@@ -162,6 +168,12 @@ class CurriculumConfig(StrictModel):
     )
     max_iterations: int = Field(
         100, ge=1, le=100_000, description="iterations per task before moving on anyway"
+    )
+    max_steps: int | None = Field(
+        None,
+        ge=1,
+        le=1_000_000_000,
+        description="training steps per task before moving on anyway (None: max_iterations only)",
     )
     test: TestConfig = Field(TestConfig(), description="the test after every iteration")
     adaptive: AdaptiveConfig = Field(

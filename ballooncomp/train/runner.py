@@ -463,7 +463,11 @@ class Trial:
             }
         )
         task.mastered = result.success >= self.curriculum.threshold
-        if not (task.mastered or task.iterations >= self.curriculum.max_iterations):
+        budget = self.curriculum.max_steps
+        out_of_budget = task.iterations >= self.curriculum.max_iterations or (
+            budget is not None and task.steps >= budget
+        )
+        if not (task.mastered or out_of_budget):
             return
         if self.adaptive:
             state.phase = "goal"

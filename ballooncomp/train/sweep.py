@@ -34,7 +34,16 @@ from ballooncomp.train import rundir
 from ballooncomp.train.config import CURRICULA, PRESETS, TrainConfig
 from ballooncomp.train.summary import RunSummary
 
-EXPERIMENTS = CURRICULA  # fast, slow, linear, two_steps, from_scratch, adaptive
+#: each experiment's training fields: the paper's, one per curriculum (fast, slow, linear,
+#: two_steps, from_scratch, adaptive), and ours beyond it
+EXPERIMENTS: dict[str, dict[str, Any]] = {
+    **{name: {"curriculum": {"schedule": name}} for name in CURRICULA},
+    # The final task alone, with a count-based exploration bonus, for 300,000 steps at most.
+    "from_scratch_explore": {
+        "curriculum": {"schedule": "from_scratch", "max_iterations": 100_000, "max_steps": 300_000},
+        "exploration": {"kind": "count"},
+    },
+}
 MANIFEST = "reproduction.json"
 BACKENDS = ("local", "ray")
 # What a new reproduction runs where nothing else is asked (the manifest's fields).
@@ -85,7 +94,7 @@ class TrialJob:
 
         data = {
             "preset": self.preset,
-            "curriculum": {"schedule": self.experiment},
+            **copy.deepcopy(EXPERIMENTS[self.experiment]),
             "seed": self.seed,
             "trial": self.trial,
         }

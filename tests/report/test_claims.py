@@ -158,3 +158,21 @@ def test_adaptive_goal_speed_must_be_trained_and_rankings_need_a_field():
     assert goal.verdict == claims.NOT and rest == []  # one trial never trained the goal speed
     _, goal, *_ = claims.adaptive_claims([reached, reached], few)
     assert goal.verdict == claims.REPRODUCED  # 4 tasks each, mean 4.0
+
+
+def test_exploration_needs_no_curriculum_only_with_greedy_mastery_in_budget():
+    def runs(*trials):
+        return [
+            FakeRun(summary(final_greedy_success=g, training_steps=s), []) for g, s in trials
+        ]
+
+    good = runs((1.0, 80_000), (1.0, 150_000), (0.9, 290_000))
+    claim = claims.explore_claim(good)
+    assert claim.verdict == claims.REPRODUCED and "[1.0, 1.0, 0.9]" in claim.evidence
+    # Landing only when sampling (greedy median 0.9), over budget, or too few trials: no.
+    assert claims.explore_claim(runs((1.0, 1), (0.9, 1), (0.9, 1))).verdict == claims.NOT
+    assert claims.explore_claim(runs((1.0, 1), (1.0, 310_000), (1.0, 400_000))).verdict == (
+        claims.NOT
+    )
+    assert claims.explore_claim(good[:2]).verdict == claims.NOT
+    assert claims.explore_claim([]) is None

@@ -56,3 +56,32 @@ def test_solved_is_judged_by_the_policy_that_judged_mastery(tmp_path):
     assert not _summary_with(tmp_path, "fast", sampling_lands).solved
     assert not _summary_with(tmp_path, "paper", greedy_lands).solved
     assert _summary_with(tmp_path, "fast", greedy_lands).solved
+
+
+def test_a_task_moves_on_after_its_step_budget(tmp_path):
+    config = TrainConfig(
+        preset="paper",
+        ppo={"steps_per_iteration": 200, "epochs": 1},
+        curriculum={
+            "schedule": "custom",
+            "values": [0.25, 0.125],
+            "threshold": 1.0,  # never mastered: only the budgets end a task
+            "max_iterations": 50,
+            "max_steps": 500,
+            "test": {"steps": 200, "envs": 5},
+        },
+    )
+    summary = Trial(config, tmp_path / "run").run()
+    # 500 steps in 200-step iterations: the third iteration passes the budget.
+    assert [task.iterations for task in summary.task_list] == [3, 3]
+    assert summary.training_steps == 1200
+
+
+def test_the_exploring_experiment_trains_the_final_task_alone_with_a_bonus():
+    from ballooncomp.train.sweep import TrialJob
+
+    config = TrialJob("fast", "from_scratch_explore", 0, 7, "out").config()
+    assert config.curriculum.schedule == "from_scratch"
+    assert config.curriculum.max_steps == 300_000
+    assert config.exploration.kind == "count" and config.seed == 7
+    assert config.curriculum.test.greedy  # the preset's test: the experiment sets none
