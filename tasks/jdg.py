@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from pydantic import Field
 
@@ -19,6 +21,7 @@ from ballooncomp.task import (
     squared_distance,
     squared_limit,
 )
+from ballooncomp.task.areas import BoxConfig
 from ballooncomp.world import World
 
 
@@ -26,6 +29,11 @@ class JudgeDeclaredGoalConfig(TaskConfig):
     goal: Point = Field((0.4, 0.5, 0.0), description="the goal (x, y, z); on the ground when z = 0")
     radius: float = Field(
         0.03, gt=0.0, description="the goal is reached within this 3-D distance (strictly less)"
+    )
+    goal_area: BoxConfig | None = Field(
+        None,
+        description="draw each episode's goal uniformly in this box instead (one per "
+        "environment; the observation shows it): for goal-conditioned training",
     )
 
 
@@ -45,15 +53,33 @@ class JudgeDeclaredGoal(Task):
 
     def __init__(self, config: JudgeDeclaredGoalConfig, batch: Batch) -> None:
         super().__init__(config, batch)
-        self.goal = constant(as_point(config.goal))
         self._squared_limit = squared_limit(config.radius)  # distance < radius, exactly
-        self._goal_obs = np.broadcast_to(np.float32(config.goal), (*self.shape, 3))
+        if config.goal_area is None:
+            self.goal = constant(as_point(config.goal))
+            self._goal_obs = np.broadcast_to(np.float32(config.goal), (*self.shape, 3))
+        else:  # each environment's goal, (3, E, 1), drawn at its reset: the task's state
+            self.goal = np.broadcast_to(as_point(config.goal), (3, self.shape[0], 1)).copy()
+
+    def reset(self, world: World, env_ids: np.ndarray, rngs) -> None:
+        area = self.config.goal_area
+        if area is None:
+            return
+        for env in np.arange(self.shape[0])[env_ids]:
+            self.goal[:, env, 0] = rngs[env].uniform(area.low, area.high)
 
     def observation_keys(self) -> dict[str, ObservationKey]:
         return {"goal": ObservationKey((3,), 0.0, 1.0, "the goal's position")}
 
+    def episode_config(self, env: int) -> dict[str, Any]:
+        if self.config.goal_area is None:
+            return {}
+        return {"goal": self.goal[:, env, 0].tolist(), "goal_area": None}
+
     def observe(self, world: World) -> dict[str, np.ndarray]:
-        return {"goal": self._goal_obs}
+        if self.config.goal_area is None:
+            return {"goal": self._goal_obs}
+        goals = np.moveaxis(self.goal, 0, -1).astype(np.float32)  # (E, 1, 3)
+        return {"goal": np.broadcast_to(goals, (*self.shape, 3))}
 
     def step(self, world: World, left: np.ndarray, task_action: np.ndarray | None) -> TaskStep:
         reached = squared_distance(world.coords, self.goal) <= self._squared_limit
@@ -64,4 +90,5 @@ class JudgeDeclaredGoal(Task):
         return np.where(world.left_cube, np.nan, distance(world.coords, self.goal))
 
     def drawing(self) -> Drawing:
-        return Drawing(self.goal.reshape(1, 3), np.array([self.config.radius]))
+        # A drawn goal: the first environment's (the one a figure or a single env shows).
+        return Drawing(self.goal[:, :1, 0].reshape(1, 3), np.array([self.config.radius]))

@@ -42,7 +42,7 @@ from ballooncomp.envs.conventions import (
     outcome_names,
 )
 from ballooncomp.envs.observation import Observer, observation_space
-from ballooncomp.scenario import Scenario, WindConfig
+from ballooncomp.scenario import Scenario, WindConfig, load_scenario
 from ballooncomp.task import Batch, Task, registry
 from ballooncomp.task.contract import Part
 from ballooncomp.task.rules import with_rules
@@ -169,11 +169,35 @@ class Simulator:
         if seed is not None or not self._seeded:
             self.seed(seed, env_ids)
         rngs = self.rngs
-        self.world.reset(env_ids, self._launch_points(env_ids, rngs), self.vertical_speed, rngs)
+        self.world.reset(
+            env_ids, self._launch_points(env_ids, rngs), self._vertical_speeds(env_ids, rngs), rngs
+        )
         self.task.reset(self.world, env_ids, rngs)
         self.episode_reward[env_ids] = 0.0
         self.task_reward[env_ids] = 0.0
         self.held[env_ids] = False
+
+    def episode_scenario(self, env: int) -> Scenario:
+        """The scenario of the episode environment ``env`` flies, fixed as drawn at its reset
+        (its first balloon's vertical speed and launch point, the task's drawn fields): one
+        episode to plan, or to fly again, as a scenario of its own."""
+        world = self.world
+        fields: dict[str, Any] = {
+            "balloon.vertical_speed": float(world.vertical_speed[env, 0]),
+            "balloon.vertical_speed_range": None,
+            "balloon.start": world.start_coords[:, env, 0].tolist(),
+            "balloon.launch_area": None,
+        }
+        fields |= {f"task.{key}": value for key, value in self.task.episode_config(env).items()}
+        return load_scenario(self.scenario, **fields)
+
+    def _vertical_speeds(self, env_ids: Any, rngs: Sequence[np.random.Generator]) -> Any:
+        """The scenario's vertical speed, or one drawn per balloon in its range: (k, N)."""
+        span = self.scenario.balloon.vertical_speed_range
+        if span is None:
+            return self.vertical_speed
+        envs = np.arange(self.num_envs)[env_ids]
+        return np.array([rngs[env].uniform(*span, size=self.num_balloons) for env in envs])
 
     def _launch_points(self, env_ids: Any, rngs: Sequence[np.random.Generator]) -> np.ndarray:
         """The scenario's start, or points drawn in its launch area: (3,) or (k, N, 3)."""

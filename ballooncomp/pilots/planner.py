@@ -45,6 +45,27 @@ def require_one_wind(scenario: Scenario) -> None:
         )
 
 
+def require_fixed_episode(scenario: Scenario) -> None:
+    """Planning flies one episode: refuse a scenario whose episodes are drawn (a vertical speed,
+    a launch point, a goal or anything else a task draws at a reset): two environments seeded
+    apart must start alike."""
+    require_one_wind(scenario)
+    if scenario.balloon.vertical_speed_range is not None:
+        raise UserError(
+            "planning needs one vertical speed: remove balloon.vertical_speed_range (plan each "
+            "speed as its own scenario)"
+        )
+    sim = Simulator(scenario, 2, 1)
+    sim.reset(seed=[0, 1])
+    observation = sim.observe()
+    values = observation.values() if isinstance(observation, dict) else [observation]
+    if any(not np.array_equal(value[0], value[1]) for value in values):
+        raise UserError(
+            f"planning needs one episode, but scenario {scenario.name!r} draws its episodes at "
+            "random (a launch area, a goal area, ...): plan a scenario with them fixed"
+        )
+
+
 class PlanNotFound(UserError):
     """No successful flight was found (within the search's budget, if it was capped)."""
 
@@ -59,7 +80,7 @@ def shortest_flight(
     frontier had to be capped at ``max_states`` and nothing was found, :class:`PlanNotFound`
     says so (None would claim that no flight exists).
     """
-    require_one_wind(scenario)
+    require_fixed_episode(scenario)
     actions = scenario.actions
     max_depth = scenario.max_steps if max_depth is None else min(max_depth, scenario.max_steps)
     frontier = np.array(scenario.balloon.start, dtype=np.float64).reshape(3, 1)

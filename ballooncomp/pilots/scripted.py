@@ -20,7 +20,7 @@ import numpy as np
 from ballooncomp.core.errors import UserError
 from ballooncomp.envs.rollout import View
 from ballooncomp.envs.simulator import Simulator
-from ballooncomp.pilots.planner import require_one_wind, shortest_flight
+from ballooncomp.pilots.planner import require_fixed_episode, shortest_flight
 from ballooncomp.pilots.search import search_flight
 from ballooncomp.scenario import Scenario
 from ballooncomp.task.marks import DROP
@@ -117,7 +117,7 @@ def planned_pilot(scenario: Scenario) -> PlanPilot:
     cross-entropy search finds (:mod:`ballooncomp.pilots.search`), successful or not."""
     if scenario.balloon.launch_area is not None:
         raise UserError("the planner needs one launch point: remove balloon.launch_area")
-    require_one_wind(scenario)
+    require_fixed_episode(scenario)
     if not _searchable_by_states(scenario):
         return PlanPilot(search_flight(scenario).actions)
     plan = shortest_flight(scenario)

@@ -195,12 +195,13 @@ def learned_and_planned(run: Path, path: str | Path, seed: int = 0) -> Path:
 
     scenario = load_scenario(run_config(run).scenario)
     policy, _ = load_policy(run)
-    flights = [("learned (greedy)", fly_one(scenario, pilot_of(policy, True, scenario), seed))]
+    learned = fly_one(scenario, pilot_of(policy, True, scenario), seed)
+    flights = [("learned (greedy)", learned, scenario)]
     title = f"{Path(run).name}: the final agent on the final task"
     try:
         planner = planned_pilot(scenario)
     except UserError:  # why is the planner's own message; the figure only says that it has none
         title += " (the planner has no flight for it)"
     else:
-        flights.append(("planner's shortest", fly_one(scenario, planner, seed)))
+        flights.append(("planner's shortest", fly_one(scenario, planner, seed), scenario))
     return xz_panels(flights, output_path(path, ".png"), title=title)

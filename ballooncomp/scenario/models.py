@@ -35,6 +35,7 @@ from ballooncomp.world import GridWind, LayerWind, Site, StationWind, WindField,
 from ballooncomp.world.schedule import WindRandomization
 
 Speed = Annotated[float, Field(ge=0.0, le=1.0)]
+ClimbSpeed = Annotated[float, Field(gt=0.0, le=1.0)]
 #: the most wind stations a field may have (each is in every balloon's observation: 5 floats)
 MAX_STATIONS = 10_000
 Convention = Literal["math", "meteorological"]
@@ -332,6 +333,23 @@ class BalloonConfig(StrictModel):
     descent_ratio: float = Field(
         1.0, gt=0.0, le=10.0, description="descent speed / climb speed (1: the same)"
     )
+    vertical_speed_range: Annotated[tuple[ClimbSpeed, ClimbSpeed], LISTS] | None = Field(
+        None,
+        description="draw each balloon's vertical speed uniformly in [low, high] at every "
+        "launch instead (the observation shows it): for speed-conditioned training",
+    )
+
+    @model_validator(mode="after")
+    def _speed_range(self) -> BalloonConfig:
+        if (
+            self.vertical_speed_range
+            and self.vertical_speed_range[0] > self.vertical_speed_range[1]
+        ):
+            raise FieldProblem.at(
+                ("vertical_speed_range",),
+                f"low {self.vertical_speed_range[0]} exceeds high {self.vertical_speed_range[1]}",
+            )
+        return self
 
 
 def _task_class(task_id: Any) -> type:

@@ -235,6 +235,13 @@ class Task(ABC):
             else:
                 copy_into(getattr(self, name), state[name], name)
 
+    def episode_config(self, env: int) -> dict[str, Any]:
+        """Task fields (dotted, under the task) that fix the episode environment ``env`` flies
+        as drawn at its reset: a task that draws a goal per episode gives the goal and turns
+        the drawing off, so that the episode can be planned or flown again as a scenario of
+        its own. Nothing by default (a task that draws nothing)."""
+        return {}
+
     def parts(self, world: World) -> list[Part]:
         """The task's scored parts: one (its name, ``better``, ``results``) by default; a flight
         of several tasks gives one per task, each scored on its own."""

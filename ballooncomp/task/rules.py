@@ -259,6 +259,9 @@ class RuledTask(Task):
             record["infringements"] = broken
         return record
 
+    def episode_config(self, env: int) -> dict[str, Any]:
+        return self.inner.episode_config(env)
+
     def drawing(self) -> Drawing:
         inner = self.inner.drawing()
         return Drawing(inner.goals, inner.radii, (*inner.areas, *self.zones))

@@ -162,9 +162,7 @@ def test_adaptive_goal_speed_must_be_trained_and_rankings_need_a_field():
 
 def test_exploration_needs_no_curriculum_only_with_greedy_mastery_in_budget():
     def runs(*trials):
-        return [
-            FakeRun(summary(final_greedy_success=g, training_steps=s), []) for g, s in trials
-        ]
+        return [FakeRun(summary(final_greedy_success=g, training_steps=s), []) for g, s in trials]
 
     good = runs((1.0, 80_000), (1.0, 150_000), (0.9, 290_000))
     claim = claims.explore_claim(good)

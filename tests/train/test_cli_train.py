@@ -47,6 +47,9 @@ def test_train_writes_a_run_and_reports_it(trained):
     summary = RunSummary.read(out / rundir.SUMMARY)
     assert summary.tasks == 2 and summary.curriculum == "two_steps"
     assert rundir.versions(out) == [1, 2]
+    # The final agent's greedy flight beside the planner's shortest (27 steps at 0.025).
+    assert f"its flight beside the planner's: {out / rundir.FLIGHT}" in " ".join(output.split())
+    assert (out / rundir.FLIGHT).read_bytes()[:4] == b"\x89PNG"
 
 
 def test_resume_of_a_finished_run_gives_its_summary(trained):
