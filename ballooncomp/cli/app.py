@@ -284,15 +284,30 @@ def eval_command(
             min=1, help="Also fly this many balloons together and rank them (default: the run's)."
         ),
     ] = None,
+    held_out: Annotated[
+        int | None,
+        typer.Option(
+            min=1,
+            help="Instead: N held-out episodes of a scenario that draws them (goals, speeds), "
+            "drawn from --held-out-seed on, that the planner can fly; the agent against the "
+            "planner and the random pilot.",
+        ),
+    ] = None,
+    held_out_seed: Annotated[
+        int, typer.Option(min=0, help="The first seed held-out episodes are drawn with.")
+    ] = 1000,
 ) -> None:
     """Test an agent of a run, stochastically and greedily: the paper's test (5000 steps), or a
     number of episodes; for a multi-balloon run also the rank and points distribution of its
-    balloons flying together."""
+    balloons flying together; or on held-out episodes of a goal-conditioned task."""
 
     from ballooncomp.train.evaluate import evaluate_run
 
     if vertical_speed is not None and scenario is not None:
         fail("give --vertical-speed or --scenario, not both")
+    if held_out is not None:
+        print_held_out(run, version, scenario, held_out, held_out_seed, seed)
+        return
     report = evaluate_run(
         run,
         version=version,
@@ -327,6 +342,31 @@ def eval_command(
             f"{competition.median_points:.0f}; ranks {ranks}",
             highlight=False,
         )
+
+
+def print_held_out(
+    run: Path, version: int | None, scenario: str | None, count: int, first: int, seed: int
+) -> None:
+    from ballooncomp.scenario import load_scenario
+    from ballooncomp.train.config import run_config
+    from ballooncomp.train.evaluate import load_policy
+    from ballooncomp.train.held_out import fly_held_out, held_out_episodes
+
+    policy, checkpoint = load_policy(run, version)
+    target = load_scenario(scenario if scenario is not None else run_config(run).scenario)
+    with err.status(f"drawing {count} held-out episodes the planner can fly"):
+        episodes = held_out_episodes(target, count, first)
+    with err.status(f"flying {count} held-out episodes"):
+        figures = fly_held_out(policy, episodes, seed=seed).summary()
+    ratio = figures["greedy_flight_over_plan"]
+    console.print(
+        f"agent version {checkpoint['task']} on {count} held-out episodes of {target.name} "
+        f"(seeds {first}–{figures['seeds'][-1]}, the planner flies each): greedy success "
+        f"{figures['greedy_success']:.3f}, sampling {figures['sampling_success']:.3f}, random "
+        f"pilot {figures['random_success']:.3f}, planner 1.000; greedy flights "
+        + ("none landed" if ratio is None else f"{ratio:.2f}× the planner's (median)"),
+        highlight=False,
+    )
 
 
 @app.command("render")

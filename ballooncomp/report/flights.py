@@ -186,14 +186,19 @@ def render_run(
 
 def learned_and_planned(run: Path, path: str | Path, seed: int = 0) -> Path:
     """The run's final agent flying the final task greedily, beside the planner's shortest
-    flight of the same task (left out, and said so in the title, where the task has no plan:
-    a wind drawn per episode, a launch area, no flight that succeeds)."""
+    flight of the same episode (the one ``seed`` draws, where the task draws them); the
+    planner's is left out, and the title says so, where it has none (a wind drawn per episode,
+    no flight that succeeds)."""
     from ballooncomp.pilots.scripted import planned_pilot
     from ballooncomp.scenario import load_scenario
     from ballooncomp.train.config import run_config
     from ballooncomp.train.evaluate import load_policy, pilot_of
 
-    scenario = load_scenario(run_config(run).scenario)
+    # The episode the seed draws, fixed (a goal and a speed drawn per episode included), so
+    # that the planner can fly it too.
+    drawn = Simulator(load_scenario(run_config(run).scenario), 1, 1)
+    drawn.reset(seed=seed)
+    scenario = drawn.episode_scenario(0)
     policy, _ = load_policy(run)
     learned = fly_one(scenario, pilot_of(policy, True, scenario), seed)
     flights = [("learned (greedy)", learned, scenario)]
