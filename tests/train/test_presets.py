@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
+import pytest
+
 from ballooncomp.train import config as configs
 from ballooncomp.train.config import PRESETS, CurriculumConfig, TrainConfig, load_train_config
 from ballooncomp.train.runner import TaskRecord, Trial, TrialState
@@ -85,3 +89,13 @@ def test_the_exploring_experiment_trains_the_final_task_alone_with_a_bonus():
     assert config.curriculum.max_steps == 300_000
     assert config.exploration.kind == "count" and config.seed == 7
     assert config.curriculum.test.greedy  # the preset's test: the experiment sets none
+
+
+@pytest.mark.parametrize(
+    "path",
+    sorted((Path(__file__).parents[2] / "examples" / "train").glob("*.yaml")),
+    ids=lambda path: path.name,
+)
+def test_every_example_training_config_loads(path):
+    config = load_train_config(path)
+    assert config.as_run()["ppo"]  # resolved: scenario, curriculum and preset all valid
