@@ -136,7 +136,7 @@ def test_round_trip_through_plain_data(paper):
         ({"wind.lookups": "nearest"}, "wind.lookups: unknown key"),
         (
             {"task.raduis": 0.1},
-            "task.raduis: unknown key; valid keys here: goal, radius, result_scale, reward; did you mean 'radius'?",
+            "task.raduis: unknown key; valid keys here: goal, goal_area, radius, result_scale, reward; did you mean 'radius'?",
         ),
         # an unknown task id lists the known ones
         (
@@ -162,7 +162,7 @@ def test_bad_input_names_the_field_and_the_value(change, expected):
 @pytest.mark.parametrize(
     ("task", "expected"),
     [
-        ({"id": "jdg", "params": {}}, "task.params: unknown key; valid keys here: goal, radius"),
+        ({"id": "jdg", "params": {}}, "task.params: unknown key; valid keys here: goal, goal_area, radius"),
         ({"id": "nope", "radius": 1}, "task.id: unknown task id 'nope'"),
     ],
 )
