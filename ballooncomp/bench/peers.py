@@ -95,9 +95,10 @@ def _kwargs(peer: str) -> dict[str, Any]:
     return kwargs
 
 
-def peer_trial(peer: str, config: TrainConfig) -> dict[str, Any]:
+def peer_trial(peer: str, config: TrainConfig, max_steps: int | None = None) -> dict[str, Any]:
     """One trial of ``config``'s curriculum trained by SB3's PPO with the ``peer``'s settings:
-    the summary's figures (as our trials report them) and the test curve."""
+    the summary's figures (as our trials report them) and the test curve. ``max_steps`` caps
+    the whole trial's training steps (the last task reached is then tested as the final one)."""
     import gymnasium
     import torch
 
@@ -129,6 +130,8 @@ def peer_trial(peer: str, config: TrainConfig) -> dict[str, Any]:
     total, curve, tasks = 0, [], 0
     best: dict[str, Any] | None = None
     for number, value in enumerate(values, start=1):
+        if max_steps is not None and total >= max_steps:
+            break
         if number > 1:
             scenario, env = environment(value)
             model.set_env(env)
@@ -150,9 +153,11 @@ def peer_trial(peer: str, config: TrainConfig) -> dict[str, Any]:
                 best = copy.deepcopy(model.policy.state_dict())
             if result.success >= curriculum.threshold:
                 break
+            if max_steps is not None and total >= max_steps:
+                break
     if best is not None:
         model.policy.load_state_dict(best)
-    goal = schedules.task_scenario(final, curriculum.parameter, values[-1])
+    goal = schedules.task_scenario(final, curriculum.parameter, values[-1])  # the final task
     protocol = TestConfig()
     finals = [
         run_test(
@@ -178,20 +183,26 @@ def peer_trial(peer: str, config: TrainConfig) -> dict[str, Any]:
     }
 
 
-def _peer_job(job: tuple[str, dict[str, Any]]) -> dict[str, Any]:
-    peer, config = job
-    return peer_trial(peer, TrainConfig.model_validate(config))
+def _peer_job(job: tuple[str, dict[str, Any], int | None]) -> dict[str, Any]:
+    peer, config, max_steps = job
+    return peer_trial(peer, TrainConfig.model_validate(config), max_steps)
 
 
 def peer_trials(
-    peers: tuple[str, ...], configs: list[TrainConfig], jobs: int, progress: Any = None
+    peers: tuple[str, ...],
+    configs: list[TrainConfig],
+    jobs: int,
+    max_steps: int | None = None,
+    progress: Any = None,
 ) -> list[dict[str, Any]]:
     """Every peer on every config, ``jobs`` side by side (fresh processes, one core each)."""
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
     say = progress or (lambda _: None)
-    work = [(peer, config.model_dump(mode="json")) for peer in peers for config in configs]
+    work = [
+        (peer, config.model_dump(mode="json"), max_steps) for peer in peers for config in configs
+    ]
     rows: list[dict[str, Any]] = []
     context = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:

@@ -205,6 +205,7 @@ def bench_train(
     jobs: int = 1,
     peers: tuple[str, ...] = (),
     overrides: dict[str, Any] | None = None,
+    peer_steps: int | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> dict[str, Any]:
     """Trials of ``curriculum`` per preset (and per peer): medians of wall time, training steps
@@ -214,7 +215,8 @@ def bench_train(
     with ``seeds`` trials per preset, seeds 0, 1, ...: each runs on one core, ``jobs`` side by
     side, and ``wall_seconds`` is the trial's own training time, from its summary;
     ``overrides`` (dotted fields) change every trial's config. ``peers``
-    (:mod:`ballooncomp.bench.peers`) train the paper preset's configs with SB3. CartPole is
+    (:mod:`ballooncomp.bench.peers`) train the paper preset's configs with SB3, each trial
+    capped at ``peer_steps`` training steps if given. CartPole is
     timed before and after, and every wall time is also given normalised to a machine where
     it runs :data:`REFERENCE_CARTPOLE` steps/s. The run directories stay in ``out`` (default:
     a new temporary folder).
@@ -258,7 +260,7 @@ def bench_train(
     if peers:
         frozen = tuple(sorted((overrides or {}).items()))
         configs = [TrialJob("paper", curriculum, n, n, "", frozen).config() for n in range(seeds)]
-        rows += peer_trials(peers, configs, jobs, progress=say)
+        rows += peer_trials(peers, configs, jobs, peer_steps, progress=say)
     say("CartPole-v1, after")
     cartpole.append(cartpole_rate())
     rate = statistics.mean(cartpole)
@@ -286,6 +288,7 @@ def bench_train(
     return {
         "curriculum": curriculum,
         "seeds": seeds,
+        "peer_steps": peer_steps,
         "cartpole_steps_per_second": cartpole,
         "rows": rows,
         "medians": medians,

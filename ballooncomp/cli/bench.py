@@ -98,6 +98,12 @@ def bench_train_command(
             "the \\[peers] extra)."
         ),
     ] = None,
+    peer_steps: Annotated[
+        int | None,
+        typer.Option(
+            min=1, help="Cap each peer trial at this many training steps (default: ours' budgets)."
+        ),
+    ] = None,
     figure: Annotated[
         Path | None,
         typer.Option(help="Draw every trial's test success against training steps (PNG)."),
@@ -118,7 +124,15 @@ def bench_train_command(
     check_peers(peers)  # before any trial runs
     figures = measure(
         lambda say: bench_train(
-            seeds, presets, curriculum, out, jobs, peers, parse_settings(settings), progress=say
+            seeds,
+            presets,
+            curriculum,
+            out,
+            jobs,
+            peers,
+            parse_settings(settings),
+            peer_steps,
+            progress=say,
         ),
         json_path,
     )

@@ -82,3 +82,20 @@ def test_an_unknown_peer_is_refused_before_anything_runs(tmp_path):
     assert result.exit_code == 2
     assert "--peer 'sb3-turbo' is not a peer; use sb3-default, sb3-paper" in result.output
     assert not (tmp_path / "runs").exists()
+
+
+def test_a_capped_peer_trial_stops_at_its_steps():
+    config = TrainConfig(
+        preset="paper",
+        curriculum={
+            "schedule": "custom",
+            "values": [0.25, 0.125],
+            "threshold": 1.0,
+            "max_iterations": 3,
+            "test": {"steps": 300, "envs": 5},
+        },
+        ppo={"steps_per_iteration": 1000},
+    )
+    row = peer_trial("sb3-paper", config, max_steps=2000)
+    assert row["training_steps"] == 2000 and row["tasks"] == 1
+    assert [point["total_steps"] for point in row["curve"]] == [1000, 2000]

@@ -162,7 +162,10 @@ def test_bad_input_names_the_field_and_the_value(change, expected):
 @pytest.mark.parametrize(
     ("task", "expected"),
     [
-        ({"id": "jdg", "params": {}}, "task.params: unknown key; valid keys here: goal, goal_area, radius"),
+        (
+            {"id": "jdg", "params": {}},
+            "task.params: unknown key; valid keys here: goal, goal_area, radius",
+        ),
         ({"id": "nope", "radius": 1}, "task.id: unknown task id 'nope'"),
     ],
 )
