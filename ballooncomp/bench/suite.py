@@ -206,6 +206,7 @@ def bench_train(
     peers: tuple[str, ...] = (),
     overrides: dict[str, Any] | None = None,
     peer_steps: int | None = None,
+    resume: bool = False,
     progress: Callable[[str], None] | None = None,
 ) -> dict[str, Any]:
     """Trials of ``curriculum`` per preset (and per peer): medians of wall time, training steps
@@ -216,7 +217,8 @@ def bench_train(
     side, and ``wall_seconds`` is the trial's own training time, from its summary;
     ``overrides`` (dotted fields) change every trial's config. ``peers``
     (:mod:`ballooncomp.bench.peers`) train the paper preset's configs with SB3, each trial
-    capped at ``peer_steps`` training steps if given. CartPole is
+    capped at ``peer_steps`` training steps if given. ``resume``: finish (or reuse) the trials
+    of an earlier run in ``out`` (the peers run again). CartPole is
     timed before and after, and every wall time is also given normalised to a machine where
     it runs :data:`REFERENCE_CARTPOLE` steps/s. The run directories stay in ``out`` (default:
     a new temporary folder).
@@ -237,6 +239,7 @@ def bench_train(
         experiments=[curriculum],
         trials=seeds,
         jobs=jobs,
+        resume=resume,
         overrides=overrides or {},
         progress=lambda counts: say(
             f"{curriculum} trials: {counts['done']} of {counts['total']} done, "

@@ -108,6 +108,12 @@ def bench_train_command(
         Path | None,
         typer.Option(help="Draw every trial's test success against training steps (PNG)."),
     ] = None,
+    resume: Annotated[
+        bool,
+        typer.Option(
+            "--resume", help="Finish or reuse the trials in --out (the peers train again)."
+        ),
+    ] = False,
     settings: Annotated[
         list[str],
         typer.Option("--set", help="Change a field of every trial, KEY=VALUE (as `train --set`)."),
@@ -132,6 +138,7 @@ def bench_train_command(
             peers,
             parse_settings(settings),
             peer_steps,
+            resume,
             progress=say,
         ),
         json_path,

@@ -99,3 +99,24 @@ def test_a_capped_peer_trial_stops_at_its_steps():
     row = peer_trial("sb3-paper", config, max_steps=2000)
     assert row["training_steps"] == 2000 and row["tasks"] == 1
     assert [point["total_steps"] for point in row["curve"]] == [1000, 2000]
+
+
+def test_bench_train_resumes_and_reuses_its_trials(tmp_path):
+    settings = [arg for key, value in SMALL.items() for arg in ("--set", f"{key}={value}")]
+    command = [
+        "bench", "train", "--seeds", "1", "--preset", "fast", "--curriculum", "two_steps",
+        "--out", str(tmp_path / "runs"), *settings,
+    ]  # fmt: skip
+    first = CliRunner().invoke(app, [*command, "--json", str(tmp_path / "first.json")])
+    assert first.exit_code == 0, first.output
+    refused = CliRunner().invoke(app, command)
+    assert refused.exit_code == 2 and "--resume" in refused.output
+    again = CliRunner().invoke(app, [*command, "--resume", "--json", str(tmp_path / "again.json")])
+    assert again.exit_code == 0, again.output
+    rows = [
+        json.loads((tmp_path / name).read_text())["rows"] for name in ("first.json", "again.json")
+    ]
+    assert rows[0] == [
+        {**row, "normalized_seconds": rows[0][i]["normalized_seconds"]}
+        for i, row in enumerate(rows[1])
+    ]
