@@ -113,10 +113,11 @@ def test_bench_train_resumes_and_reuses_its_trials(tmp_path):
     assert refused.exit_code == 2 and "--resume" in refused.output
     again = CliRunner().invoke(app, [*command, "--resume", "--json", str(tmp_path / "again.json")])
     assert again.exit_code == 0, again.output
-    rows = [
-        json.loads((tmp_path / name).read_text())["rows"] for name in ("first.json", "again.json")
-    ]
-    assert rows[0] == [
-        {**row, "normalized_seconds": rows[0][i]["normalized_seconds"]}
-        for i, row in enumerate(rows[1])
-    ]
+    first_rows, again_rows = (
+        [
+            {key: value for key, value in row.items() if key != "normalized_seconds"}
+            for row in json.loads((tmp_path / name).read_text())["rows"]
+        ]
+        for name in ("first.json", "again.json")
+    )
+    assert again_rows == first_rows  # the same trials, read back (CartPole is timed anew)
