@@ -357,16 +357,27 @@ def print_held_out(
     with err.status(f"drawing {count} held-out episodes the planner can fly"):
         episodes = held_out_episodes(target, count, first)
     with err.status(f"flying {count} held-out episodes"):
-        figures = fly_held_out(policy, episodes, seed=seed).summary()
-    ratio = figures["greedy_flight_over_plan"]
+        report = fly_held_out(policy, episodes, seed=seed)
+
+    def line(figures: dict) -> str:
+        ratio = figures["greedy_flight_over_plan"]
+        return (
+            f"greedy success {figures['greedy_success']:.3f}, sampling "
+            f"{figures['sampling_success']:.3f}, random pilot {figures['random_success']:.3f}, "
+            "planner 1.000; greedy flights "
+            + ("none landed" if ratio is None else f"{ratio:.2f}× the planner's (median)")
+        )
+
+    figures = report.summary()
     console.print(
         f"agent version {checkpoint['task']} on {count} held-out episodes of {target.name} "
-        f"(seeds {first}–{figures['seeds'][-1]}, the planner flies each): greedy success "
-        f"{figures['greedy_success']:.3f}, sampling {figures['sampling_success']:.3f}, random "
-        f"pilot {figures['random_success']:.3f}, planner 1.000; greedy flights "
-        + ("none landed" if ratio is None else f"{ratio:.2f}× the planner's (median)"),
+        f"(seeds {first}–{figures['seeds'][-1]}, the planner flies each): {line(figures)}",
         highlight=False,
     )
+    labels = report.labels()
+    for label in labels if len(labels) > 1 else []:
+        mine = report.summary(label)
+        console.print(f"  {label} ({mine['episodes']} episodes): {line(mine)}", highlight=False)
 
 
 @app.command("render")

@@ -242,6 +242,11 @@ class Task(ABC):
         its own. Nothing by default (a task that draws nothing)."""
         return {}
 
+    def episode_label(self, env: int) -> str:
+        """What environment ``env``'s episode is, in a report of episodes by kind (held-out
+        evaluation): the task's name by default; a task that draws which task to fly names it."""
+        return self.name
+
     def parts(self, world: World) -> list[Part]:
         """The task's scored parts: one (its name, ``better``, ``results``) by default; a flight
         of several tasks gives one per task, each scored on its own."""

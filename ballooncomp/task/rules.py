@@ -262,6 +262,9 @@ class RuledTask(Task):
     def episode_config(self, env: int) -> dict[str, Any]:
         return self.inner.episode_config(env)
 
+    def episode_label(self, env: int) -> str:
+        return self.inner.episode_label(env)
+
     def drawing(self) -> Drawing:
         inner = self.inner.drawing()
         return Drawing(inner.goals, inner.radii, (*inner.areas, *self.zones))

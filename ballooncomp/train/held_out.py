@@ -33,6 +33,7 @@ class HeldOutEpisode:
     seed: int
     scenario: Scenario
     plan_steps: int  # the planner's shortest flight
+    label: str  # what the episode is (its task's name; a mixture's drawn task)
 
 
 def held_out_episodes(
@@ -44,13 +45,13 @@ def held_out_episodes(
     kept: list[HeldOutEpisode] = []
     for draw in range(seed, seed + count * DRAWS_PER_EPISODE):
         sim.reset(seed=draw)
-        fixed = sim.episode_scenario(0)
+        fixed, label = sim.episode_scenario(0), sim.task.episode_label(0)
         try:
             plan = shortest_flight(fixed)
         except PlanNotFound:  # the search was capped: not known to be reachable
             plan = None
         if plan is not None:
-            kept.append(HeldOutEpisode(draw, fixed, len(plan)))
+            kept.append(HeldOutEpisode(draw, fixed, len(plan), label))
             if len(kept) == count:
                 return kept
     raise UserError(
@@ -67,22 +68,30 @@ class HeldOutReport:
     sampling: list[float] = field(default_factory=list)
     random: list[float] = field(default_factory=list)
 
-    def summary(self) -> dict[str, Any]:
-        landed = [s for s, ok in zip(self.greedy_steps, self.greedy, strict=True) if ok]
-        plans = [e.plan_steps for e, ok in zip(self.episodes, self.greedy, strict=True) if ok]
+    def summary(self, label: str | None = None) -> dict[str, Any]:
+        """The figures over every episode, or over those of one ``label``."""
+        rows = [
+            row
+            for row in zip(
+                self.episodes, self.greedy, self.greedy_steps, self.sampling, self.random,
+                strict=True,
+            )
+            if label is None or row[0].label == label
+        ]  # fmt: skip
+        ratios = [steps / e.plan_steps for e, ok, steps, _, _ in rows if ok]
         return {
-            "episodes": len(self.episodes),
-            "seeds": [e.seed for e in self.episodes],
-            "greedy_success": float(np.mean(self.greedy)),
-            "sampling_success": float(np.mean(self.sampling)),
-            "random_success": float(np.mean(self.random)),
+            "episodes": len(rows),
+            "seeds": [row[0].seed for row in rows],
+            "greedy_success": float(np.mean([row[1] for row in rows])),
+            "sampling_success": float(np.mean([row[3] for row in rows])),
+            "random_success": float(np.mean([row[4] for row in rows])),
             "planner_success": 1.0,  # by construction: only episodes it flies are kept
-            "greedy_flight_over_plan": (
-                statistics.median(a / b for a, b in zip(landed, plans, strict=True))
-                if landed
-                else None
-            ),
+            "greedy_flight_over_plan": statistics.median(ratios) if ratios else None,
         }
+
+    def labels(self) -> list[str]:
+        """The kinds of episode, in order of first appearance."""
+        return list(dict.fromkeys(episode.label for episode in self.episodes))
 
 
 def fly_held_out(

@@ -1,0 +1,189 @@
+"""A task drawn per episode from several: one policy for many competition tasks."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+from pydantic import Field, model_validator
+
+from ballooncomp.core.errors import FieldProblem
+from ballooncomp.task import Batch, Drawing, ObservationKey, Part, Task, TaskStep, constant
+from ballooncomp.tasks.sequence import SequenceConfig, _Turn
+from ballooncomp.world import World, restore_arrays
+
+
+class MixtureConfig(SequenceConfig):
+    chosen: int | None = Field(
+        None, ge=0, description="fly this task (its index) in every episode instead of drawing"
+    )
+
+    @model_validator(mode="after")
+    def _chosen_exists(self) -> MixtureConfig:
+        if self.chosen is not None and self.chosen >= len(self.tasks):
+            raise FieldProblem.at(
+                ("chosen",), f"{self.chosen} is not a task index (0–{len(self.tasks) - 1})"
+            )
+        return self
+
+
+class TaskMixture(Task):
+    """Fly one of several tasks, drawn uniformly per episode for each environment (or always
+    ``chosen``): a goal-conditioned agent's curriculum of tasks, or a task-conditioned agent.
+
+    The observation holds every task's entries, prefixed ``t1_``, ``t2_``, …, and ``task_id``:
+    a one-hot vector of the drawn task. Rewards, the end of the flight and success are the drawn
+    task's; each task is scored as its own part (no result where it was not drawn), and the
+    result (:meth:`results`) is 1 where the drawn task has one. Task action: the drawn task's,
+    as wide as the widest task's (a value beyond the drawn task's actions means nothing).
+    """
+
+    Config = MixtureConfig
+    better = "larger"
+    name = "Task drawn per episode"
+    result_description = "1 when the drawn task has a result (each task is scored on its own)"
+    result_unit = "count"
+
+    @classmethod
+    def reference(cls) -> dict[str, Any]:
+        return {
+            "task": {
+                "tasks": [
+                    {"id": "jdg"},
+                    {"id": "hwz", "goals": [[0.3, 0.5, 0.0], [0.7, 0.5, 0.0]]},
+                    {"id": "xdt", "time_limit": 100},
+                ]
+            }
+        }
+
+    @classmethod
+    def scenario_problems(cls, config: MixtureConfig, scenario: Any) -> list:
+        found = []
+        for number, (_, task_class, params) in enumerate(config.parsed()):
+            for path, message in task_class.scenario_problems(params, scenario):
+                found.append((("tasks", number, *path), message))
+        return found
+
+    def __init__(self, config: MixtureConfig, batch: Batch) -> None:
+        super().__init__(config, batch)
+        parsed = config.parsed()
+        self.ids = [task_id for task_id, _, _ in parsed]
+        self.tasks = [task_class(params, batch) for _, task_class, params in parsed]
+        self.task_actions = max(task.task_actions for task in self.tasks)
+        first = 0 if config.chosen is None else config.chosen
+        chosen = np.full(self.shape[0], first, dtype=np.int64)
+        #: each environment's task: drawn at its reset (state), or the config's (a constant)
+        self.chosen = chosen if config.chosen is None else constant(chosen)
+
+    def _on(self, number: int) -> np.ndarray:
+        return np.broadcast_to((self.chosen == number)[:, None], self.shape)
+
+    def _action_for(self, number: int, task_action: np.ndarray | None) -> np.ndarray | None:
+        task = self.tasks[number]
+        if task.task_actions == 1 or task_action is None:
+            return None
+        return np.where(self._on(number) & (task_action < task.task_actions), task_action, 0)
+
+    def observation_keys(self) -> dict[str, ObservationKey]:
+        keys = {}
+        for number, task in enumerate(self.tasks):
+            for name, key in task.observation_keys().items():
+                keys[f"t{number + 1}_{name}"] = key
+        keys["task_id"] = ObservationKey((len(self.tasks),), 0.0, 1.0, "the drawn task, one-hot")
+        return keys
+
+    def observe(self, world: World) -> dict[str, np.ndarray]:
+        values = {}
+        for number, task in enumerate(self.tasks):
+            for name, value in task.observe(world).items():
+                values[f"t{number + 1}_{name}"] = value
+        one_hot = np.eye(len(self.tasks), dtype=np.float32)[self.chosen]
+        values["task_id"] = np.broadcast_to(one_hot[:, None], (*self.shape, len(self.tasks)))
+        return values
+
+    def reset(self, world: World, env_ids: Any, rngs: Sequence[np.random.Generator]) -> None:
+        if self.config.chosen is None:
+            for env in np.arange(self.shape[0])[env_ids]:
+                self.chosen[env] = rngs[env].integers(len(self.tasks))
+        for task in self.tasks:
+            task.reset(world, env_ids, rngs)
+
+    def episode_config(self, env: int) -> dict[str, Any]:
+        task = self.tasks[int(self.chosen[env])]
+        fixed = task.episode_config(env)
+        tasks = [dict(spec) for spec in self.config.tasks]
+        tasks[int(self.chosen[env])].update(fixed)
+        return {"chosen": int(self.chosen[env]), **({"tasks": tasks} if fixed else {})}
+
+    def episode_label(self, env: int) -> str:
+        return self.tasks[int(self.chosen[env])].name
+
+    def decide(self, world: World, task_action: np.ndarray | None) -> None:
+        for number, task in enumerate(self.tasks):
+            task.decide(_Turn(world, self._on(number)), self._action_for(number, task_action))
+
+    def step(self, world: World, left: np.ndarray, task_action: np.ndarray | None) -> TaskStep:
+        reward = np.zeros(self.shape)
+        finished = np.zeros(self.shape, dtype=bool)
+        for number, task in enumerate(self.tasks):
+            on = self._on(number)
+            if not on.any():
+                continue
+            verdict = task.step(_Turn(world, on), left & on, self._action_for(number, task_action))
+            reward += np.where(on, verdict.reward, 0.0)
+            finished |= verdict.finished & on
+        return TaskStep(reward, finished)
+
+    def _drawn(self, per_task: Sequence[np.ndarray], fill: Any) -> np.ndarray:
+        out = np.full(self.shape, fill, dtype=np.asarray(per_task[0]).dtype)
+        for number, values in enumerate(per_task):
+            on = self._on(number)
+            out[on] = np.asarray(values)[on]
+        return out
+
+    def parts(self, world: World) -> list[Part]:
+        return [
+            Part(
+                f"{number + 1}. {task.name}",
+                task.better,
+                np.where(self._on(number), task.results(world), np.nan),
+                task.result_unit,
+            )
+            for number, task in enumerate(self.tasks)
+        ]
+
+    def results(self, world: World) -> np.ndarray:
+        drawn = self._drawn([task.results(world) for task in self.tasks], np.nan)
+        return np.where(np.isfinite(drawn), 1.0, np.nan)
+
+    def penalties(self, world: World) -> np.ndarray:
+        return self._drawn([task.penalties(world) for task in self.tasks], 0.0)
+
+    def success(self, world: World, episode_reward: np.ndarray) -> np.ndarray:
+        return self._drawn([t.success(world, episode_reward) for t in self.tasks], False)
+
+    def flight_record(self, env: int, balloon: int) -> dict[str, Any]:
+        number = int(self.chosen[env])
+        return {"task": self.ids[number], **self.tasks[number].flight_record(env, balloon)}
+
+    def drawing(self) -> Drawing:
+        return self.tasks[int(self.chosen[0])].drawing()  # the first environment's task
+
+    def state(self) -> dict[str, Any]:
+        """The drawn tasks and the tasks' states; nothing for a fixed task of stateless ones
+        (so that the planner searches its flights by position, as the task's own)."""
+        tasks = {str(number): task.state() for number, task in enumerate(self.tasks)}
+        state: dict[str, Any] = {"tasks": tasks} if any(tasks.values()) else {}
+        if self.config.chosen is None:
+            state["chosen"] = self.chosen.copy()
+        return state
+
+    def restore(self, state: Mapping[str, Any]) -> None:
+        if self.config.chosen is None:
+            restore_arrays(self, state, ("chosen",))
+        tasks = state.get("tasks", {str(number): {} for number in range(len(self.tasks))})
+        if not isinstance(tasks, Mapping) or len(tasks) != len(self.tasks):
+            raise ValueError("the task mixture's state lacks its tasks' states")
+        for number, task in enumerate(self.tasks):
+            task.restore(tasks[str(number)])

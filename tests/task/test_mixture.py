@@ -1,0 +1,87 @@
+"""The task mixture: one task drawn per episode, its rules alone, and its episode fixed."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import ballooncomp
+from ballooncomp.core.errors import ConfigError
+from ballooncomp.envs.simulator import Simulator
+from ballooncomp.pilots.planner import shortest_flight
+
+UP, DOWN = 1, 0
+# The reference mixture: JDG (goal 0.4), HWZ (goals 0.3 and 0.7), XDT (100 steps).
+TASKS = ["Judge Declared Goal", "Hesitation Waltz", "Maximum Distance Time"]
+
+
+def mixture(chosen: int | None = None, envs: int = 1) -> Simulator:
+    overrides = {} if chosen is None else {"task.chosen": chosen}
+    sim = Simulator(ballooncomp.load_scenario("task:mixture", **overrides), envs, 1)
+    sim.reset(seed=0)
+    return sim
+
+
+def hover(steps: int) -> list[int]:
+    return [UP if i % 2 == 0 else DOWN for i in range(steps)]
+
+
+def fly(sim: Simulator, actions: list[int]) -> list:
+    return [sim.step(np.full(sim.shape, action)) for action in actions]
+
+
+def test_each_environment_draws_a_task_and_sees_which():
+    sim = mixture(envs=60)
+    chosen = sim.task.chosen.copy()
+    assert set(chosen) == {0, 1, 2}  # uniform over 60 draws: each at least once
+    one_hot = sim.observe()["task_id"][:, 0]
+    np.testing.assert_array_equal(one_hot.argmax(axis=1), chosen)
+    assert np.all(one_hot.sum(axis=1) == 1)
+    sim.reset(np.array([0]))  # a new episode in environment 0 only
+    assert np.all(sim.task.chosen[1:] == chosen[1:])
+
+
+def test_the_drawn_task_alone_is_scored():
+    # Hovering drifts east 0.01 a step along the ground: x 0.68 after 18 steps, 0.02 from
+    # HWZ's goal 0.7 (JDG's goal 0.4 lies west: the same flight would fail JDG).
+    sim = mixture(chosen=1)
+    outcomes = fly(sim, hover(18))
+    assert not any(o.terminated[0, 0] for o in outcomes[:-1])
+    assert outcomes[-1].terminated[0, 0] and sim.success()[0, 0]
+    parts = sim.task.parts(sim.world)
+    assert [p.name for p in parts] == [f"{n}. {name}" for n, name in enumerate(TASKS, 1)]
+    assert math.isnan(parts[0].results[0, 0]) and math.isnan(parts[2].results[0, 0])
+    assert parts[1].results[0, 0] == pytest.approx(0.02)
+    assert sim.results()[0, 0] == 1.0
+
+
+def test_xdt_drawn_ends_at_its_time_limit_with_its_distance():
+    tasks = [{"id": "jdg"}, {"id": "xdt", "time_limit": 30}]
+    scenario = ballooncomp.load_scenario("task:mixture", **{"task.tasks": tasks, "task.chosen": 1})
+    sim = Simulator(scenario, 1, 1)
+    sim.reset(seed=0)
+    outcomes = fly(sim, hover(30))  # 30 steps east along the ground: 0.3 from the launch
+    assert outcomes[-1].terminated[0, 0] and not any(o.terminated[0, 0] for o in outcomes[:-1])
+    assert sim.success()[0, 0]  # lasted the limit in the cube
+    assert sim.task.parts(sim.world)[1].results[0, 0] == pytest.approx(0.3)
+
+
+def test_a_drawn_episode_fixes_as_its_own_task_and_plans():
+    sim = mixture(envs=6)
+    for env in range(6):
+        fixed = sim.episode_scenario(env)
+        assert fixed.task.params.chosen == sim.task.chosen[env]
+        plan = shortest_flight(fixed)
+        assert plan is not None
+        again = Simulator(fixed, 1, 1)
+        again.reset(seed=env)
+        for action in plan:
+            outcome = again.step(np.array([[action]]))
+        assert outcome.terminated[0, 0] and again.success()[0, 0]
+
+
+def test_a_chosen_index_must_exist():
+    with pytest.raises(ConfigError, match="task.chosen: 3 is not a task index"):
+        ballooncomp.load_scenario("task:mixture", **{"task.chosen": 3})
