@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -60,7 +61,7 @@ class JudgeDeclaredGoal(Task):
         else:  # each environment's goal, (3, E, 1), drawn at its reset: the task's state
             self.goal = np.broadcast_to(as_point(config.goal), (3, self.shape[0], 1)).copy()
 
-    def reset(self, world: World, env_ids: np.ndarray, rngs) -> None:
+    def reset(self, world: World, env_ids: np.ndarray, rngs: Sequence[np.random.Generator]) -> None:
         area = self.config.goal_area
         if area is None:
             return

@@ -21,6 +21,12 @@ class MixtureConfig(SequenceConfig):
 
     @model_validator(mode="after")
     def _chosen_exists(self) -> MixtureConfig:
+        if self.reward == "result":
+            raise FieldProblem.at(
+                ("reward",),
+                "result is not a reward of a task mixture (its result only says whether the "
+                "drawn task has one); use sparse (the drawn task's own) or rank",
+            )
         if self.chosen is not None and self.chosen >= len(self.tasks):
             raise FieldProblem.at(
                 ("chosen",), f"{self.chosen} is not a task index (0–{len(self.tasks) - 1})"
@@ -110,11 +116,10 @@ class TaskMixture(Task):
             task.reset(world, env_ids, rngs)
 
     def episode_config(self, env: int) -> dict[str, Any]:
-        task = self.tasks[int(self.chosen[env])]
-        fixed = task.episode_config(env)
-        tasks = [dict(spec) for spec in self.config.tasks]
-        tasks[int(self.chosen[env])].update(fixed)
-        return {"chosen": int(self.chosen[env]), **({"tasks": tasks} if fixed else {})}
+        # Every task's drawn fields, not only the chosen one's: the observation shows them all.
+        fixed = [task.episode_config(env) for task in self.tasks]
+        tasks = [{**spec, **own} for spec, own in zip(self.config.tasks, fixed, strict=True)]
+        return {"chosen": int(self.chosen[env]), **({"tasks": tasks} if any(fixed) else {})}
 
     def episode_label(self, env: int) -> str:
         return self.tasks[int(self.chosen[env])].name

@@ -39,8 +39,10 @@ class SequenceConfig(TaskConfig):
             if not isinstance(task_id, str):
                 found.append(((number, "id"), "is required: name a registered task"))
                 continue
-            if task_id == "sequence":
-                found.append(((number, "id"), "a multi-task flight cannot hold another"))
+            if task_id in ("sequence", "mixture"):
+                found.append(
+                    ((number, "id"), f"a {task_id} task cannot be one of several tasks here")
+                )
                 continue
             try:
                 task_class = registry.get_task(task_id)
@@ -198,6 +200,14 @@ class MultiTaskFlight(Task):
     def success(self, world: World, episode_reward: np.ndarray) -> np.ndarray:
         valid = np.all([np.isfinite(part.results) for part in self.parts(world)], axis=0)
         return (self.current == len(self.tasks)) & valid
+
+    def episode_config(self, env: int) -> dict[str, Any]:
+        fixed = [task.episode_config(env) for task in self.tasks]
+        if not any(fixed):
+            return {}
+        return {
+            "tasks": [{**spec, **own} for spec, own in zip(self.config.tasks, fixed, strict=True)]
+        }
 
     def flight_record(self, env: int, balloon: int) -> dict[str, Any]:
         return {

@@ -64,10 +64,14 @@ def require_sb3() -> Any:
     return PPO
 
 
-def check_peers(names: tuple[str, ...]) -> None:
+def check_peers(names: tuple[str, ...], experiment: str | None = None) -> None:
+    """Refuse, before anything runs, a peer that does not exist, a machine without SB3, and an
+    experiment the peers cannot run (the adaptive curriculum is ours only)."""
     unknown = [name for name in names if name not in PEERS]
     if unknown:
         raise UserError(f"--peer {unknown[0]!r} is not a peer; use {', '.join(PEERS)}")
+    if names and experiment == "adaptive":
+        raise UserError("SB3 peers run the fixed curricula; the adaptive one is ours only")
     if names:
         require_sb3()
 

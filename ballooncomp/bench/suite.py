@@ -228,7 +228,7 @@ def bench_train(
     from ballooncomp.bench.peers import check_peers, peer_trials
     from ballooncomp.train.sweep import TrialJob, reproduce, trial_dir
 
-    check_peers(peers)
+    check_peers(peers, curriculum)
     say = progress or (lambda _: None)
     root = Path(out) if out is not None else Path(tempfile.mkdtemp(prefix="ballooncomp-bench-"))
     say("CartPole-v1, before")
@@ -272,12 +272,14 @@ def bench_train(
     medians = {
         name: _medians([r for r in rows if r["preset"] == name]) for name in (*presets, *peers)
     }
-    targets = {}
-    if "paper" in medians:
+    targets: dict[str, bool] = {}
+    # The targets are the fast curriculum's, as the protocol has it: other runs have none.
+    stated = curriculum == "fast" and not overrides and peer_steps is None
+    if stated and "paper" in medians:
         targets["paper preset: fast-curriculum trial ≤ 60 s median"] = (
             medians["paper"]["wall_seconds"] <= 60
         )
-    if "fast" in medians:
+    if stated and "fast" in medians:
         fast = medians["fast"]
         targets["fast preset: ≤ 10 s median, normalised to CartPole at 142,500 steps/s"] = (
             fast["normalized_seconds"] <= 10

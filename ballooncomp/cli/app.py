@@ -306,6 +306,18 @@ def eval_command(
     if vertical_speed is not None and scenario is not None:
         fail("give --vertical-speed or --scenario, not both")
     if held_out is not None:
+        ignored = [
+            flag
+            for flag, value in (
+                ("--vertical-speed", vertical_speed),
+                ("--episodes", episodes),
+                ("--balloons", balloons),
+                ("--greedy", greedy or None),
+            )
+            if value is not None
+        ]
+        if ignored:
+            fail(f"--held-out flies each held-out episode its own way; drop {', '.join(ignored)}")
         print_held_out(run, version, scenario, held_out, held_out_seed, seed)
         return
     report = evaluate_run(

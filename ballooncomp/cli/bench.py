@@ -127,7 +127,7 @@ def bench_train_command(
 
     presets = tuple(preset or ("paper", "fast"))
     peers = tuple(peer or ())
-    check_peers(peers)  # before any trial runs
+    check_peers(peers, curriculum)  # before any trial runs
     figures = measure(
         lambda say: bench_train(
             seeds,

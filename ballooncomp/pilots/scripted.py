@@ -104,7 +104,7 @@ class PlanPilot:
         return self.plan[np.minimum(view.steps, len(self.plan) - 1)]
 
 
-def _searchable_by_states(scenario: Scenario) -> bool:
+def searchable_by_states(scenario: Scenario) -> bool:
     """Whether breadth-first search over positions is exact here: the task has no action of
     its own and no state a flight carries (its verdicts depend on where and when only)."""
     task = Simulator(scenario, 1, 1).task
@@ -118,7 +118,7 @@ def planned_pilot(scenario: Scenario) -> PlanPilot:
     if scenario.balloon.launch_area is not None:
         raise UserError("the planner needs one launch point: remove balloon.launch_area")
     require_fixed_episode(scenario)
-    if not _searchable_by_states(scenario):
+    if not searchable_by_states(scenario):
         return PlanPilot(search_flight(scenario).actions)
     plan = shortest_flight(scenario)
     if plan is None:

@@ -208,6 +208,13 @@ class CurriculumConfig(StrictModel):
         return self
 
 
+def _over_preset(preset: Mapping[str, Any], given: Mapping[str, Any]) -> dict[str, Any]:
+    base = dict(preset)
+    if "steps" in given and "episodes" not in given:
+        base.pop("episodes", None)
+    return {**base, **given}
+
+
 class TrainConfig(StrictModel):
     """One trial: a scenario, a curriculum, PPO and a seed."""
 
@@ -243,8 +250,8 @@ class TrainConfig(StrictModel):
     @model_validator(mode="before")
     @classmethod
     def _preset_test(cls, data: Any) -> Any:
-        """The preset's test where the config gives none (a config's own test is kept whole:
-        setting one of its fields starts from the paper's test, not from the preset's)."""
+        """The preset's test under the fields a config gives (as `ppo` over the preset's PPO);
+        a config that gives `steps` and not `episodes` counts steps, not the preset's episodes."""
         if not isinstance(data, Mapping):
             return data
         name = data.get("preset", "paper")
@@ -253,16 +260,18 @@ class TrainConfig(StrictModel):
             return data  # the paper's test, or a bad preset name the field's check reports
         curriculum = data.get("curriculum", {})
         if isinstance(curriculum, CurriculumConfig):
-            if "test" in curriculum.model_fields_set:
-                return data
-            curriculum = curriculum.model_copy(update={"test": TestConfig(**preset.test)})
-        elif isinstance(curriculum, Mapping):
-            if "test" in curriculum:
-                return data
-            curriculum = {**curriculum, "test": dict(preset.test)}
-        else:
+            given = curriculum.test.model_dump(include=curriculum.test.model_fields_set)
+            if "test" not in curriculum.model_fields_set:
+                given = {}
+            return {**data, "curriculum": curriculum.model_copy(
+                update={"test": TestConfig(**_over_preset(preset.test, given))}
+            )}  # fmt: skip
+        if not isinstance(curriculum, Mapping):
             return data
-        return {**data, "curriculum": curriculum}
+        given = curriculum.get("test", {})
+        if not isinstance(given, Mapping):
+            return data  # not a mapping: the field's check reports it
+        return {**data, "curriculum": {**curriculum, "test": _over_preset(preset.test, given)}}
 
     @field_validator("scenario")
     @classmethod
@@ -301,6 +310,14 @@ class TrainConfig(StrictModel):
                 ("values", i): value for i, value in enumerate(fixed_schedule(curriculum.schedule))
             }
         final = load_scenario(self.scenario)
+        if curriculum.parameter == NAMED_PARAMETER and final.balloon.vertical_speed_range:
+            raise FieldProblem.at(
+                ("curriculum", "parameter"),
+                f"the scenario draws its vertical speed (balloon.vertical_speed_range "
+                f"{list(final.balloon.vertical_speed_range)}), so a curriculum over "
+                f"{NAMED_PARAMETER} would change nothing; give another parameter (e.g. "
+                "max_steps with schedule custom) or remove the range",
+            )
         problems = []
         for path, value in named.items():
             try:

@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from ballooncomp.core.errors import UserError
 from ballooncomp.envs.rollout import Flight, Pilot, Rollout
 from ballooncomp.envs.simulator import Simulator
 from ballooncomp.pilots.scripted import RandomPilot
@@ -185,6 +186,12 @@ def evaluate_run(
     config = run_config(run)
     target = load_scenario(config.scenario if scenario is None else scenario)
     if vertical_speed is not None:
+        if target.balloon.vertical_speed_range is not None:
+            raise UserError(
+                f"--vertical-speed {vertical_speed} changes nothing: {target.name} draws its "
+                "vertical speed (balloon.vertical_speed_range); test with --held-out, or give "
+                "a --scenario with a fixed speed"
+            )
         target = load_scenario(target, vertical_speed=vertical_speed)
     check_fits(policy, target, checkpoint)
     test = {"steps": steps, "envs": envs, "seed": seed, "episodes": episodes}

@@ -26,7 +26,9 @@ class ExplorationConfig(StrictModel):
         "none", description="none, or count: scale / sqrt(visits) per cell of the cube"
     )
     scale: float = Field(0.05, gt=0, le=10, description="the bonus of a never-visited cell")
-    cell: float = Field(0.05, gt=0, le=1, description="cell size, cube units, each axis")
+    cell: float = Field(
+        0.05, ge=0.01, le=1, description="cell size, cube units, each axis (at most 100³ cells)"
+    )
 
 
 class CountBonus:

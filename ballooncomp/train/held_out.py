@@ -19,7 +19,7 @@ import numpy as np
 from ballooncomp.core.errors import UserError
 from ballooncomp.envs.simulator import Simulator
 from ballooncomp.pilots.planner import PlanNotFound, shortest_flight
-from ballooncomp.pilots.scripted import RandomPilot
+from ballooncomp.pilots.scripted import RandomPilot, searchable_by_states
 from ballooncomp.scenario import Scenario
 from ballooncomp.train.evaluate import pilot_of, run_test
 from ballooncomp.train.ppo import Policy
@@ -42,6 +42,13 @@ def held_out_episodes(
     """``count`` episodes of ``scenario`` drawn by seeds from ``seed`` on that the planner can
     fly to success, each fixed as a scenario of its own."""
     sim = Simulator(scenario, 1, 1)
+    sim.reset(seed=seed)
+    if not searchable_by_states(sim.episode_scenario(0)):
+        raise UserError(
+            f"held-out episodes are planned by exhaustive search over positions, which needs a "
+            f"task without actions or state of its own; {sim.task.name} has one: test it with "
+            "`ballooncomp eval --episodes N` instead"
+        )
     kept: list[HeldOutEpisode] = []
     for draw in range(seed, seed + count * DRAWS_PER_EPISODE):
         sim.reset(seed=draw)

@@ -70,17 +70,22 @@ def test_bench_train_measures_ours_and_a_peer_in_one_run(tmp_path):
     steps = {row["preset"]: row["training_steps"] for row in figures["rows"]}
     assert steps["paper"] == 500 and steps["fast"] == 500  # one 250-step iteration per task
     assert steps["sb3-paper"] == 2000  # its own iteration (1000 steps) per task
-    assert "≥ 5× faster than the paper preset" in " ".join(figures["targets"])
+    assert figures["targets"] == {}  # the targets are the fast curriculum's, unchanged
     assert (tmp_path / "curve.png").read_bytes()[:4] == b"\x89PNG"
     assert "sb3-paper" in result.output and "normalised" in result.output
 
 
-def test_an_unknown_peer_is_refused_before_anything_runs(tmp_path):
-    result = CliRunner().invoke(
-        app, ["bench", "train", "--peer", "sb3-turbo", "--out", str(tmp_path / "runs")]
-    )
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--peer", "sb3-turbo"], "--peer 'sb3-turbo' is not a peer; use sb3-default, sb3-paper"),
+        (["--peer", "sb3-paper", "--curriculum", "adaptive"], "the adaptive one is ours only"),
+    ],
+)
+def test_a_peer_it_cannot_run_is_refused_before_anything_runs(tmp_path, args, message):
+    result = CliRunner().invoke(app, ["bench", "train", *args, "--out", str(tmp_path / "runs")])
     assert result.exit_code == 2
-    assert "--peer 'sb3-turbo' is not a peer; use sb3-default, sb3-paper" in result.output
+    assert message in " ".join(result.output.split())
     assert not (tmp_path / "runs").exists()
 
 

@@ -95,3 +95,16 @@ def test_a_speed_range_must_be_ordered_and_in_range():
         load_scenario("paper", **{"balloon.vertical_speed_range": [0.2, 0.1]})
     with pytest.raises(ConfigError, match="vertical_speed_range"):
         load_scenario("paper", **{"balloon.vertical_speed_range": [0.0, 0.1]})
+
+
+def test_a_multi_task_flight_fixes_its_tasks_draws():
+    area = DRAWN["task.goal_area"]
+    scenario = load_scenario(
+        "paper", task={"id": "sequence", "tasks": [{"id": "jdg", "goal_area": area}, {"id": "xdt"}]}
+    )
+    sim = Simulator(scenario, 2, 1)
+    sim.reset(seed=4)
+    fixed = sim.episode_scenario(1)
+    jdg = fixed.task.params.tasks[0]
+    assert jdg["goal_area"] is None and jdg["goal"] == sim.task.tasks[0].goal[:, 1, 0].tolist()
+    assert fixed.task.params.tasks[1] == {"id": "xdt"}

@@ -85,3 +85,26 @@ def test_a_drawn_episode_fixes_as_its_own_task_and_plans():
 def test_a_chosen_index_must_exist():
     with pytest.raises(ConfigError, match="task.chosen: 3 is not a task index"):
         ballooncomp.load_scenario("task:mixture", **{"task.chosen": 3})
+
+
+def test_a_mixture_of_tasks_that_draw_fixes_every_tasks_draws():
+    # JDG draws its goal even in episodes that fly HWZ (its entries are in the observation):
+    # a fixed episode fixes them all, so the planner can fly each, and a held-out report tells
+    # the tasks apart.
+    from pathlib import Path
+
+    from ballooncomp.train.held_out import held_out_episodes
+
+    path = Path(__file__).parents[2] / "examples" / "scenarios" / "multi_task.yaml"
+    scenario = ballooncomp.load_scenario(path)
+    episodes = held_out_episodes(scenario, count=9, seed=1000)
+    labels = {episode.label for episode in episodes}
+    assert labels == {"Judge Declared Goal", "Hesitation Waltz", "Maximum Distance Time"}
+    for episode in episodes:
+        jdg = episode.scenario.task.params.tasks[0]
+        assert jdg["goal_area"] is None and len(jdg["goal"]) == 3
+
+
+def test_a_mixture_has_no_result_reward():
+    with pytest.raises(ConfigError, match="task.reward: result is not a reward of a task mixture"):
+        ballooncomp.load_scenario("task:mixture", **{"task.reward": "result"})

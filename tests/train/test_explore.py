@@ -100,3 +100,8 @@ def test_a_resumed_trial_keeps_its_counts(tmp_path):
     theirs = torch.load(rundir.checkpoint_path(tmp_path / "reference", 2), weights_only=True)
     for key, value in theirs["weights"].items():
         assert torch.equal(ours["weights"][key], value), key
+
+
+def test_cells_too_small_for_memory_are_refused():
+    with pytest.raises(ConfigError, match="exploration.cell"):
+        load_train_config(None, **{"exploration.kind": "count", "exploration.cell": 0.001})

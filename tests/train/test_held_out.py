@@ -44,7 +44,8 @@ def test_eval_held_out_compares_the_agent_with_the_planner_and_random(tmp_path):
     trained = runner.invoke(
         app,
         [
-            "train", "--curriculum", "custom", "--set", "curriculum.values=[0.25]",
+            "train", "--curriculum", "custom", "--set", "curriculum.parameter=max_steps",
+            "--set", "curriculum.values=[200]",
             "--set", "ppo.steps_per_iteration=200", "--set", "curriculum.max_iterations=1",
             "--set", "curriculum.test.steps=200", "--scenario", str(MULTI_GOAL),
             "--out", str(out), "--quiet", "--no-figure",
@@ -56,3 +57,26 @@ def test_eval_held_out_compares_the_agent_with_the_planner_and_random(tmp_path):
     text = " ".join(result.output.split())
     assert "on 4 held-out episodes of multi_goal (seeds 1000–" in text
     assert "planner 1.000" in text and "random pilot" in text and "greedy success" in text
+
+
+def test_held_out_needs_a_task_the_exhaustive_search_can_plan():
+    # GBM drops a marker (an action of its own): its episodes cannot be planned by position.
+    scenario = load_scenario("task:gbm", **{"balloon.vertical_speed_range": [0.1, 0.2]})
+    with pytest.raises(UserError, match="Gordon Bennett Memorial has one"):
+        held_out_episodes(scenario, count=2)
+
+
+def test_a_curriculum_over_a_drawn_speed_is_refused():
+    from ballooncomp.core.errors import ConfigError
+    from ballooncomp.train.config import load_train_config
+
+    with pytest.raises(ConfigError, match="curriculum.parameter: the scenario draws its vertical"):
+        load_train_config(None, scenario=str(MULTI_GOAL))
+
+
+def test_eval_held_out_refuses_flags_it_would_ignore(tmp_path):
+    result = CliRunner().invoke(
+        app, ["eval", str(tmp_path), "--held-out", "3", "--episodes", "5", "--greedy"]
+    )
+    assert result.exit_code == 2
+    assert "drop --episodes, --greedy" in " ".join(result.output.split())

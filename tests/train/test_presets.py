@@ -25,12 +25,22 @@ def test_the_paper_preset_keeps_the_papers_test():
     assert TrainConfig().curriculum.test == MasteryTest()
 
 
-def test_a_configs_own_test_is_kept_whole():
-    # One field set: the rest are the paper's test, not the preset's (no 10-episode sampling test).
+def test_a_configs_test_fields_go_over_the_presets():
+    # As `ppo` over the preset's PPO: the fields given change, the others stay the preset's.
     config = load_train_config(None, preset="fast", **{"curriculum.test.greedy": False})
-    assert config.curriculum.test == MasteryTest(greedy=False)
+    assert config.curriculum.test == MasteryTest(greedy=False, envs=10, episodes=10)
+    config = load_train_config(None, preset="fast", **{"curriculum.test.episodes": 20})
+    assert config.curriculum.test == MasteryTest(greedy=True, envs=10, episodes=20)
+    # Steps without episodes: a test of that many steps (greedy, in the preset's 10 envs).
+    config = load_train_config(None, preset="fast", **{"curriculum.test.steps": 400})
+    assert config.curriculum.test == MasteryTest(greedy=True, envs=10, steps=400)
     given = CurriculumConfig(schedule="two_steps", test=MasteryTest(steps=400))
-    assert TrainConfig(preset="fast", curriculum=given).curriculum.test == MasteryTest(steps=400)
+    assert TrainConfig(preset="fast", curriculum=given).curriculum.test == MasteryTest(
+        greedy=True, envs=10, steps=400
+    )
+    # The paper's preset has no test of its own: the given fields over the paper's test.
+    config = load_train_config(None, preset="paper", **{"curriculum.test.greedy": True})
+    assert config.curriculum.test == MasteryTest(greedy=True)
 
 
 def test_a_curriculum_without_a_test_gets_the_presets():
