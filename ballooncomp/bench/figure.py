@@ -13,6 +13,9 @@ def success_figure(figures: Mapping[str, Any], path: str | Path) -> Path:
     """One panel per preset or peer: every trial's test success on the task it trains, after
     every iteration, against training steps; a dot where a trial reached the final task."""
     from matplotlib.figure import Figure
+    from matplotlib.ticker import FuncFormatter
+
+    thousands = FuncFormatter(lambda value, _: f"{value / 1000:g}k")
 
     names = list(figures["medians"])
     figure = Figure(figsize=(3.4 * len(names), 3.2), dpi=110, layout="constrained")
@@ -39,12 +42,13 @@ def success_figure(figures: Mapping[str, Any], path: str | Path) -> Path:
             xlim=(0, largest * 1.02),
             ylim=(-0.03, 1.03),
         )
+        axes.xaxis.set_major_formatter(thousands)
         axes.grid(alpha=0.3)
-    axes_list[0].set_ylabel("test success on the task in training")
+    axes_list[0].set_ylabel("mastery test success, task in training")
     axes_list[0].legend(fontsize=7, loc="lower right")
     figure.suptitle(
-        f"{figures['curriculum']} curriculum: success against training steps "
-        "(a dot: the trial reached the final task)"
+        f"{figures['curriculum']}: each trial's mastery test (greedy or sampling, as its preset "
+        "has it) against training steps; a dot: the trial reached the final task"
     )
     path = output_path(path, ".png")
     figure.savefig(path)
