@@ -10,6 +10,7 @@ from typer.testing import CliRunner
 import ballooncomp
 from ballooncomp.cli import app
 from ballooncomp.envs.parallel import BalloonParallelEnv
+from ballooncomp.envs.simulator import Simulator
 from ballooncomp.pilots.scripted import make_pilot
 from ballooncomp.report.flights import fly_one
 from ballooncomp.task import registry
@@ -61,7 +62,10 @@ def test_make_parallel_takes_the_gymnasium_id(task_id):
 
 @pytest.mark.parametrize("task_id", BUILT_IN)
 def test_the_planner_earns_a_result_on_the_reference_scenario(task_id):
-    scenario = ballooncomp.load_scenario(f"task:{task_id}")
+    # The episode seed 0 draws, fixed (the reference scenario itself where nothing is drawn).
+    drawn = Simulator(ballooncomp.load_scenario(f"task:{task_id}"), 1, 1)
+    drawn.reset(seed=0)
+    scenario = drawn.episode_scenario(0)
     flight = fly_one(scenario, make_pilot("planner", scenario), 0)
     assert flight.result is not None and flight.success, flight
 
