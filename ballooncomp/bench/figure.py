@@ -47,8 +47,8 @@ def success_figure(figures: Mapping[str, Any], path: str | Path) -> Path:
     axes_list[0].set_ylabel("mastery test success, task in training")
     axes_list[0].legend(fontsize=7, loc="lower right")
     figure.suptitle(
-        f"{figures['curriculum']}: each trial's mastery test (greedy or sampling, as its preset "
-        "has it) against training steps; a dot: the trial reached the final task"
+        f"{figures['curriculum']}: each trial's mastery test against training steps\n"
+        "(greedy or sampling, as its preset has it; a dot: the trial reached the final task)"
     )
     path = output_path(path, ".png")
     figure.savefig(path)
