@@ -9,8 +9,8 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from ballooncomp.core.errors import FieldProblem
-from ballooncomp.task import Batch, Drawing, ObservationKey, Part, Task, TaskStep, constant
-from ballooncomp.tasks.sequence import SequenceConfig, _Turn
+from ballooncomp.task import Batch, Drawing, ObservationKey, Part, TaskStep, constant
+from ballooncomp.tasks.sequence import SequenceConfig, SeveralTasks, _Turn
 from ballooncomp.world import World, restore_arrays
 
 
@@ -34,7 +34,7 @@ class MixtureConfig(SequenceConfig):
         return self
 
 
-class TaskMixture(Task):
+class TaskMixture(SeveralTasks):
     """Fly one of several tasks, drawn uniformly per episode for each environment (or always
     ``chosen``): a goal-conditioned agent's curriculum of tasks, or a task-conditioned agent.
 
@@ -63,20 +63,8 @@ class TaskMixture(Task):
             }
         }
 
-    @classmethod
-    def scenario_problems(cls, config: MixtureConfig, scenario: Any) -> list:
-        found = []
-        for number, (_, task_class, params) in enumerate(config.parsed()):
-            for path, message in task_class.scenario_problems(params, scenario):
-                found.append((("tasks", number, *path), message))
-        return found
-
     def __init__(self, config: MixtureConfig, batch: Batch) -> None:
         super().__init__(config, batch)
-        parsed = config.parsed()
-        self.ids = [task_id for task_id, _, _ in parsed]
-        self.tasks = [task_class(params, batch) for _, task_class, params in parsed]
-        self.task_actions = max(task.task_actions for task in self.tasks)
         first = 0 if config.chosen is None else config.chosen
         chosen = np.full(self.shape[0], first, dtype=np.int64)
         #: each environment's task: drawn at its reset (state), or the config's (a constant)
@@ -92,18 +80,12 @@ class TaskMixture(Task):
         return np.where(self._on(number) & (task_action < task.task_actions), task_action, 0)
 
     def observation_keys(self) -> dict[str, ObservationKey]:
-        keys = {}
-        for number, task in enumerate(self.tasks):
-            for name, key in task.observation_keys().items():
-                keys[f"t{number + 1}_{name}"] = key
+        keys = self._task_keys()
         keys["task_id"] = ObservationKey((len(self.tasks),), 0.0, 1.0, "the drawn task, one-hot")
         return keys
 
     def observe(self, world: World) -> dict[str, np.ndarray]:
-        values = {}
-        for number, task in enumerate(self.tasks):
-            for name, value in task.observe(world).items():
-                values[f"t{number + 1}_{name}"] = value
+        values = self._task_values(world)
         one_hot = np.eye(len(self.tasks), dtype=np.float32)[self.chosen]
         values["task_id"] = np.broadcast_to(one_hot[:, None], (*self.shape, len(self.tasks)))
         return values
@@ -117,9 +99,8 @@ class TaskMixture(Task):
 
     def episode_config(self, env: int) -> dict[str, Any]:
         # Every task's drawn fields, not only the chosen one's: the observation shows them all.
-        fixed = [task.episode_config(env) for task in self.tasks]
-        tasks = [{**spec, **own} for spec, own in zip(self.config.tasks, fixed, strict=True)]
-        return {"chosen": int(self.chosen[env]), **({"tasks": tasks} if any(fixed) else {})}
+        tasks = self._tasks_episode_config(env)
+        return {"chosen": int(self.chosen[env]), **({} if tasks is None else {"tasks": tasks})}
 
     def episode_label(self, env: int) -> str:
         return self.tasks[int(self.chosen[env])].name
@@ -187,8 +168,4 @@ class TaskMixture(Task):
     def restore(self, state: Mapping[str, Any]) -> None:
         if self.config.chosen is None:
             restore_arrays(self, state, ("chosen",))
-        tasks = state.get("tasks", {str(number): {} for number in range(len(self.tasks))})
-        if not isinstance(tasks, Mapping) or len(tasks) != len(self.tasks):
-            raise ValueError("the task mixture's state lacks its tasks' states")
-        for number, task in enumerate(self.tasks):
-            task.restore(tasks[str(number)])
+        self._restore_tasks(state.get("tasks", {str(n): {} for n in range(len(self.tasks))}))

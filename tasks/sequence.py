@@ -73,7 +73,57 @@ class _Turn:
         return getattr(self._world, name)
 
 
-class MultiTaskFlight(Task):
+class SeveralTasks(Task):
+    """What a task made of several tasks shares (the multi-task flight, the task mixture):
+    the tasks built from the config, their scenario checks, and their observation entries
+    prefixed ``t1_``, ``t2_``, …"""
+
+    Config = SequenceConfig
+
+    @classmethod
+    def scenario_problems(cls, config: SequenceConfig, scenario: Any) -> list:
+        found = []
+        for number, (_, task_class, params) in enumerate(config.parsed()):
+            for path, message in task_class.scenario_problems(params, scenario):
+                found.append((("tasks", number, *path), message))
+        return found
+
+    def __init__(self, config: SequenceConfig, batch: Batch) -> None:
+        super().__init__(config, batch)
+        parsed = config.parsed()
+        self.ids = [task_id for task_id, _, _ in parsed]
+        self.tasks = [task_class(params, batch) for _, task_class, params in parsed]
+        self.task_actions = max(task.task_actions for task in self.tasks)
+
+    def _task_keys(self) -> dict[str, ObservationKey]:
+        return {
+            f"t{number + 1}_{name}": key
+            for number, task in enumerate(self.tasks)
+            for name, key in task.observation_keys().items()
+        }
+
+    def _task_values(self, world: World) -> dict[str, np.ndarray]:
+        return {
+            f"t{number + 1}_{name}": value
+            for number, task in enumerate(self.tasks)
+            for name, value in task.observe(world).items()
+        }
+
+    def _tasks_episode_config(self, env: int) -> list[dict[str, Any]] | None:
+        """The tasks' specs with each one's drawn fields fixed; None when none draws."""
+        fixed = [task.episode_config(env) for task in self.tasks]
+        if not any(fixed):
+            return None
+        return [{**spec, **own} for spec, own in zip(self.config.tasks, fixed, strict=True)]
+
+    def _restore_tasks(self, tasks: Any) -> None:
+        if not isinstance(tasks, Mapping) or len(tasks) != len(self.tasks):
+            raise ValueError(f"the {self.name.lower()}'s state lacks its tasks' states")
+        for number, task in enumerate(self.tasks):
+            task.restore(tasks[str(number)])
+
+
+class MultiTaskFlight(SeveralTasks):
     """Fly several tasks in turn: each task's marks are made in order, and the next task starts
     for a balloon when the previous one has finished its flight for it (its marker dropped,
     its goal reached, its time up). The flight ends with the last task.
@@ -111,20 +161,8 @@ class MultiTaskFlight(Task):
             }
         }
 
-    @classmethod
-    def scenario_problems(cls, config: SequenceConfig, scenario: Any) -> list:
-        found = []
-        for number, (_, task_class, params) in enumerate(config.parsed()):
-            for path, message in task_class.scenario_problems(params, scenario):
-                found.append((("tasks", number, *path), message))
-        return found
-
     def __init__(self, config: SequenceConfig, batch: Batch) -> None:
         super().__init__(config, batch)
-        parsed = config.parsed()
-        self.ids = [task_id for task_id, _, _ in parsed]
-        self.tasks = [task_class(params, batch) for _, task_class, params in parsed]
-        self.task_actions = max(task.task_actions for task in self.tasks)
         #: each balloon's current task; len(tasks) once all are done
         self.current = np.zeros(self.shape, dtype=np.int64)
         #: each task's result, frozen when it finished (NaN before)
@@ -138,18 +176,12 @@ class MultiTaskFlight(Task):
         return np.where(mine, task_action, 0)
 
     def observation_keys(self) -> dict[str, ObservationKey]:
-        keys = {}
-        for number, task in enumerate(self.tasks):
-            for name, key in task.observation_keys().items():
-                keys[f"t{number + 1}_{name}"] = key
+        keys = self._task_keys()
         keys["task_index"] = ObservationKey((1,), 0.0, 1.0, "current task / number of tasks")
         return keys
 
     def observe(self, world: World) -> dict[str, np.ndarray]:
-        values = {}
-        for number, task in enumerate(self.tasks):
-            for name, value in task.observe(world).items():
-                values[f"t{number + 1}_{name}"] = value
+        values = self._task_values(world)
         index = (self.current / len(self.tasks)).astype(np.float32)[..., None]
         values["task_index"] = index
         return values
@@ -202,12 +234,8 @@ class MultiTaskFlight(Task):
         return (self.current == len(self.tasks)) & valid
 
     def episode_config(self, env: int) -> dict[str, Any]:
-        fixed = [task.episode_config(env) for task in self.tasks]
-        if not any(fixed):
-            return {}
-        return {
-            "tasks": [{**spec, **own} for spec, own in zip(self.config.tasks, fixed, strict=True)]
-        }
+        tasks = self._tasks_episode_config(env)
+        return {} if tasks is None else {"tasks": tasks}
 
     def flight_record(self, env: int, balloon: int) -> dict[str, Any]:
         return {
@@ -236,8 +264,4 @@ class MultiTaskFlight(Task):
 
     def restore(self, state: Mapping[str, Any]) -> None:
         restore_arrays(self, state, ("current", "frozen"))
-        tasks = state.get("tasks")
-        if not isinstance(tasks, Mapping) or len(tasks) != len(self.tasks):
-            raise ValueError("the multi-task flight's state lacks its tasks' states")
-        for number, task in enumerate(self.tasks):
-            task.restore(tasks[str(number)])
+        self._restore_tasks(state.get("tasks"))
