@@ -106,12 +106,11 @@ def peer_trial(peer: str, config: TrainConfig, max_steps: int | None = None) -> 
     import gymnasium
     import torch
 
+    curriculum = config.curriculum
+    check_peers((peer,), curriculum.schedule)
     ppo_class = require_sb3()
     torch.set_num_threads(1)  # one core per trial, as ours
     final = load_scenario(config.scenario)
-    curriculum = config.curriculum
-    if curriculum.schedule == "adaptive":
-        raise UserError("SB3 peers run the fixed curricula; the adaptive one is ours only")
     values = schedules.schedule_values(curriculum)
     ours = config.resolved_ppo()
     budget = curriculum.max_iterations * ours.steps_per_iteration

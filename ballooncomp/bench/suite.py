@@ -281,9 +281,9 @@ def bench_train(
         )
     if stated and "fast" in medians:
         fast = medians["fast"]
-        targets["fast preset: ≤ 10 s median, normalised to CartPole at 142,500 steps/s"] = (
-            fast["normalized_seconds"] <= 10
-        )
+        targets[
+            f"fast preset: ≤ 10 s median, normalised to CartPole at {REFERENCE_CARTPOLE:,} steps/s"
+        ] = fast["normalized_seconds"] <= 10
         targets["fast preset: ≤ 71,000 training steps median"] = fast["training_steps"] <= 71_000
         targets["fast preset: greedy success ≥ 0.95 median"] = fast["greedy_success"] >= 0.95
         if "paper" in medians:

@@ -122,12 +122,10 @@ def bench_train_command(
 ) -> None:
     """Median wall time (also normalised by CartPole), training steps and final success,
     sampling and greedy, of training trials per preset and peer, measured in one run."""
-    from ballooncomp.bench.peers import check_peers
-    from ballooncomp.bench.suite import bench_train
+    from ballooncomp.bench.suite import REFERENCE_CARTPOLE, bench_train
 
     presets = tuple(preset or ("paper", "fast"))
     peers = tuple(peer or ())
-    check_peers(peers, curriculum)  # before any trial runs
     figures = measure(
         lambda say: bench_train(
             seeds,
@@ -158,7 +156,9 @@ def bench_train_command(
             f"{row['solved']}/{seeds}",
         )
     rates = " and ".join(f"{rate:,.0f}" for rate in figures["cartpole_steps_per_second"])
-    table.caption = f"CartPole-v1: {rates} steps/s before and after (normalised: to 142,500)"
+    table.caption = (
+        f"CartPole-v1: {rates} steps/s before and after (normalised: to {REFERENCE_CARTPOLE:,})"
+    )
     for row in figures["rows"]:
         console.print(
             f"{row['preset']} seed {row['seed']}: {row['training_steps']:,} steps, "

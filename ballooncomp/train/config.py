@@ -94,8 +94,8 @@ class TestConfig(StrictModel):
 
 @dataclass(frozen=True)
 class Preset:
-    """A named protocol: PPO's settings and, unless a config gives its own, the test that
-    judges mastery."""
+    """A named protocol: PPO's settings and the test that judges mastery, each under the fields
+    a config gives (`ppo`, `curriculum.test`)."""
 
     ppo: dict[str, Any]
     test: dict[str, Any]
@@ -223,8 +223,8 @@ class TrainConfig(StrictModel):
     )
     preset: Literal["paper", "fast"] = Field(
         "paper",
-        description="protocol preset: PPO's settings (`ppo` overrides its fields) and, unless "
-        "curriculum.test is given, the mastery test (paper: the paper's; fast: ours, greedy)",
+        description="protocol preset: PPO's settings and the mastery test (paper: the paper's; "
+        "fast: ours, greedy); `ppo` and `curriculum.test` override their fields",
     )
     ppo: dict[str, Any] = Field(
         default_factory=dict, description="PPO fields that differ from the preset"
@@ -260,12 +260,11 @@ class TrainConfig(StrictModel):
             return data  # the paper's test, or a bad preset name the field's check reports
         curriculum = data.get("curriculum", {})
         if isinstance(curriculum, CurriculumConfig):
-            given = curriculum.test.model_dump(include=curriculum.test.model_fields_set)
-            if "test" not in curriculum.model_fields_set:
-                given = {}
-            return {**data, "curriculum": curriculum.model_copy(
-                update={"test": TestConfig(**_over_preset(preset.test, given))}
-            )}  # fmt: skip
+            given = {}
+            if "test" in curriculum.model_fields_set:
+                given = curriculum.test.model_dump(include=curriculum.test.model_fields_set)
+            test = TestConfig(**_over_preset(preset.test, given))
+            return {**data, "curriculum": curriculum.model_copy(update={"test": test})}
         if not isinstance(curriculum, Mapping):
             return data
         given = curriculum.get("test", {})
