@@ -104,17 +104,24 @@ class Preset:
 PRESETS: dict[str, Preset] = {
     # The paper's protocol, exactly (docs/paper.md).
     "paper": Preset(ppo={}, test={}),
-    # Ours (docs/performance.md has every variant measured): the paper's PPO with a 4× learning
-    # rate, GAE λ 0.95, a small entropy bonus and iterations of 500 steps (mastery is seen
-    # sooner), and mastery judged on the greedy policy, so that the agent a trial ends with
-    # lands with its most likely actions; ten greedy episodes side by side are the test (in a
-    # deterministic world all ten fly alike, and the batch costs about one).
+    # Ours (docs/performance.md has every variant measured): the paper's PPO with mastery
+    # judged on the greedy policy, so that the agent a trial ends with lands with its most
+    # likely actions (ten greedy episodes side by side are the test: in a deterministic world
+    # all ten fly alike, and the batch costs about one), and a cheaper sample: 8 environments
+    # collect together, 512-step iterations are cut into 128-sample minibatches (a quarter of
+    # the gradient steps, whose fixed cost is most of an update), with CleanRL's orthogonal
+    # initialisation and per-minibatch advantage normalisation, a 6× learning rate, GAE λ
+    # 0.95 and an entropy bonus of 0.02 (which keeps the greedy flight near the shortest).
     "fast": Preset(
         ppo={
-            "learning_rate": 1e-3,
+            "num_envs": 8,
+            "steps_per_iteration": 512,
+            "minibatch_size": 128,
+            "learning_rate": 1.5e-3,
             "gae_lambda": 0.95,
-            "entropy_coef": 0.01,
-            "steps_per_iteration": 500,
+            "entropy_coef": 0.02,
+            "normalize_advantages": True,
+            "orthogonal_init": True,
         },
         test={"greedy": True, "envs": 10, "episodes": 10},
     ),

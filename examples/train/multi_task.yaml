@@ -6,6 +6,10 @@
 # ballooncomp eval runs/multi_task --held-out 100    # per task, beside the planner and random
 scenario: ../scenarios/multi_task.yaml
 preset: fast
+# The fast preset as it was when docs/training.md's multi-task results were measured
+# (2026-12-16): one environment, the paper's minibatches, no advantage normalisation.
+ppo: {num_envs: 1, steps_per_iteration: 500, minibatch_size: 32, learning_rate: 0.001,
+      entropy_coef: 0.01, normalize_advantages: false, orthogonal_init: false}
 curriculum:
   schedule: custom
   parameter: max_steps

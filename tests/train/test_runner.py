@@ -157,6 +157,44 @@ def scalars(logs: str) -> dict[str, list[tuple[int, float]]]:
     }
 
 
+class Stop(Exception):
+    pass
+
+
+def test_a_fast_preset_trial_resumes_as_an_uninterrupted_one(tmp_path):
+    # The fast preset collects from 8 environments whose episodes run on across iterations,
+    # normalises advantages and starts from orthogonal weights: a trial stopped after a task
+    # and resumed in the middle of a task must still end exactly as one that ran through.
+    short = {
+        "preset": "fast",
+        "ppo": {"steps_per_iteration": 128, "epochs": 2},
+        "curriculum": {
+            "schedule": "custom",
+            "values": [0.25, 0.125],
+            "max_iterations": 3,
+            "threshold": 1.0,
+            "test": {"episodes": 4, "envs": 4},
+        },
+        "seed": 4,
+    }
+    assert TrainConfig(**short).resolved_ppo().num_envs == 8
+    reference = Trial(TrainConfig(**short), tmp_path / "reference").run()
+    assert reference.task_list[0].iterations == 3  # stopped within it, episodes in flight
+
+    def stop_within_the_first_task(event):
+        if event["task"] == 1 and event["iteration"] == 2:
+            raise Stop
+
+    interrupted = Trial(TrainConfig(**short), tmp_path / "run")
+    interrupted.progress = stop_within_the_first_task
+    with pytest.raises(Stop):
+        interrupted.run()
+    resumed = Trial(TrainConfig(**short), tmp_path / "run").run(resume=True)
+    assert comparable(resumed) == comparable(reference)
+    for name in (rundir.TRAIN, rundir.TEST):
+        assert (tmp_path / "run" / name).read_text() == (tmp_path / "reference" / name).read_text()
+
+
 def test_not_a_run_directory(tmp_path):
     with pytest.raises(rundir.RunDirectoryError, match="not a run directory"):
         load_policy(Path(tmp_path))
