@@ -6,7 +6,12 @@
 # the ground 5.5 km west of the goal. (z: a multiple of the 0.04 vertical speed.)
 # ballooncomp train examples/train/sounding.yaml --out runs/sounding
 scenario: ../scenarios/sounding.yaml
-preset: fast
+# The paper's PPO with a 4× learning rate and GAE λ 0.95, tested by sampling (docs/wind.md has
+# its numbers). The `fast` preset, tuned on the reference task, fails here (2026-12-17, seed 0:
+# its greedy test never passed from the fourth stage on, and its final agent dives into the
+# ground).
+preset: paper
+ppo: {learning_rate: 0.001, gae_lambda: 0.95}
 curriculum:
   schedule: custom
   parameter: balloon.start
