@@ -69,9 +69,17 @@ class PPOConfig(StrictModel):
         if self.steps_per_iteration % self.num_envs:
             raise FieldProblem.at(
                 ("steps_per_iteration",),
-                f"{self.steps_per_iteration} is not a multiple of num_envs {self.num_envs}",
+                not_a_multiple(self.steps_per_iteration, self.num_envs, "num_envs"),
             )
         return self
+
+
+def not_a_multiple(steps: int, slots: int, what: str) -> str:
+    """What is wrong with an iteration's steps that the collecting slots do not divide, and the
+    nearest values that would do."""
+    below, above = steps - steps % slots, steps - steps % slots + slots
+    nearest = f"{below} or {above}" if below else f"{above}"
+    return f"{steps} is not a multiple of {what} {slots}: use a multiple, e.g. {nearest}"
 
 
 class TestConfig(StrictModel):
@@ -295,7 +303,7 @@ class TrainConfig(StrictModel):
         if ppo.steps_per_iteration % slots:
             raise FieldProblem.at(
                 ("ppo", "steps_per_iteration"),
-                f"{ppo.steps_per_iteration} is not a multiple of num_envs × balloons = {slots}",
+                not_a_multiple(ppo.steps_per_iteration, slots, "num_envs × balloons ="),
             )
         return self
 

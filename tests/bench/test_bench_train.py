@@ -16,7 +16,7 @@ pytest.importorskip("stable_baselines3")
 # Two tasks, one iteration each at most, small tests: a whole bench in seconds.
 SMALL = {
     "curriculum.max_iterations": 1,
-    "ppo.steps_per_iteration": 250,
+    "ppo.steps_per_iteration": 256,  # a multiple of the fast preset's 8 environments
     "curriculum.test.steps": 300,
     "curriculum.test.envs": 5,
 }
@@ -68,7 +68,7 @@ def test_bench_train_measures_ours_and_a_peer_in_one_run(tmp_path):
             row["wall_seconds"] * sum(rates) / 2 / 142_500
         )
     steps = {row["preset"]: row["training_steps"] for row in figures["rows"]}
-    assert steps["paper"] == 500 and steps["fast"] == 500  # one 250-step iteration per task
+    assert steps["paper"] == 512 and steps["fast"] == 512  # one 256-step iteration per task
     assert steps["sb3-paper"] == 2000  # its own iteration (1000 steps) per task
     assert figures["targets"] == {}  # the targets are the fast curriculum's, unchanged
     assert (tmp_path / "curve.png").read_bytes()[:4] == b"\x89PNG"

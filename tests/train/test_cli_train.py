@@ -9,6 +9,7 @@ from typer.testing import CliRunner
 
 from ballooncomp.cli import app
 from ballooncomp.train import rundir
+from ballooncomp.train.config import PRESETS
 from ballooncomp.train.summary import RunSummary
 
 runner = CliRunner()
@@ -110,7 +111,8 @@ def test_config_files_and_flags(tmp_path):
     assert result.exit_code == 0, result.output
     saved = rundir.read_mapping(tmp_path / "run" / rundir.CONFIG)
     assert saved["preset"] == "fast" and saved["seed"] == 2
-    assert saved["ppo"]["learning_rate"] == 0.001 and saved["ppo"]["minibatch_size"] == 32
+    assert saved["ppo"]["learning_rate"] == PRESETS["fast"].ppo["learning_rate"]  # the preset's
+    assert saved["ppo"]["minibatch_size"] == 32  # the flag's, over the preset's
 
 
 def test_tensorboard_logs_namespaced_scalars(tmp_path):

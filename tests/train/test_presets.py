@@ -6,6 +6,7 @@ from pathlib import Path
 
 import pytest
 
+from ballooncomp.core.errors import ConfigError
 from ballooncomp.train import config as configs
 from ballooncomp.train.config import PRESETS, CurriculumConfig, TrainConfig, load_train_config
 from ballooncomp.train.runner import TaskRecord, Trial, TrialState
@@ -109,3 +110,15 @@ def test_the_exploring_experiment_trains_the_final_task_alone_with_a_bonus():
 def test_every_example_training_config_loads(path):
     config = load_train_config(path)
     assert config.as_run()["ppo"]  # resolved: scenario, curriculum and preset all valid
+
+
+def test_steps_the_fast_presets_environments_do_not_divide_are_refused_with_the_nearest():
+    # The fast preset collects from 8 environments: a user's 300-step iteration is refused,
+    # naming the field, the value and the multiples on either side.
+    with pytest.raises(ConfigError) as refused:
+        load_train_config(None, preset="fast", **{"ppo.steps_per_iteration": 300})
+    message = str(refused.value)
+    assert "ppo.steps_per_iteration: 300 is not a multiple of num_envs 8" in message
+    assert "e.g. 296 or 304" in message
+    with pytest.raises(ConfigError, match=r"num_envs × balloons = 24: use a multiple, e\.g\. 24$"):
+        load_train_config(None, preset="fast", balloons=3, **{"ppo.steps_per_iteration": 16})

@@ -222,7 +222,7 @@ def test_the_task_trains_and_evaluates_from_the_command_line(tmp_path, balloons)
             "--curriculum", "custom",
             "--set", "curriculum.values=[0.25]",
             "--set", "curriculum.max_iterations=2",
-            "--set", f"ppo.steps_per_iteration={300 * balloons}",
+            "--set", f"ppo.steps_per_iteration={320 * balloons}",  # the fast preset: 8 envs
             "--set", "curriculum.test.steps=500",
             "--out", str(run),
             "--quiet",
