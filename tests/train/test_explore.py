@@ -15,6 +15,8 @@ from ballooncomp.train.explore import CountBonus, ExplorationConfig, make_bonus
 from ballooncomp.train.ppo import Agent, Collector
 from ballooncomp.train.runner import Trial
 
+from .conftest import interrupt_and_resume
+
 COUNT = ExplorationConfig(kind="count", scale=0.2, cell=0.5)  # 2 × 2 × 2 cells
 
 
@@ -76,23 +78,9 @@ SHORT = {
 }
 
 
-class Stop(Exception):
-    pass
-
-
 def test_a_resumed_trial_keeps_its_counts(tmp_path):
-    reference = Trial(TrainConfig(**SHORT), tmp_path / "reference")
-    reference.run()
-    interrupted = Trial(TrainConfig(**SHORT), tmp_path / "run")
-
-    def stop_at_the_fourth(event):
-        if event["task"] == 2 and event["iteration"] == 1:
-            raise Stop
-
-    interrupted.progress = stop_at_the_fourth
-    with pytest.raises(Stop):
-        interrupted.run()
-    Trial(TrainConfig(**SHORT), tmp_path / "run").run(resume=True)
+    Trial(TrainConfig(**SHORT), tmp_path / "reference").run()
+    interrupt_and_resume(SHORT, tmp_path / "run", task=2, iteration=1)
     # The learning after the resume used the counts of the iterations before it.
     for name in (rundir.TRAIN, rundir.TEST):
         assert (tmp_path / "run" / name).read_text() == (tmp_path / "reference" / name).read_text()

@@ -19,6 +19,8 @@ from ballooncomp.train.evaluate import evaluate_run, load_policy
 from ballooncomp.train.runner import RunExistsError, Trial
 from ballooncomp.train.summary import RunSummary
 
+from .conftest import interrupt_and_resume
+
 # A short trial: the paper's PPO with 250-step iterations, three fast-curriculum tasks.
 SHORT = {
     "preset": "paper",
@@ -157,14 +159,10 @@ def scalars(logs: str) -> dict[str, list[tuple[int, float]]]:
     }
 
 
-class Stop(Exception):
-    pass
-
-
 def test_a_fast_preset_trial_resumes_as_an_uninterrupted_one(tmp_path):
     # The fast preset collects from 8 environments whose episodes run on across iterations,
-    # normalises advantages and starts from orthogonal weights: a trial stopped after a task
-    # and resumed in the middle of a task must still end exactly as one that ran through.
+    # normalises advantages and starts from orthogonal weights: a trial stopped in the middle
+    # of a task and resumed must still end exactly as one that ran through.
     short = {
         "preset": "fast",
         "ppo": {"steps_per_iteration": 128, "epochs": 2},
@@ -181,15 +179,7 @@ def test_a_fast_preset_trial_resumes_as_an_uninterrupted_one(tmp_path):
     reference = Trial(TrainConfig(**short), tmp_path / "reference").run()
     assert reference.task_list[0].iterations == 3  # stopped within it, episodes in flight
 
-    def stop_within_the_first_task(event):
-        if event["task"] == 1 and event["iteration"] == 2:
-            raise Stop
-
-    interrupted = Trial(TrainConfig(**short), tmp_path / "run")
-    interrupted.progress = stop_within_the_first_task
-    with pytest.raises(Stop):
-        interrupted.run()
-    resumed = Trial(TrainConfig(**short), tmp_path / "run").run(resume=True)
+    resumed = interrupt_and_resume(short, tmp_path / "run", task=1, iteration=2)
     assert comparable(resumed) == comparable(reference)
     for name in (rundir.TRAIN, rundir.TEST):
         assert (tmp_path / "run" / name).read_text() == (tmp_path / "reference" / name).read_text()
