@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import Any
+
 import numpy as np
 from pydantic import Field
 
 from ballooncomp.task import (
     Batch,
+    BestTrackPoint,
     Drawing,
     ObservationKey,
     Point,
@@ -32,14 +36,15 @@ class HesitationWaltz(Task):
     """Reach any one of the goals: +1 when closer than ``radius`` to one of them.
 
     The observation holds every goal, so the pilot can choose. The result is the distance to the
-    nearest goal (smaller is better), from where a landed balloon touched down; a balloon that
-    left the cube through a side or the ceiling has no result.
+    nearest goal from the flight's closest valid track point (smaller is better): the closest
+    of its logged positions, its last one and where it touched down if it landed; a balloon
+    that left the cube through a side or the ceiling has no result.
     """
 
     Config = HesitationWaltzConfig
     better = "smaller"
     name = "Hesitation Waltz"
-    result_description = "distance to the nearest goal when the flight ends"
+    result_description = "distance nearest goal–closest track point"
     aliases = {"goals": "task.goals", "radius": "task.radius"}
     site_fields = {"goals": "points", "radius": "distance"}
 
@@ -54,9 +59,13 @@ class HesitationWaltz(Task):
         self.goals = constant(config.goals, np.float64)  # (K, 3)
         self._goals_t = self.goals.T.reshape(3, -1, 1, 1)  # (3, K, 1, 1) against (3, 1, E, N)
         self._squared_limit = squared_limit(config.radius)
+        self.closest = BestTrackPoint("smaller", self.shape)
         self._goals_obs = np.broadcast_to(
             self.goals.astype(np.float32), (*self.shape, *self.goals.shape)
         )
+
+    def reset(self, world: World, env_ids: Any, rngs: Sequence[np.random.Generator]) -> None:
+        self.closest.reset(env_ids)
 
     def observation_keys(self) -> dict[str, ObservationKey]:
         return {"goals": ObservationKey(self.goals.shape, 0.0, 1.0, "every goal's position")}
@@ -70,12 +79,13 @@ class HesitationWaltz(Task):
 
     def step(self, world: World, left: np.ndarray, task_action: np.ndarray | None) -> TaskStep:
         nearest = squared_distance(world.coords[:, None], self._goals_t).min(axis=0)
-        reached = nearest <= self._squared_limit  # distance < radius, exactly
-        reached = reached & world.alive
+        self.closest.log(np.sqrt(nearest), world.alive)
+        reached = (nearest <= self._squared_limit) & world.alive  # distance < radius, exactly
         return TaskStep(reached.astype(np.float64), reached)
 
     def results(self, world: World) -> np.ndarray:
-        return np.where(world.escaped, np.nan, self.nearest_distance(world))
+        last = self.nearest_distance(world)
+        return np.where(world.escaped, np.nan, self.closest.better_of(last))
 
     def drawing(self) -> Drawing:
         return Drawing(self.goals, np.full(len(self.goals), self.config.radius))

@@ -10,6 +10,7 @@ from pydantic import Field
 
 from ballooncomp.task import (
     Batch,
+    BestTrackPoint,
     Drawing,
     ObservationKey,
     Point,
@@ -41,22 +42,25 @@ class JudgeDeclaredGoalConfig(TaskConfig):
 class JudgeDeclaredGoal(Task):
     """Reach the goal: +1 once the balloon is closer than ``radius`` to it, 0 otherwise.
 
-    Reaching the goal ends the flight (the landing counts as the mark). The result is the
-    distance from the balloon to the goal (smaller is better); a balloon that landed is
-    measured from where it touched down (its landing is its mark); one that left the cube
-    through a side or the ceiling has no result.
+    Reaching the goal ends the flight. The result is the distance to the goal from the
+    flight's closest valid track point (smaller is better), as the rules measure a flight
+    without a marker: the closest of its logged positions (one per step), its last one, and
+    where it touched down if it landed. One that left the cube through a side or the ceiling
+    has no result.
     """
 
     Config = JudgeDeclaredGoalConfig
     better = "smaller"
     name = "Judge Declared Goal"
-    result_description = "distance balloon–goal when the flight ends"
+    result_description = "distance goal–closest track point"
     aliases = {"goal": "task.goal", "radius": "task.radius"}
     site_fields = {"goal": "point", "radius": "distance"}
 
     def __init__(self, config: JudgeDeclaredGoalConfig, batch: Batch) -> None:
         super().__init__(config, batch)
         self._squared_limit = squared_limit(config.radius)  # distance < radius, exactly
+        # the closest track point: result-only state, so the planner's search stays exact
+        self.closest = BestTrackPoint("smaller", self.shape)
         if config.goal_area is None:
             self.goal = constant(as_point(config.goal))
             self._goal_obs = np.broadcast_to(np.float32(config.goal), (*self.shape, 3))
@@ -64,6 +68,7 @@ class JudgeDeclaredGoal(Task):
             self.goal = np.broadcast_to(as_point(config.goal), (3, self.shape[0], 1)).copy()
 
     def reset(self, world: World, env_ids: np.ndarray, rngs: Sequence[np.random.Generator]) -> None:
+        self.closest.reset(env_ids)
         area = self.config.goal_area
         if area is None:
             return
@@ -85,12 +90,14 @@ class JudgeDeclaredGoal(Task):
         return {"goal": np.broadcast_to(goals, (*self.shape, 3))}
 
     def step(self, world: World, left: np.ndarray, task_action: np.ndarray | None) -> TaskStep:
-        reached = squared_distance(world.coords, self.goal) <= self._squared_limit
-        reached = reached & world.alive
+        squared = squared_distance(world.coords, self.goal)
+        self.closest.log(np.sqrt(squared), world.alive)
+        reached = (squared <= self._squared_limit) & world.alive
         return TaskStep(reached.astype(np.float64), reached)
 
     def results(self, world: World) -> np.ndarray:
-        return np.where(world.escaped, np.nan, distance(world.last_point(), self.goal))
+        last = distance(world.last_point(), self.goal)
+        return np.where(world.escaped, np.nan, self.closest.better_of(last))
 
     def drawing(self) -> Drawing:
         # A drawn goal: the first environment's (the one a figure or a single env shows).

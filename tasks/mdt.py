@@ -8,14 +8,28 @@ from typing import Any
 import numpy as np
 from pydantic import Field
 
-from ballooncomp.task import Batch, ObservationKey, Point, Task, TaskConfig, TaskStep, distance
+from ballooncomp.task import (
+    Batch,
+    BestTrackPoint,
+    ObservationKey,
+    Point,
+    Task,
+    TaskConfig,
+    TaskStep,
+    distance,
+)
 from ballooncomp.task.entries import LaunchPoints, steps_left
-from ballooncomp.task.marks import MARK_SIZE, Marks, marker_step
-from ballooncomp.world import World
+from ballooncomp.task.marks import MARK_SIZE, NOTHING, Marks, marker_step
+from ballooncomp.world import World, any_true
 
 
 class MinimumDistanceConfig(TaskConfig):
-    min_steps: int = Field(40, ge=1, description="a marker dropped before this step has no result")
+    min_steps: int = Field(
+        40,
+        ge=1,
+        description="marks count from this step on: an earlier marker is invalid and the "
+        "flight goes on",
+    )
     reference: Point | None = Field(
         None, description="the reference point; the balloon's launch point by default"
     )
@@ -25,19 +39,23 @@ class MinimumDistanceConfig(TaskConfig):
 
 
 class MinimumDistance(Task):
-    """After at least ``min_steps`` steps of flight, drop a marker as near to the reference
-    point as possible; the result is the distance marker–reference (smaller). A marker dropped
-    earlier has no result.
+    """After at least ``min_steps`` steps of flight, mark as near to the reference point as
+    possible. The result (smaller is better) is the horizontal distance to the reference from
+    the marker or the best valid track point after the minimum time, as the rules say (the
+    logged positions from step ``min_steps`` on, the last one, and the landing if it came
+    after the minimum time); a flight that marks nothing valid and lands earlier has none.
 
-    Task action: 0 nothing, 1 drop the marker (it ends the flight). Sparse reward: 1 for a
-    marker with a result closer than ``radius``.
+    Task action: 0 nothing, 1 drop the marker: from step ``min_steps`` on it ends the flight;
+    earlier it is invalid (the rules give no result to a marker dropped too early, and fall
+    back to the track) and the flight goes on. Sparse reward: 1 for a valid marker closer than
+    ``radius``.
     """
 
     Config = MinimumDistanceConfig
     better = "smaller"
     task_actions = 2
     name = "Minimum Distance"
-    result_description = "distance marker–reference after the minimum time"
+    result_description = "distance reference–marker or best track point after the minimum time"
     aliases = {"min_steps": "task.min_steps", "radius": "task.radius"}
 
     @classmethod
@@ -55,6 +73,7 @@ class MinimumDistance(Task):
     def __init__(self, config: MinimumDistanceConfig, batch: Batch) -> None:
         super().__init__(config, batch)
         self.marks = Marks(1, self.shape)
+        self.closest = BestTrackPoint("smaller", self.shape)  # result-only state
         self._wait_left = steps_left(config.min_steps, batch.num_balloons)
         self._launch_points = LaunchPoints()
         self._fixed_reference = (
@@ -85,18 +104,32 @@ class MinimumDistance(Task):
 
     def reset(self, world: World, env_ids: Any, rngs: Sequence[np.random.Generator]) -> None:
         self.marks.reset(env_ids)
+        self.closest.reset(env_ids)
 
     def step(self, world: World, left: np.ndarray, task_action: np.ndarray | None) -> TaskStep:
+        late = (world.steps >= self.config.min_steps)[:, None]  # this step's end counts
+        if any_true(late):
+            self.closest.log(self._from_reference(world, world.coords), world.alive & late)
+        if task_action is not None:  # a marker dropped too early is invalid: not a mark
+            task_action = np.where(late, task_action, NOTHING)
         return marker_step(
-            self.marks, world, left, task_action, lambda: self.results(world) < self.config.radius
+            self.marks, world, left, task_action, lambda: self._marked(world) < self.config.radius
         )
 
-    def results(self, world: World) -> np.ndarray:
-        if self.marks.none_made():  # no marker, no result: nothing to compute
+    def _from_reference(self, world: World, points: np.ndarray) -> np.ndarray:
+        return distance(points, self._reference(world), horizontal=True)
+
+    def _marked(self, world: World) -> np.ndarray:
+        """The marker's distance (E, N); NaN where none was dropped."""
+        if self.marks.none_made():  # no marker: nothing to compute
             return np.full(self.shape, np.nan)
-        late_enough = self.marks.steps[0] >= self.config.min_steps
-        found = distance(self.marks.mark(0), self._reference(world), horizontal=True)
-        return np.where(late_enough, found, np.nan)
+        return self._from_reference(world, self.marks.mark(0))
+
+    def results(self, world: World) -> np.ndarray:
+        late = (world.steps >= self.config.min_steps)[:, None]
+        last = np.where(late, self._from_reference(world, world.last_point()), np.nan)
+        best = self.closest.better_of(np.fmin(self._marked(world), last))
+        return np.where(world.escaped, np.nan, best)
 
     def flight_record(self, env: int, balloon: int) -> dict[str, Any]:
         return {"marks": self.marks.record(env, balloon)}

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -9,6 +10,7 @@ from pydantic import Field
 
 from ballooncomp.task import (
     Batch,
+    BestTrackPoint,
     ObservationKey,
     Task,
     TaskConfig,
@@ -31,9 +33,9 @@ class MaximumDistanceTimeConfig(TaskConfig):
 class MaximumDistanceTime(Task):
     """No goal: the flight ends after ``time_limit`` steps, scored by the distance flown.
 
-    The result is the horizontal distance from the launch point (larger is better), as a
-    marker on the ground would measure it; a landing before the time limit is measured where
-    it touched down. The time limit belongs to the task, so reaching it *terminates* the
+    The result is the horizontal distance from the launch point to the flight's furthest valid
+    track point (larger is better), as the rules measure it: the furthest of its logged
+    positions, its last one and where it touched down if it landed before the time limit. The time limit belongs to the task, so reaching it *terminates* the
     episode. Leaving the cube through a side or the ceiling scores nothing: no result.
 
     Reward: ``result`` by default (the distance flown, paid when the time is up); the
@@ -43,7 +45,7 @@ class MaximumDistanceTime(Task):
     Config = MaximumDistanceTimeConfig
     better = "larger"
     name = "Maximum Distance Time"
-    result_description = "distance from the launch on the map"
+    result_description = "distance launch–furthest track point on the map"
     aliases = {"time_limit": "task.time_limit"}
     reward_default = "result"
     result_scale = 1.0  # the reward is the distance flown, in cube units
@@ -72,6 +74,10 @@ class MaximumDistanceTime(Task):
         self._start_obs = LaunchPoints()
         self._time_left = steps_left(config.time_limit, batch.num_balloons)
         self._nobody = constant(np.zeros(self.shape, dtype=bool))
+        self.furthest = BestTrackPoint("larger", self.shape)  # result-only state
+
+    def reset(self, world: World, env_ids: Any, rngs: Sequence[np.random.Generator]) -> None:
+        self.furthest.reset(env_ids)
 
     def observation_keys(self) -> dict[str, ObservationKey]:
         return {
@@ -85,10 +91,13 @@ class MaximumDistanceTime(Task):
             "time_left": self._time_left.observe(world),
         }
 
-    def flown(self, world: World) -> np.ndarray:
-        return distance(world.last_point(), world.start_coords, horizontal=True)
+    def flown(self, world: World, points: np.ndarray | None = None) -> np.ndarray:
+        """Horizontal distance launch–``points`` (3, E, N); by default the flight's last point."""
+        points = world.last_point() if points is None else points
+        return distance(points, world.start_coords, horizontal=True)
 
     def step(self, world: World, left: np.ndarray, task_action: np.ndarray | None) -> TaskStep:
+        self.furthest.log(self.flown(world, world.coords), world.alive)
         at_limit = world.steps >= self.config.time_limit
         if not any_true(at_limit):
             return TaskStep(np.zeros(self.shape), self._nobody)
@@ -96,7 +105,7 @@ class MaximumDistanceTime(Task):
         return TaskStep(reward=finished.astype(np.float64), finished=finished)
 
     def results(self, world: World) -> np.ndarray:
-        return np.where(world.escaped, np.nan, self.flown(world))
+        return np.where(world.escaped, np.nan, self.furthest.better_of(self.flown(world)))
 
     def success(self, world: World, episode_reward: np.ndarray) -> np.ndarray:
         # The reward is the distance flown, not a success signal: a flight succeeds when it

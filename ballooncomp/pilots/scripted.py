@@ -106,9 +106,10 @@ class PlanPilot:
 
 def searchable_by_states(scenario: Scenario) -> bool:
     """Whether breadth-first search over positions is exact here: the task has no action of
-    its own and no state a flight carries (its verdicts depend on where and when only)."""
+    its own and no state a flight carries that a verdict reads (its verdicts depend on where
+    and when only; a best track point changes results only)."""
     task = Simulator(scenario, 1, 1).task
-    return task.task_actions == 1 and not task.state()
+    return task.task_actions == 1 and not task.verdict_state()
 
 
 def planned_pilot(scenario: Scenario) -> PlanPilot:

@@ -29,6 +29,11 @@ from ballooncomp.core.schema import Unit as Unit
 from ballooncomp.world import World, copy_into
 from ballooncomp.world.site import ResultUnit
 
+#: the name of result-only state in a task's state (a best track point's values,
+#: :class:`ballooncomp.task.marks.BestTrackPoint`): :meth:`Task.verdict_state` leaves it out,
+#: wherever it is nested
+RESULT_ONLY = "best_track_point"
+
 #: what a task parameter measures where a task file gives it in the site's units (``ballooncomp
 #: score``, docs/competitions.md): a point (x, y metres east and north of the site's south-west
 #: corner, z metres above the ground), a list of points, a distance (metres) or a duration
@@ -286,6 +291,14 @@ class Task(ABC):
                 found[name] = value.state()
         return found
 
+    def verdict_state(self) -> dict[str, Any]:
+        """The part of :meth:`state` a reward or a verdict may depend on: all of it but the
+        result-only state, wherever nested (a :class:`~ballooncomp.task.marks.BestTrackPoint`:
+        a flight's best track point changes its result, never what the task decides). A task
+        whose verdict state is empty judges a flight by where and when it is, which the
+        planner's search over positions needs."""
+        return _verdict_part(self.state())
+
     def restore(self, state: dict[str, Any]) -> None:
         """Write a :meth:`state` back in place; a missing or misshapen array is a ValueError."""
         for name, current in self.state().items():
@@ -371,6 +384,20 @@ class Task(ABC):
         """What figures draw of the task: its goals and their radii, its areas and zones
         (nothing by default)."""
         return Drawing()
+
+
+def _verdict_part(state: dict[str, Any]) -> dict[str, Any]:
+    """``state`` without its result-only entries, and without the groups left empty."""
+    kept: dict[str, Any] = {}
+    for name, value in state.items():
+        if name == RESULT_ONLY:
+            continue
+        if isinstance(value, dict):
+            value = _verdict_part(value)
+            if not value:
+                continue
+        kept[name] = value
+    return kept
 
 
 @dataclass(frozen=True)

@@ -17,9 +17,16 @@ from typing import Any
 
 import numpy as np
 
-from ballooncomp.task.contract import TaskStep, constant
+from ballooncomp.task.contract import RESULT_ONLY, TaskStep, constant
 from ballooncomp.task.entries import ShownState, every_env
-from ballooncomp.world import World, any_true, balloons_where, put_rows, restore_arrays
+from ballooncomp.world import (
+    World,
+    any_true,
+    balloons_where,
+    copy_into,
+    put_rows,
+    restore_arrays,
+)
 
 #: the values of a task action, as the catalogue's tasks use them: 0 does nothing, 1 drops
 #: the next marker, 2 + k chooses candidate k of a declaration (a goal, a launch point)
@@ -147,6 +154,52 @@ class Marks:
     def restore(self, state: dict[str, Any]) -> None:
         restore_arrays(self, state, ("positions", "steps", "made"))
         self._shown.changed()
+        self._clean = False
+
+
+class BestTrackPoint:
+    """The rules' "best valid track point" of each balloon's flight, (E, N): the best value
+    (by ``better``) any logged position gave so far, NaN until one did.
+
+    A task logs, each step, what every balloon's position would give as its mark (NaN where
+    the point is not valid: before a minimum time, outside a scoring area) and reports the
+    better of its mark and :attr:`values` (:meth:`better_of`), as the rules' "the mark or the
+    best valid track point" does. It is *result-only* state: it never changes a reward or a
+    verdict, so a task that keeps one still judges a flight by where and when it is, and the
+    planner's search over positions stays exact (:meth:`ballooncomp.task.Task.verdict_state`).
+    It saves and restores with the task (resume state).
+    """
+
+    def __init__(self, better: str, shape: tuple[int, int]) -> None:
+        if better not in ("smaller", "larger"):
+            raise ValueError(f"better must be 'smaller' or 'larger', not {better!r}")
+        self._pick = np.fmin if better == "smaller" else np.fmax  # NaN: not a point yet
+        self.values = np.full(shape, np.nan)
+        self._clean = True  # nothing logged since every environment was reset
+
+    def reset(self, env_ids: np.ndarray | slice) -> None:
+        if self._clean:
+            return
+        put_rows(self.values, env_ids, np.nan)
+        self._clean = every_env(env_ids)
+
+    def log(self, point_values: np.ndarray, flying: np.ndarray) -> None:
+        """Keep each flying balloon's ``point_values`` (E, N) where it beats its best so far."""
+        np.copyto(self.values, self._pick(self.values, point_values), where=flying)
+        self._clean = False
+
+    def better_of(self, results: np.ndarray) -> np.ndarray:
+        """``results`` (E, N), the mark's, each replaced by the best track point where that is
+        better or the mark gave none."""
+        return self._pick(results, self.values)
+
+    def state(self) -> dict[str, np.ndarray]:
+        return {RESULT_ONLY: self.values.copy()}
+
+    def restore(self, state: dict[str, Any]) -> None:
+        if RESULT_ONLY not in state:
+            raise ValueError(f"the state lacks {RESULT_ONLY!r}")
+        copy_into(self.values, state[RESULT_ONLY], RESULT_ONLY)
         self._clean = False
 
 

@@ -108,8 +108,9 @@ def test_the_projection_holds_distances_to_the_documented_error():
 
 # ------------------------------------------------------------------- the example, by hand
 def test_the_example_scores_as_the_rules_compute_it_by_hand():
-    """Hesitation Waltz (AXMER 15.3): the result is the distance from the landing to the
-    nearest goal, smaller is better. Five pilots, four with a result (A = 4), one left the
+    """Hesitation Waltz (AXMER 15.3): the result is the distance from the closest valid track
+    point to the nearest goal, smaller is better (each fix's height counted as the cube counts
+    it, size_m / depth_m times its metres: the catalogue's 3-D distance). Five pilots, four with a result (A = 4), one left the
     site (group B). P = 5, M = ⌈5/2⌉ = 3, SM = 1000·(5+1−3)/5 = 600. Formula One for L ≤ M:
     1000 − (1000 − 600)(R − W)/(RM − W); Formula Two for L > M: 1000·(6 − L)/5; group B:
     1000·(6 − 4)/5 − 200."""
@@ -123,9 +124,16 @@ def test_the_example_scores_as_the_rules_compute_it_by_hand():
     names = [balloon.name for balloon in outcome.balloons]
     assert names == ["Alice Arnold", "Bob Brown", "Carol Clark", "Dave Dunn", "erin"]
     measured = flight.scores.results[0] * site.size_m
+    stretch = site.size_m / site.depth_m
     for number, path in enumerate(tracks):
-        last = read_igc(path).fixes[-1]
-        nearest = min(vincenty(last.latitude, last.longitude, la, lo) for la, lo in goal_degrees)
+        nearest = min(
+            math.hypot(
+                vincenty(fix.latitude, fix.longitude, la, lo),
+                max(fix.altitude_m - site.floor_m, 0.0) * stretch,
+            )
+            for fix in read_igc(path).fixes
+            for la, lo in goal_degrees
+        )
         if names[number] == "Dave Dunn":  # his track leaves the site through its east side
             assert flight.flights[number].outcome == "left_cube" and np.isnan(measured[number])
             continue
@@ -136,8 +144,8 @@ def test_the_example_scores_as_the_rules_compute_it_by_hand():
         40.0,
         120.0,
         250.0,
-        583.0,
-    )  # built 39.05, 120.4, 250, 583.1 m: to the IGC
+        581.0,
+    )  # landings built 39.05, 120.4, 250, 583.1 m away, to the IGC; Erin passed 581 m away
     points = flight.scores.parts[0].points.tolist()
     bob_points = math.floor(1000 - 400 * (bob - alice) / (carol - alice) + 0.5)
     assert bob_points == 848

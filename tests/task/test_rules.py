@@ -65,11 +65,12 @@ def test_points_and_result_penalties():
     # both balloons flew the same: both win 1000, less 250
     assert points.standings().points.tolist() == [750.0, 750.0]
     deduction = sim_with({"prohibited_zones": [{**ZONE, "penalty": "result", "amount": 0.1}]})
-    hover(deduction, 6)
-    distance = float(np.hypot(deduction.world.coords[0, 0, 0] - 0.4, 0.0))
-    assert deduction.results()[0, 0] == pytest.approx(
-        math.hypot(distance, deduction.world.coords[2, 0, 0]) + 0.1
-    )
+    closest = math.inf  # JDG's result: the closest track point to the goal (0.4, 0.5, 0)
+    for step in range(6):  # hover(deduction, 6), one step at a time
+        deduction.step(np.array([[UP if step % 2 == 0 else DOWN]]))
+        x, y, z = deduction.world.coords[:, 0, 0]
+        closest = min(closest, math.dist((x, y, z), (0.4, 0.5, 0.0)))
+    assert deduction.results()[0, 0] == pytest.approx(closest + 0.1)
 
 
 def test_a_larger_is_better_result_loses_the_deduction():
