@@ -61,7 +61,7 @@ def test_xdt_measures_the_furthest_track_point_within_the_time():
     flown = [math.dist(point[:2], launch) for point in logged]
     last = math.dist(sim.world.last_point()[:2, 0, 0], launch)
     assert max(flown) > last + 0.05  # it came back: the furthest point is not the last
-    assert sim.results()[0, 0] == pytest.approx(max(flown + [last]))
+    assert sim.results()[0, 0] == pytest.approx(max([*flown, last]))
 
 
 def test_an_early_mdt_marker_is_invalid_and_the_flight_goes_on():
