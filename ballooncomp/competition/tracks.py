@@ -419,8 +419,13 @@ def _field_scores(sim: Simulator, entered: int) -> FlightScores:
         for part in sim.task.parts(sim.world)
     ]
     penalties = np.concatenate([sim.task.penalties(sim.world)[:, 0], np.zeros(absent)])
+    competition = sim.task.competition_penalties(sim.world)[:, 0]
+    competition = np.concatenate([competition, np.zeros(absent)])
     flew = np.arange(count + absent) < count
-    return _rows(flight_scores(field, penalties, flew=flew, site=sim.site), count)
+    scores = flight_scores(
+        field, penalties, flew=flew, site=sim.site, competition_penalties=competition
+    )
+    return _rows(scores, count)
 
 
 def fly_recorded(

@@ -465,6 +465,34 @@ def test_a_third_party_task_is_scored_through_its_own_contract(tmp_path, monkeyp
     assert outcome.flights[0].records == [{}, {}]
 
 
+class _DropNearFined(_DropNear):
+    """A third party's competition penalty: 100 points off the total for a late marker."""
+
+    def competition_penalties(self, world) -> np.ndarray:
+        return np.where(self.marks.steps[0] > self.config.window, 100.0, 0.0)
+
+
+def test_a_tracks_competition_penalties_come_off_its_score(tmp_path, monkeypatch):
+    registry.task_ids()
+    monkeypatch.setattr(registry.tasks, "entries", dict(registry.tasks.entries))
+    registry.register_task("drop-near-fined", _DropNearFined, source="a test")
+    projection = Projection(47.5, 8.0, 10_000.0)
+    start = 9 * 3600
+    for name, at in (("early", 300), ("late", 900)):
+        fixes = straight(projection, start, [(300, 6200.0, 4600.0), (1200, 7000.0, 6000.0)])
+        text = write_igc(fixes, name, date(2026, 6, 1), [Marker(1, start + at)])
+        (tmp_path / f"{name}.igc").write_text(text)
+    task = {"id": "drop-near-fined", "goal": [6200, 4300, 0], "window": 600}
+    (tmp_path / "task.yaml").write_text(yaml.safe_dump({"site": SITE, "task": task}))
+    scores = score_tracks(sorted(tmp_path.glob("*.igc")), tmp_path / "task.yaml").flights[0]
+    scores = scores.scores
+    assert scores.competition_penalties.tolist() == [0.0, 100.0]
+    # early: the only result, 1000; late: no result, group B (P = 2, A = 1):
+    # 1000 · (2 + 1 − 1) / 2 − 200 = 800, and its 100 competition points off the total
+    assert scores.points.tolist() == [1000.0, 800.0]
+    assert scores.score.tolist() == [1000.0, 700.0]
+
+
 def test_track_names_are_safe_in_tables_and_spreadsheets_and_fixes_bounded_as_read(
     tmp_path, monkeypatch
 ):
