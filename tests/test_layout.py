@@ -34,6 +34,7 @@ LAYERS = {
     "ballooncomp.competition": 10,
     "ballooncomp.viewer": 10.5,  # replay pages of runs, competitions and flights
     "ballooncomp.bench": 11,
+    "ballooncomp.benchmark": 11.5,  # the benchmark suite: learners and pilots, one table
     "ballooncomp.cli": 12,
     "ballooncomp": 13,  # the public façade, __init__.py
     "ballooncomp.__main__": 14,
@@ -179,6 +180,7 @@ ALLOWED = {
     "ballooncomp.competition": {"gymnasium", "pettingzoo", "torch", "matplotlib"},
     "ballooncomp.viewer": {"gymnasium", "pettingzoo", "torch", "matplotlib"},
     "ballooncomp.bench": {"gymnasium", "pettingzoo", "torch", "matplotlib"},
+    "ballooncomp.benchmark": {"gymnasium", "pettingzoo", "torch", "matplotlib"},
     "ballooncomp.cli": {"gymnasium", "pettingzoo", "torch", "matplotlib", "typer"},
     "ballooncomp": set(HEAVY),  # last of all here; alone, it loads none (the test below)
 }

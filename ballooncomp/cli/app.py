@@ -11,6 +11,7 @@ import typer
 from rich.markup import escape
 
 from ballooncomp.cli.bench import bench_app
+from ballooncomp.cli.benchmark import benchmark_command
 from ballooncomp.cli.common import (
     MARKUP,
     Settings,
@@ -41,6 +42,7 @@ app.add_typer(bench_app, name="bench")
 app.add_typer(wind_app, name="wind")
 app.command("compete")(compete_command)
 app.command("score")(score_command)
+app.command("benchmark")(benchmark_command)
 app.command("replay")(replay_command)
 app.command("serve")(serve_command)
 app.command("new-task")(new_task_command)

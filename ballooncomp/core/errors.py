@@ -167,8 +167,11 @@ def _field_hint(owner: type[BaseModel] | None, key: Any) -> str:
     return f" ({description})" if description else ""
 
 
-def problems(error: ValidationError, model: type[BaseModel]) -> list[tuple[list[str | int], str]]:
-    """(path, message) per problem of a ValidationError raised while validating ``model``."""
+def problems(
+    error: ValidationError, model: type[BaseModel], echo: bool = True
+) -> list[tuple[list[str | int], str]]:
+    """(path, message) per problem of a ValidationError raised while validating ``model``;
+    ``echo``: name the refused value (not for a file a stranger may have written)."""
     found: list[tuple[list[str | int], str]] = []
     for item in _without_echoes(error.errors(include_url=False)):
         loc = list(item["loc"])
@@ -209,7 +212,7 @@ def problems(error: ValidationError, model: type[BaseModel]) -> list[tuple[list[
                 if template
                 else item["msg"][0].lower() + item["msg"][1:]
             )
-            got = "" if kind == "missing" else f", got {_describe_value(item['input'])}"
+            got = "" if kind == "missing" or not echo else f", got {_describe_value(item['input'])}"
             found.append((path, f"{message}{got}{_field_hint(owner, key)}"))
     return found
 
@@ -231,6 +234,7 @@ def _without_echoes(items: list[Any]) -> list[Any]:
     ]
 
 
-def explain(error: ValidationError, model: type[BaseModel]) -> list[str]:
-    """One line per problem: ``path: what is wrong, got value (what the field means)``."""
-    return [f"{format_path(path)}: {message}" for path, message in problems(error, model)]
+def explain(error: ValidationError, model: type[BaseModel], echo: bool = True) -> list[str]:
+    """One line per problem: ``path: what is wrong, got value (what the field means)``; without
+    the value unless ``echo``."""
+    return [f"{format_path(path)}: {message}" for path, message in problems(error, model, echo)]

@@ -113,7 +113,32 @@ def run_test(
     episodes: int | None = None,
     simulators: Simulators | None = None,
 ) -> TestResult:
-    """Test ``pilot`` on ``scenario``: ``steps`` steps in all, or until ``episodes`` episodes end.
+    """Test ``pilot`` on ``scenario``: ``steps`` steps in all, or until ``episodes`` episodes end
+    (:func:`test_flights`'s flights, summed up)."""
+    flights = test_flights(
+        pilot,
+        scenario,
+        steps=steps,
+        envs=envs,
+        seed=seed,
+        episodes=episodes,
+        simulators=simulators,
+    )
+    return TestResult.of(flights)
+
+
+def test_flights(
+    pilot: Pilot,
+    scenario: Scenario,
+    *,
+    steps: int = 5000,
+    envs: int = 25,
+    seed: int = 0,
+    episodes: int | None = None,
+    simulators: Simulators | None = None,
+) -> list[Flight]:
+    """The flights of a test of ``pilot`` on ``scenario``: ``steps`` steps in all, or until
+    ``episodes`` episodes end.
 
     Episodes from the ``envs`` side-by-side environments are put in round-robin order (episode
     ``j`` of environment ``i`` at position ``j * envs + i``), an order that does not depend on how
@@ -139,17 +164,20 @@ def run_test(
         while True:
             env, index = len(counted) % envs, len(counted) // envs
             if episodes is not None and len(counted) == episodes:
-                return TestResult.of(counted)
+                return counted
             if index >= len(ended[env]):
                 break
             flight = ended[env][index]
             if episodes is None and steps_used + flight.steps > steps:
-                return TestResult.of(counted)
+                return counted
             counted.append(flight)
             steps_used += flight.steps
         # the next episode in order is still running: stop once it can no longer end in time
         if episodes is None and steps_used + rollout.length[env, 0] > steps:
-            return TestResult.of(counted)
+            return counted
+
+
+test_flights.__test__ = False  # not a pytest test, despite the name
 
 
 def version_task_matrix(

@@ -279,7 +279,7 @@ def _manifest(asked: dict[str, Any], stored: dict[str, Any] | None, root: Path) 
     return stored
 
 
-def _exit_with_parent() -> None:
+def exit_with_parent() -> None:
     """Pool initializer: a worker ends when the reproduction's own process dies, even by SIGKILL,
     rather than finish its trial unseen and linger (its trial resumes from its saved state)."""
     parent = multiprocessing.parent_process()
@@ -301,7 +301,7 @@ def _run_local(
     counts: dict,
     report: Progress,
 ) -> None:
-    with ProcessPoolExecutor(max_workers=workers, initializer=_exit_with_parent) as pool:
+    with ProcessPoolExecutor(max_workers=workers, initializer=exit_with_parent) as pool:
         queue = list(pending)
         running: dict = {}
         while queue or running:

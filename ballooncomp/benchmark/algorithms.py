@@ -1,0 +1,131 @@
+"""The algorithms a benchmark compares, behind one small interface.
+
+An algorithm is an object with a ``description``, a ``seedless`` flag and
+``train(source, steps, seed, folder) -> Trained``: it learns the scenario ``source``
+(``task:<id>``) within ``steps`` environment steps, from ``seed``, keeping whatever it writes in
+``folder``, and returns the pilot that flies the test episodes with the steps it used. A
+scripted pilot learns nothing (``seedless``: its flights are the same for every seed, so one
+seed is flown). Add one with :func:`register_algorithm`; docs/benchmark.md shows the SB3 peer
+as the example.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Protocol
+
+from ballooncomp.core.errors import UserError
+from ballooncomp.envs.rollout import Pilot
+from ballooncomp.pilots.scripted import make_pilot
+from ballooncomp.scenario import load_scenario
+
+
+@dataclass(frozen=True)
+class Trained:
+    """What an algorithm hands the test: the pilot, and the training steps it used."""
+
+    pilot: Pilot
+    training_steps: int
+
+
+class Algorithm(Protocol):
+    """An algorithm of the benchmark (the module's docstring says the contract)."""
+
+    description: str
+    seedless: bool
+
+    def train(self, source: str, steps: int, seed: int, folder: Path) -> Trained: ...
+
+
+@dataclass(frozen=True)
+class Scripted:
+    """A scripted pilot of :mod:`ballooncomp.pilots.scripted`; trains nothing."""
+
+    pilot: str
+    description: str
+    seedless: bool = True
+
+    def train(self, source: str, steps: int, seed: int, folder: Path) -> Trained:
+        return Trained(make_pilot(self.pilot, load_scenario(source)), 0)
+
+
+@dataclass(frozen=True)
+class Ours:
+    """ballooncomp's trainer: PPO with the ``fast`` preset on the default reverse curriculum
+    (the balloon's vertical speed from 0.25 to the task's), each stage capped at its share of
+    the budget; the final agent flies greedily. The trial is a run directory in ``folder``, so
+    an interrupted benchmark resumes it."""
+
+    description: str = (
+        "ballooncomp's PPO (fast preset) on the default reverse curriculum, greedy final agent"
+    )
+    seedless: bool = False
+
+    def train(self, source: str, steps: int, seed: int, folder: Path) -> Trained:
+        from ballooncomp.train import rundir
+        from ballooncomp.train.acting import AgentPilot
+        from ballooncomp.train.config import CurriculumConfig, load_train_config
+        from ballooncomp.train.curriculum import schedule_values
+        from ballooncomp.train.runner import Trial
+
+        stages = len(schedule_values(CurriculumConfig()))
+        config = load_train_config(
+            {
+                "scenario": source,
+                "preset": "fast",
+                "seed": seed,
+                "curriculum": {"max_steps": max(steps // stages, 1)},
+            }
+        )
+        trial = Trial(config, folder)
+        summary = trial.run(resume=(folder / rundir.MARKER).exists())
+        return Trained(AgentPilot(trial.final_policy(), greedy=True), summary.training_steps)
+
+
+@dataclass(frozen=True)
+class SB3PPO:
+    """Stable-Baselines3's PPO with its defaults on the flat observation (the ``[peers]``
+    extra); its deterministic actions fly the test. Nothing is saved: a model file is a pickle,
+    which a shared benchmark folder must not hold."""
+
+    description: str = "Stable-Baselines3's PPO, its defaults, flat observation, deterministic"
+    seedless: bool = False
+
+    def train(self, source: str, steps: int, seed: int, folder: Path) -> Trained:
+        import gymnasium
+        import torch
+
+        from ballooncomp.bench.peers import SB3Pilot, require_sb3
+        from ballooncomp.envs.registration import GENERIC_ID
+
+        ppo = require_sb3()
+        torch.set_num_threads(1)  # one core per job, as ours
+        env = gymnasium.make(GENERIC_ID, scenario=load_scenario(source, observation="flat"))
+        model = ppo("MlpPolicy", env, seed=seed, device="cpu", verbose=0)
+        model.learn(total_timesteps=steps)
+        return Trained(SB3Pilot(model, greedy=True), int(model.num_timesteps))
+
+
+ALGORITHMS: dict[str, Algorithm] = {
+    "random": Scripted("random", "uniformly random actions (the score's 0)", seedless=False),
+    "hover": Scripted("hover", "up and down in turn along the ground"),
+    "climb-then-descend": Scripted("climb-then-descend", "climbs, then descends"),
+    "planner": Scripted("planner", "the planned flight on the known wind (the score's 1)"),
+    "ours": Ours(),
+    "sb3": SB3PPO(),
+}
+
+
+def register_algorithm(name: str, algorithm: Algorithm) -> None:
+    """Add an algorithm under ``name`` (``ballooncomp benchmark --algos name``): an object with
+    ``description``, ``seedless`` and ``train`` (the module's docstring)."""
+    if not name or not all(c.isalnum() or c in "-_" for c in name):
+        raise ValueError(f"an algorithm's name is letters, digits, - and _: not {name!r}")
+    ALGORITHMS[name] = algorithm
+
+
+def algorithm(name: str) -> Algorithm:
+    if name not in ALGORITHMS:
+        raise UserError(f"--algos: unknown algorithm {name!r}; use {', '.join(ALGORITHMS)}")
+    return ALGORITHMS[name]

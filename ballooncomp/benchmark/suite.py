@@ -1,0 +1,238 @@
+"""Run a benchmark: every (task, algorithm, seed) trained and tested under the protocol, each
+row written to ``benchmark.json`` as it ends, so that ``--resume`` continues an interrupted
+benchmark where it stopped (a learner's trial resumes from its own saved state).
+
+The folder: ``benchmark.json`` (the protocol, the code that made it, one row per task ×
+algorithm × seed), ``benchmark.md`` and ``benchmark.png`` (:mod:`~ballooncomp.benchmark.table`),
+and ``runs/<task>/<algorithm>-seed<k>/`` for what a learner keeps (ours: its run directory).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+from pydantic import Field, ValidationError
+
+from ballooncomp.benchmark import protocol
+from ballooncomp.benchmark.algorithms import algorithm
+from ballooncomp.core.errors import UserError, explain
+from ballooncomp.core.files import atomic_write, read_text
+from ballooncomp.core.schema import StrictModel
+from ballooncomp.core.version import package_version, source_commit
+from ballooncomp.task import registry
+
+FILE = "benchmark.json"
+FORMAT_VERSION = 1
+#: the one condition so far: the reference scenario as it is (the forecast issue adds others)
+CONDITION = "reference"
+#: bounds on what a shared benchmark.json may hold
+MAX_ROWS = 100_000
+
+
+class Row(StrictModel):
+    """One task × algorithm × seed: trained, then tested."""
+
+    task: str = Field(max_length=100)
+    condition: str = Field(max_length=100)
+    algo: str = Field(max_length=100)
+    seed: int = Field(ge=0, lt=2**32)
+    training_steps: int = Field(ge=0, le=10**12)
+    wall_seconds: float = Field(ge=0, le=10**9)
+    episodes: int = Field(ge=0, le=10**9)
+    success: float = Field(ge=0, le=1, description="the share of test episodes that succeeded")
+    mean_result: float | None = Field(description="the mean result of those with one")
+    score: float = Field(ge=0, description="the mean worth of the test episodes (protocol)")
+    normalised: float | None = Field(None, description="0: random, 1: the planner")
+
+
+class Protocol(StrictModel):
+    budget: int = Field(ge=1, le=10**12)
+    episodes: int = Field(ge=1, le=10**9)
+
+
+class Benchmark(StrictModel):
+    format_version: Literal[1] = FORMAT_VERSION
+    made_by: dict[str, str]
+    protocol: Protocol
+    rows: list[Row] = Field(max_length=MAX_ROWS)
+
+
+@dataclass(frozen=True)
+class Job:
+    task: str
+    algo: str
+    seed: int
+    budget: int
+    episodes: int
+    folder: str
+
+    @property
+    def key(self) -> tuple[str, str, int]:
+        return (self.task, self.algo, self.seed)
+
+    @property
+    def label(self) -> str:
+        return f"{self.task} · {self.algo} · seed {self.seed}"
+
+
+def run_job(job: Job) -> dict[str, Any]:
+    """Train and test one row (in a worker process)."""
+    from ballooncomp.train.evaluate import test_flights
+    from ballooncomp.train.runner import derive_seed
+
+    started = time.perf_counter()
+    source = f"task:{job.task}"
+    folder = Path(job.folder)
+    trained = algorithm(job.algo).train(source, job.budget, job.seed, folder)
+    scenario = protocol.reference_scenario(job.task)
+    flights = test_flights(
+        trained.pilot,
+        scenario,
+        episodes=job.episodes,
+        envs=min(job.episodes, 25),
+        seed=derive_seed(job.seed, "benchmark test"),
+    )
+    values = protocol.episode_values(flights, scenario)
+    results = [flight.result for flight in flights if flight.result is not None]
+    return Row(
+        task=job.task,
+        condition=CONDITION,
+        algo=job.algo,
+        seed=job.seed,
+        training_steps=trained.training_steps,
+        wall_seconds=round(time.perf_counter() - started, 3),
+        episodes=len(flights),
+        success=float(np.mean([flight.success for flight in flights])) if flights else 0.0,
+        mean_result=float(np.mean(results)) if results else None,
+        score=float(values.mean()) if len(values) else 0.0,
+    ).model_dump()
+
+
+def plan(
+    out: Path, tasks: Sequence[str], algos: Sequence[str], seeds: int, budget: int, episodes: int
+) -> list[Job]:
+    """Every row, the references (random, the planner) included, cheap ones first per task."""
+    known = registry.task_ids()
+    for task in tasks:
+        if task not in known:
+            raise UserError(f"--tasks: unknown task {task!r}; `ballooncomp tasks` lists them")
+    names = list(dict.fromkeys([protocol.ZERO, protocol.ONE, *algos]))
+    for name in names:
+        algorithm(name)  # an unknown name is refused before anything runs
+    jobs = []
+    for task in tasks:
+        for name in names:
+            count = 1 if algorithm(name).seedless else seeds
+            for seed in range(count):
+                folder = out / "runs" / task / f"{name}-seed{seed}"
+                jobs.append(Job(task, name, seed, budget, episodes, str(folder)))
+    return jobs
+
+
+def read_benchmark(path: Path) -> Benchmark:
+    """A benchmark.json, validated; a damaged or foreign one is one clear UserError."""
+    try:
+        return Benchmark.model_validate(json.loads(read_text(path, "benchmark")))
+    except json.JSONDecodeError as error:
+        raise UserError(f"{path} is not valid JSON (line {error.lineno})") from None
+    except ValidationError as error:
+        raise UserError(
+            f"{path} is not a benchmark: {'; '.join(explain(error, Benchmark, echo=False))}"
+        ) from None
+
+
+def with_normalised(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The rows with their normalised scores, from each task's random and planner rows (the
+    mean of random's seeds; the planner flies one)."""
+
+    def mean_of(task: str, algo: str) -> float | None:
+        scores = [r["score"] for r in rows if r["task"] == task and r["algo"] == algo]
+        return float(np.mean(scores)) if scores else None
+
+    out = []
+    for row in rows:
+        zero, one = mean_of(row["task"], protocol.ZERO), mean_of(row["task"], protocol.ONE)
+        out.append({**row, "normalised": protocol.normalised(row["score"], zero, one)})
+    return out
+
+
+Progress = Callable[[int, int, str], None]
+
+
+def run_benchmark(
+    out: Path,
+    tasks: Sequence[str] | None = None,
+    algos: Sequence[str] = ("ours",),
+    seeds: int = 5,
+    budget: int = protocol.BUDGET,
+    episodes: int = protocol.TEST_EPISODES,
+    jobs: int = 1,
+    resume: bool = False,
+    progress: Progress | None = None,
+) -> dict[str, Any]:
+    """Run (or continue) a benchmark in ``out``; its benchmark.json as a dict."""
+    from ballooncomp.benchmark.table import write_table
+
+    say = progress or (lambda done, total, label: None)
+    out = Path(out)
+    if out.is_symlink():
+        raise UserError(f"--out {out} is a link: give a plain folder")
+    path = out / FILE
+    rows: list[dict[str, Any]] = []
+    if path.exists() or path.is_symlink():
+        if not resume:
+            raise UserError(
+                f"{out} already holds a benchmark: --resume continues it, or give another --out"
+            )
+        stored = read_benchmark(path)
+        if stored.protocol != Protocol(budget=budget, episodes=episodes):
+            raise UserError(
+                f"{path} was run with budget {stored.protocol.budget} and "
+                f"{stored.protocol.episodes} test episodes: resume it with the same --steps "
+                "and --episodes"
+            )
+        rows = [row.model_dump() for row in stored.rows]
+    planned = plan(out, tasks or registry.task_ids(), algos, seeds, budget, episodes)
+    done = {(r["task"], r["algo"], r["seed"]) for r in rows}
+    pending = [job for job in planned if job.key not in done]
+    made_by = {"version": package_version(), "commit": source_commit()}
+    header = {"made_by": made_by, "protocol": {"budget": budget, "episodes": episodes}}
+
+    def save() -> dict[str, Any]:
+        data = {"format_version": FORMAT_VERSION, **header, "rows": with_normalised(rows)}
+        atomic_write(path, (json.dumps(data, indent=1) + "\n").encode())
+        return data
+
+    out.mkdir(parents=True, exist_ok=True)
+    data = save()
+    total, finished = len(planned), len(planned) - len(pending)
+    say(finished, total, pending[0].label if pending else "done")
+    if jobs <= 1:
+        for job in pending:
+            say(finished, total, job.label)
+            rows.append(run_job(job))
+            finished += 1
+            data = save()
+    else:
+        from ballooncomp.train.sweep import exit_with_parent
+
+        with ProcessPoolExecutor(max_workers=jobs, initializer=exit_with_parent) as pool:
+            running = {pool.submit(run_job, job): job for job in pending}
+            while running:
+                ended, _ = wait(running, return_when=FIRST_COMPLETED)
+                for future in ended:
+                    job = running.pop(future)
+                    rows.append(future.result())
+                    finished += 1
+                    say(finished, total, job.label)
+                data = save()
+    say(total, total, "done")
+    write_table(out, data)
+    return data

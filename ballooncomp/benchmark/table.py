@@ -1,0 +1,129 @@
+"""A benchmark's table (benchmark.md) and figure (benchmark.png), from its benchmark.json."""
+
+from __future__ import annotations
+
+import io
+import statistics
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from ballooncomp.benchmark import protocol
+from ballooncomp.core.files import atomic_write
+
+TABLE, FIGURE = "benchmark.md", "benchmark.png"
+
+
+def _algos(rows: Sequence[dict[str, Any]]) -> list[str]:
+    return list(dict.fromkeys(row["algo"] for row in rows))
+
+
+def _cells(rows: Sequence[dict[str, Any]], task: str, algo: str, key: str) -> list[float]:
+    return [
+        row[key]
+        for row in rows
+        if row["task"] == task and row["algo"] == algo and row[key] is not None
+    ]
+
+
+def median_normalised(rows: Sequence[dict[str, Any]], task: str, algo: str) -> float | None:
+    values = _cells(rows, task, algo, "normalised")
+    return statistics.median(values) if values else None
+
+
+def _number(value: float) -> str:
+    text = f"{value:.2f}"
+    return "0.00" if text == "-0.00" else text
+
+
+def _spread(values: list[float]) -> str:
+    if not values:
+        return "—"
+    middle = _number(statistics.median(values))
+    if len(values) == 1:
+        return middle
+    return f"{middle} ({_number(min(values))}–{_number(max(values))})"
+
+
+def table_markdown(data: dict[str, Any]) -> str:
+    rows = data["rows"]
+    algos = _algos(rows)
+    tasks = list(dict.fromkeys(row["task"] for row in rows))
+    made = data["made_by"]
+    budget, episodes = data["protocol"]["budget"], data["protocol"]["episodes"]
+    lines = [
+        "# Benchmark",
+        "",
+        f"Made by commit {made['commit']} (ballooncomp {made['version']}). Each task's "
+        f"reference scenario; at most {budget:,} training steps per task and seed; "
+        f"{episodes} test episodes per row. Normalised score: 0 is the random pilot, 1 the "
+        "planner (docs/benchmark.md); the median over seeds (min–max); — where undefined "
+        "(the planner no better than random, or not run).",
+        "",
+        "| task | " + " | ".join(algos) + " |",
+        "| --- |" + " --- |" * len(algos),
+    ]
+    for task in tasks:
+        cells = [_spread(_cells(rows, task, algo, "normalised")) for algo in algos]
+        lines.append(f"| {task} | " + " | ".join(cells) + " |")
+    means = []
+    for algo in algos:
+        medians = [median_normalised(rows, task, algo) for task in tasks]
+        known = [m for m in medians if m is not None]
+        means.append(f"{_number(statistics.mean(known))} ({len(known)} tasks)" if known else "—")
+    lines += ["| **mean over tasks** | " + " | ".join(means) + " |", ""]
+    lines += [
+        "Success rate and mean result (the task's own units), mean over seeds:",
+        "",
+        "| task | " + " | ".join(algos) + " |",
+        "| --- |" + " --- |" * len(algos),
+    ]
+    for task in tasks:
+        cells = []
+        for algo in algos:
+            success = _cells(rows, task, algo, "success")
+            results = _cells(rows, task, algo, "mean_result")
+            if not success:
+                cells.append("—")
+                continue
+            result = f"{statistics.mean(results):.3g}" if results else "none"
+            cells.append(f"{statistics.mean(success):.2f} / {result}")
+        lines.append(f"| {task} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def write_figure(path: Path, data: dict[str, Any]) -> None:
+    """Per task, each algorithm's median normalised score as a bar."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = data["rows"]
+    algos = [a for a in _algos(rows) if a not in (protocol.ZERO, protocol.ONE)]
+    tasks = list(dict.fromkeys(row["task"] for row in rows))
+    figure, axes = plt.subplots(figsize=(8, 1.0 + 0.35 * len(tasks) * max(len(algos), 1) ** 0.5))
+    height = 0.8 / max(len(algos), 1)
+    for number, algo in enumerate(algos):
+        values = [median_normalised(rows, task, algo) for task in tasks]
+        bars = [float("nan") if v is None else v for v in values]
+        positions = [t + number * height for t in range(len(tasks))]
+        axes.barh(positions, bars, height=height, label=algo)
+    axes.set_yticks([t + 0.4 - height / 2 for t in range(len(tasks))], tasks)
+    axes.invert_yaxis()
+    for x, label in ((0.0, "random"), (1.0, "planner")):
+        axes.axvline(x, color="grey", linewidth=0.8, linestyle="--")
+        axes.text(x, -0.7, label, ha="center", fontsize=8, color="grey")
+    axes.set_xlabel("normalised score (median over seeds)")
+    if algos:
+        axes.legend(loc="lower right", fontsize=8)
+    figure.tight_layout()
+    image = io.BytesIO()
+    figure.savefig(image, format="png", dpi=100)
+    plt.close(figure)
+    atomic_write(path, image.getvalue())  # never through a link planted in the folder
+
+
+def write_table(out: Path, data: dict[str, Any]) -> None:
+    atomic_write(out / TABLE, table_markdown(data).encode())
+    write_figure(out / FIGURE, data)

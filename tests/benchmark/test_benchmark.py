@@ -1,0 +1,134 @@
+"""The benchmark: its score by hand, a run end to end, resume, refusals, a third party's
+algorithm."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from ballooncomp.benchmark import algorithms, protocol, suite
+from ballooncomp.benchmark.algorithms import Trained, register_algorithm
+from ballooncomp.cli import app
+from ballooncomp.core.errors import UserError
+from ballooncomp.envs.rollout import Flight
+
+
+def flight(result: float | None) -> Flight:
+    empty = np.empty(0)
+    return Flight(0, 0, empty, empty, 1, 0.0, "finished", result, False)
+
+
+def test_an_episode_is_worth_its_result_reward():
+    # JDG: smaller is better, scale 1: 1 − result, at least 0; no result, 0
+    scenario = protocol.reference_scenario("jdg")
+    values = protocol.episode_values([flight(0.25), flight(None), flight(1.5)], scenario)
+    assert values.tolist() == [0.75, 0.0, 0.0]
+    # XDT: larger is better, scale 1: the distance itself
+    scenario = protocol.reference_scenario("xdt")
+    assert protocol.episode_values([flight(0.4)], scenario).tolist() == [0.4]
+
+
+def test_the_normalised_score_puts_random_at_0_and_the_planner_at_1():
+    assert protocol.normalised(0.6, 0.2, 1.0) == pytest.approx(0.5)
+    assert protocol.normalised(0.1, 0.2, 1.0) == pytest.approx(-0.125)
+    assert protocol.normalised(0.5, 0.5, 0.5) is None  # the planner no better than random
+    assert protocol.normalised(0.5, 0.2, None) is None  # the planner could not fly it
+
+
+def test_a_benchmark_runs_end_to_end_and_resumes(tmp_path, monkeypatch):
+    out = tmp_path / "bench"
+    data = suite.run_benchmark(out, tasks=["jdg"], algos=["hover"], seeds=2, budget=10, episodes=4)
+    keys = sorted((r["algo"], r["seed"]) for r in data["rows"])
+    # random flies every seed; the planner and hover are seedless: one each
+    assert keys == [("hover", 0), ("planner", 0), ("random", 0), ("random", 1)]
+    rows = {(r["algo"], r["seed"]): r for r in data["rows"]}
+    randoms = [rows["random", 0]["normalised"], rows["random", 1]["normalised"]]
+    assert np.mean(randoms) == pytest.approx(0.0) and rows["planner", 0]["normalised"] == 1.0
+    assert rows["planner", 0]["success"] == 1.0 and rows["planner", 0]["episodes"] == 4
+    stored = json.loads((out / "benchmark.json").read_text())
+    assert stored["protocol"] == {"budget": 10, "episodes": 4}
+    assert stored["made_by"]["commit"]
+    table = (out / "benchmark.md").read_text()
+    assert "| jdg | 0.00 (" in table and "| **mean over tasks** |" in table
+    assert (out / "benchmark.png").read_bytes()[:4] == b"\x89PNG"
+
+    with pytest.raises(UserError, match="already holds a benchmark"):
+        suite.run_benchmark(out, tasks=["jdg"], algos=["hover"], seeds=2, budget=10, episodes=4)
+    with pytest.raises(UserError, match="same --steps"):
+        suite.run_benchmark(out, tasks=["jdg"], algos=["hover"], resume=True, budget=20, episodes=4)
+
+    ran = []
+    real = suite.run_job
+    monkeypatch.setattr(suite, "run_job", lambda job: ran.append(job.key) or real(job))
+    data = suite.run_benchmark(
+        out, tasks=["jdg"], algos=["hover"], seeds=3, budget=10, episodes=4, resume=True
+    )
+    assert ran == [("jdg", "random", 2)]  # only the row not run yet
+    assert len(data["rows"]) == 5
+
+
+def test_ours_trains_within_the_budget_into_a_run_directory(tmp_path):
+    out = tmp_path / "bench"
+    data = suite.run_benchmark(out, tasks=["jdg"], algos=["ours"], seeds=1, budget=100, episodes=2)
+    ours = next(r for r in data["rows"] if r["algo"] == "ours")
+    # ten stages, each capped at 100 // 10 = 10 steps: one iteration (512) each
+    assert ours["training_steps"] == 10 * 512
+    assert (out / "runs" / "jdg" / "ours-seed0" / "summary.json").exists()
+
+
+@dataclass(frozen=True)
+class AlwaysUp:
+    description: str = "climbs every step"
+    seedless: bool = True
+
+    def train(self, source: str, steps: int, seed: int, folder: Path) -> Trained:
+        class Pilot:
+            def act(self, view, rng):
+                return np.ones(len(view.flat), dtype=np.int64)
+
+        return Trained(Pilot(), 0)
+
+
+def test_a_third_party_algorithm_joins_the_table(tmp_path, monkeypatch):
+    monkeypatch.setattr(algorithms, "ALGORITHMS", dict(algorithms.ALGORITHMS))
+    register_algorithm("always-up", AlwaysUp())
+    data = suite.run_benchmark(
+        tmp_path / "b", tasks=["jdg"], algos=["always-up"], seeds=1, budget=1, episodes=2
+    )
+    up = next(r for r in data["rows"] if r["algo"] == "always-up")
+    assert up["success"] == 0.0 and up["mean_result"] is None  # it leaves through the ceiling
+    assert "always-up" in (tmp_path / "b" / "benchmark.md").read_text()
+    with pytest.raises(ValueError, match="letters, digits"):
+        register_algorithm("no spaces", AlwaysUp())
+
+
+@pytest.mark.parametrize(
+    ("arguments", "message"),
+    [
+        (["--algos", "nope"], "unknown algorithm 'nope'"),
+        (["--tasks", "nope"], "unknown task 'nope'"),
+        (["--tasks", " , "], "--tasks: give one or more names"),
+    ],
+)
+def test_bad_options_are_one_message_and_leave_nothing(tmp_path, arguments, message):
+    out = tmp_path / "b"
+    result = CliRunner().invoke(app, ["benchmark", "--out", str(out), "--quiet", *arguments])
+    assert result.exit_code == 2, result.output
+    assert message in result.output and "Traceback" not in result.output
+    assert not out.exists()
+
+
+def test_a_damaged_benchmark_file_is_refused_on_resume(tmp_path):
+    out = tmp_path / "b"
+    out.mkdir()
+    (out / "benchmark.json").write_text('{"rows": "secret text"}')
+    result = CliRunner().invoke(
+        app, ["benchmark", "--out", str(out), "--resume", "--quiet", "--tasks", "jdg"]
+    )
+    assert result.exit_code == 2 and "is not a benchmark" in result.output
+    assert "secret text" not in result.output
