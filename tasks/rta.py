@@ -31,6 +31,9 @@ class RaceToAnArea(Task):
     name = "Race to an Area"
     result_description = "steps to reach the area"
     result_unit = "steps"
+    # the result is in steps: the reference episode's 200 earn nothing (at 1, the default for
+    # cube distances, every arrival earned 0 and the result reward could not tell them apart)
+    result_scale = 200.0
 
     def __init__(self, config: RaceToAnAreaConfig, batch: Batch) -> None:
         super().__init__(config, batch)

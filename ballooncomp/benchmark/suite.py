@@ -50,6 +50,9 @@ class Row(StrictModel):
     mean_result: float | None = Field(description="the mean result of those with one")
     score: float = Field(ge=0, description="the mean worth of the test episodes (protocol)")
     normalised: float | None = Field(None, description="0: random, 1: the planner")
+    skipped: str | None = Field(
+        None, max_length=1000, description="why the algorithm cannot fly the task (no test)"
+    )
 
 
 class Protocol(StrictModel):
@@ -90,7 +93,22 @@ def run_job(job: Job) -> dict[str, Any]:
     started = time.perf_counter()
     source = f"task:{job.task}"
     folder = Path(job.folder)
-    trained = algorithm(job.algo).train(source, job.budget, job.seed, folder)
+    try:
+        trained = algorithm(job.algo).train(source, job.budget, job.seed, folder)
+    except UserError as error:  # it cannot fly this task (the planner on a drawn episode)
+        return Row(
+            task=job.task,
+            condition=CONDITION,
+            algo=job.algo,
+            seed=job.seed,
+            training_steps=0,
+            wall_seconds=round(time.perf_counter() - started, 3),
+            episodes=0,
+            success=0.0,
+            mean_result=None,
+            score=0.0,
+            skipped=str(error)[:1000],
+        ).model_dump()
     scenario = protocol.reference_scenario(job.task)
     flights = test_flights(
         trained.pilot,
@@ -153,13 +171,18 @@ def with_normalised(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     mean of random's seeds; the planner flies one)."""
 
     def mean_of(task: str, algo: str) -> float | None:
-        scores = [r["score"] for r in rows if r["task"] == task and r["algo"] == algo]
+        scores = [
+            r["score"]
+            for r in rows
+            if r["task"] == task and r["algo"] == algo and r.get("skipped") is None
+        ]
         return float(np.mean(scores)) if scores else None
 
     out = []
     for row in rows:
         zero, one = mean_of(row["task"], protocol.ZERO), mean_of(row["task"], protocol.ONE)
-        out.append({**row, "normalised": protocol.normalised(row["score"], zero, one)})
+        score = None if row.get("skipped") else protocol.normalised(row["score"], zero, one)
+        out.append({**row, "normalised": score})
     return out
 
 

@@ -26,6 +26,11 @@ def _cells(rows: Sequence[dict[str, Any]], task: str, algo: str, key: str) -> li
     ]
 
 
+def _skipped(rows: Sequence[dict[str, Any]], task: str, algo: str) -> bool:
+    mine = [row for row in rows if row["task"] == task and row["algo"] == algo]
+    return bool(mine) and all(row.get("skipped") for row in mine)
+
+
 def median_normalised(rows: Sequence[dict[str, Any]], task: str, algo: str) -> float | None:
     values = _cells(rows, task, algo, "normalised")
     return statistics.median(values) if values else None
@@ -43,6 +48,15 @@ def _spread(values: list[float]) -> str:
     if len(values) == 1:
         return middle
     return f"{middle} ({_number(min(values))}–{_number(max(values))})"
+
+
+def _skip_notes(rows: Sequence[dict[str, Any]]) -> list[str]:
+    notes = {(row["task"], row["algo"]): row["skipped"] for row in rows if row.get("skipped")}
+    if not notes:
+        return []
+    lines = ["Skipped (the algorithm cannot fly the task):", ""]
+    lines += [f"- {task} · {algo}: {why}" for (task, algo), why in notes.items()]
+    return [*lines, ""]
 
 
 def table_markdown(data: dict[str, Any]) -> str:
@@ -64,7 +78,12 @@ def table_markdown(data: dict[str, Any]) -> str:
         "| --- |" + " --- |" * len(algos),
     ]
     for task in tasks:
-        cells = [_spread(_cells(rows, task, algo, "normalised")) for algo in algos]
+        cells = [
+            "skipped"
+            if _skipped(rows, task, algo)
+            else _spread(_cells(rows, task, algo, "normalised"))
+            for algo in algos
+        ]
         lines.append(f"| {task} | " + " | ".join(cells) + " |")
     means = []
     for algo in algos:
@@ -72,6 +91,7 @@ def table_markdown(data: dict[str, Any]) -> str:
         known = [m for m in medians if m is not None]
         means.append(f"{_number(statistics.mean(known))} ({len(known)} tasks)" if known else "—")
     lines += ["| **mean over tasks** | " + " | ".join(means) + " |", ""]
+    lines += _skip_notes(rows)
     lines += [
         "Success rate and mean result (the task's own units), mean over seeds:",
         "",
@@ -83,6 +103,9 @@ def table_markdown(data: dict[str, Any]) -> str:
         for algo in algos:
             success = _cells(rows, task, algo, "success")
             results = _cells(rows, task, algo, "mean_result")
+            if _skipped(rows, task, algo):
+                cells.append("skipped")
+                continue
             if not success:
                 cells.append("—")
                 continue
@@ -102,7 +125,8 @@ def write_figure(path: Path, data: dict[str, Any]) -> None:
     rows = data["rows"]
     algos = [a for a in _algos(rows) if a not in (protocol.ZERO, protocol.ONE)]
     tasks = list(dict.fromkeys(row["task"] for row in rows))
-    figure, axes = plt.subplots(figsize=(8, 1.0 + 0.35 * len(tasks) * max(len(algos), 1) ** 0.5))
+    height_in = max(2.5, 1.0 + 0.35 * len(tasks) * max(len(algos), 1) ** 0.5)
+    figure, axes = plt.subplots(figsize=(8, height_in))
     height = 0.8 / max(len(algos), 1)
     for number, algo in enumerate(algos):
         values = [median_normalised(rows, task, algo) for task in tasks]

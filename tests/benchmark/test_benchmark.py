@@ -31,6 +31,9 @@ def test_an_episode_is_worth_its_result_reward():
     # XDT: larger is better, scale 1: the distance itself
     scenario = protocol.reference_scenario("xdt")
     assert protocol.episode_values([flight(0.4)], scenario).tolist() == [0.4]
+    # RTA: steps to the area, smaller is better, scale 200 steps (it was 1: every arrival 0)
+    scenario = protocol.reference_scenario("rta")
+    assert protocol.episode_values([flight(50), flight(17)], scenario).tolist() == [0.75, 0.915]
 
 
 def test_the_normalised_score_puts_random_at_0_and_the_planner_at_1():
@@ -132,3 +135,15 @@ def test_a_damaged_benchmark_file_is_refused_on_resume(tmp_path):
     )
     assert result.exit_code == 2 and "is not a benchmark" in result.output
     assert "secret text" not in result.output
+
+
+def test_a_task_the_planner_cannot_fly_has_no_normalised_score(tmp_path):
+    # the mixture draws its task per episode: the planner needs one episode
+    data = suite.run_benchmark(
+        tmp_path / "b", tasks=["mixture"], algos=["hover"], seeds=1, budget=1, episodes=2
+    )
+    rows = {row["algo"]: row for row in data["rows"]}
+    assert "planning needs one episode" in rows["planner"]["skipped"]
+    assert all(row["normalised"] is None for row in data["rows"])
+    table = (tmp_path / "b" / "benchmark.md").read_text()
+    assert "| mixture | — | skipped | — |" in table and "- mixture · planner: planning" in table
