@@ -53,8 +53,9 @@ class Scripted:
 @dataclass(frozen=True)
 class Ours:
     """ballooncomp's trainer: PPO with the ``fast`` preset on the default reverse curriculum
-    (the balloon's vertical speed from 0.25 to the task's), each stage capped at its share of
-    the budget; the final agent flies greedily. The trial is a run directory in ``folder``, so
+    (the balloon's vertical speed from 0.25 to the task's) until the task's last stage is
+    mastered or the budget is used (``curriculum.total_steps``); the final agent (the best of
+    the stage it reached) flies greedily. The trial is a run directory in ``folder``, so
     an interrupted benchmark resumes it."""
 
     description: str = (
@@ -65,17 +66,15 @@ class Ours:
     def train(self, source: str, steps: int, seed: int, folder: Path) -> Trained:
         from ballooncomp.train import rundir
         from ballooncomp.train.acting import AgentPilot
-        from ballooncomp.train.config import CurriculumConfig, load_train_config
-        from ballooncomp.train.curriculum import schedule_values
+        from ballooncomp.train.config import load_train_config
         from ballooncomp.train.runner import Trial
 
-        stages = len(schedule_values(CurriculumConfig()))
         config = load_train_config(
             {
                 "scenario": source,
                 "preset": "fast",
                 "seed": seed,
-                "curriculum": {"max_steps": max(steps // stages, 1)},
+                "curriculum": {"total_steps": steps},
             }
         )
         trial = Trial(config, folder)

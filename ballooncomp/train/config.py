@@ -206,6 +206,13 @@ class CurriculumConfig(StrictModel):
         le=1_000_000_000,
         description="training steps per task before moving on anyway (None: max_iterations only)",
     )
+    total_steps: int | None = Field(
+        None,
+        ge=1,
+        le=1_000_000_000,
+        description="training steps of the whole trial: once used, it ends on the task it "
+        "reached, with its final tests (None: no budget but the tasks')",
+    )
     test: TestConfig = Field(TestConfig(), description="the test after every iteration")
     adaptive: AdaptiveConfig = Field(
         AdaptiveConfig(), description="settings of the adaptive curriculum"

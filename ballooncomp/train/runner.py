@@ -665,6 +665,10 @@ class Trial:
             }
         )
         task.mastered = result.success >= self.curriculum.threshold
+        budget = self.curriculum.total_steps
+        if budget is not None and state.total_steps >= budget:  # the trial's steps are used
+            state.phase = "final"
+            return
         if not self._finished(task):
             return
         if self.adaptive:

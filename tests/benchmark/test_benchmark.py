@@ -79,8 +79,8 @@ def test_ours_trains_within_the_budget_into_a_run_directory(tmp_path):
     out = tmp_path / "bench"
     data = suite.run_benchmark(out, tasks=["jdg"], algos=["ours"], seeds=1, budget=100, episodes=2)
     ours = next(r for r in data["rows"] if r["algo"] == "ours")
-    # ten stages, each capped at 100 // 10 = 10 steps: one iteration (512) each
-    assert ours["training_steps"] == 10 * 512
+    # the budget is used by the first iteration (512 steps): the trial ends on its first stage
+    assert ours["training_steps"] == 512
     assert (out / "runs" / "jdg" / "ours-seed0" / "summary.json").exists()
 
 

@@ -60,9 +60,23 @@ def rerun(tmp_path_factory) -> Path:
     return out
 
 
+def without_new_options(config: dict, committed: dict) -> dict:
+    """``config`` less the options added since ``committed`` was made that are off (None): a
+    new option's default changes no number."""
+    kept = {}
+    for key, value in config.items():
+        if key not in committed and value is None:
+            continue
+        if isinstance(value, dict) and isinstance(committed.get(key), dict):
+            value = without_new_options(value, committed[key])
+        kept[key] = value
+    return kept
+
+
 def test_the_committed_trial_is_todays_configuration(rerun):
     committed = yaml.safe_load((COMMITTED / "config.yaml").read_text())
-    assert yaml.safe_load((rerun / "config.yaml").read_text()) == committed, (
+    config = yaml.safe_load((rerun / "config.yaml").read_text())
+    assert without_new_options(config, committed) == committed, (
         "the fast preset's trial configuration changed since the committed reproduction: "
         "rerun it (docs/reproduction.md) and commit its report"
     )

@@ -243,3 +243,13 @@ def test_a_flat_observation_scenario_trains_as_the_dict_one(tmp_path):
     first = Trial(TrainConfig(**one_task), tmp_path / "dict").run()
     second = Trial(TrainConfig(**flat), tmp_path / "flat").run()
     assert comparable(first) == comparable(second)
+
+
+def test_a_trial_budget_ends_it_on_the_task_it_reached(tmp_path):
+    """curriculum.total_steps: once the trial's training steps reach it, the final tests run
+    on the best agent of the task reached (here the first of ten, after two iterations)."""
+    config = load_train_config({"preset": "fast", "seed": 0, "curriculum": {"total_steps": 600}})
+    summary = Trial(config, tmp_path / "run").run()
+    assert summary.training_steps == 2 * 512 and summary.tasks == 1
+    assert not summary.solved
+    assert (tmp_path / "run" / "checkpoints" / "version-01.pt").exists()
