@@ -79,7 +79,7 @@ class HesitationWaltz(Task):
 
     def step(self, world: World, left: np.ndarray, task_action: np.ndarray | None) -> TaskStep:
         nearest = squared_distance(world.coords[:, None], self._goals_t).min(axis=0)
-        self.closest.log(np.sqrt(nearest), world.alive)
+        self.closest.log(np.sqrt(nearest), world)
         reached = (nearest <= self._squared_limit) & world.alive  # distance < radius, exactly
         return TaskStep(reached.astype(np.float64), reached)
 

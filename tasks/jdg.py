@@ -91,7 +91,7 @@ class JudgeDeclaredGoal(Task):
 
     def step(self, world: World, left: np.ndarray, task_action: np.ndarray | None) -> TaskStep:
         squared = squared_distance(world.coords, self.goal)
-        self.closest.log(np.sqrt(squared), world.alive)
+        self.closest.log(np.sqrt(squared), world)
         reached = (squared <= self._squared_limit) & world.alive
         return TaskStep(reached.astype(np.float64), reached)
 

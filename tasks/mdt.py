@@ -108,8 +108,10 @@ class MinimumDistance(Task):
 
     def step(self, world: World, left: np.ndarray, task_action: np.ndarray | None) -> TaskStep:
         late = (world.steps >= self.config.min_steps)[:, None]  # this step's end counts
-        if any_true(late):
-            self.closest.log(self._from_reference(world, world.coords), world.alive & late)
+        if any_true(late):  # the flying, and a landing at its own step
+            flying = (world.alive | (left & world.landed)) & late
+            points = self._from_reference(world, world.last_point())
+            self.closest.log(points, world, flying)
         if task_action is not None:  # a marker dropped too early is invalid: not a mark
             task_action = np.where(late, task_action, NOTHING)
         return marker_step(
@@ -126,9 +128,8 @@ class MinimumDistance(Task):
         return self._from_reference(world, self.marks.mark(0))
 
     def results(self, world: World) -> np.ndarray:
-        late = (world.steps >= self.config.min_steps)[:, None]
-        last = np.where(late, self._from_reference(world, world.last_point()), np.nan)
-        best = self.closest.better_of(np.fmin(self._marked(world), last))
+        # every point after the minimum time was logged as it was flown (the last one too)
+        best = self.closest.better_of(self._marked(world))
         return np.where(world.escaped, np.nan, best)
 
     def flight_record(self, env: int, balloon: int) -> dict[str, Any]:

@@ -97,7 +97,7 @@ class MaximumDistanceTime(Task):
         return distance(points, world.start_coords, horizontal=True)
 
     def step(self, world: World, left: np.ndarray, task_action: np.ndarray | None) -> TaskStep:
-        self.furthest.log(self.flown(world, world.coords), world.alive)
+        self.furthest.log(self.flown(world, world.coords), world)
         at_limit = world.steps >= self.config.time_limit
         if not any_true(at_limit):
             return TaskStep(np.zeros(self.shape), self._nobody)

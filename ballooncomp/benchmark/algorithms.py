@@ -21,6 +21,11 @@ from ballooncomp.pilots.scripted import make_pilot
 from ballooncomp.scenario import load_scenario
 
 
+class CannotFly(UserError):
+    """The algorithm cannot fly this task (the planner on a task that draws its episodes): the
+    benchmark's row says so and has no score. Any other error stops the benchmark."""
+
+
 @dataclass(frozen=True)
 class Trained:
     """What an algorithm hands the test: the pilot, and the training steps it used."""
@@ -47,7 +52,11 @@ class Scripted:
     seedless: bool = True
 
     def train(self, source: str, steps: int, seed: int, folder: Path) -> Trained:
-        return Trained(make_pilot(self.pilot, load_scenario(source)), 0)
+        scenario = load_scenario(source)
+        try:
+            return Trained(make_pilot(self.pilot, scenario), 0)
+        except UserError as error:  # e.g. the planner on a drawn episode
+            raise CannotFly(str(error)) from None
 
 
 @dataclass(frozen=True)

@@ -21,9 +21,9 @@ import numpy as np
 from pydantic import Field, ValidationError
 
 from ballooncomp.benchmark import protocol
-from ballooncomp.benchmark.algorithms import algorithm
+from ballooncomp.benchmark.algorithms import CannotFly, algorithm
 from ballooncomp.core.errors import UserError, explain
-from ballooncomp.core.files import atomic_write, read_text
+from ballooncomp.core.files import atomic_write, link_out_of, read_text
 from ballooncomp.core.schema import StrictModel
 from ballooncomp.core.version import package_version, source_commit
 from ballooncomp.task import registry
@@ -44,12 +44,18 @@ class Row(StrictModel):
     algo: str = Field(max_length=100)
     seed: int = Field(ge=0, lt=2**32)
     training_steps: int = Field(ge=0, le=10**12)
-    wall_seconds: float = Field(ge=0, le=10**9)
+    wall_seconds: float = Field(ge=0, le=10**9, allow_inf_nan=False)
     episodes: int = Field(ge=0, le=10**9)
     success: float = Field(ge=0, le=1, description="the share of test episodes that succeeded")
-    mean_result: float | None = Field(description="the mean result of those with one")
-    score: float = Field(ge=0, description="the mean worth of the test episodes (protocol)")
-    normalised: float | None = Field(None, description="0: random, 1: the planner")
+    mean_result: float | None = Field(
+        allow_inf_nan=False, description="the mean result of those with one"
+    )
+    score: float = Field(
+        ge=0, allow_inf_nan=False, description="the mean worth of the test episodes (protocol)"
+    )
+    normalised: float | None = Field(
+        None, allow_inf_nan=False, description="0: random, 1: the planner"
+    )
     skipped: str | None = Field(
         None, max_length=1000, description="why the algorithm cannot fly the task (no test)"
     )
@@ -95,7 +101,7 @@ def run_job(job: Job) -> dict[str, Any]:
     folder = Path(job.folder)
     try:
         trained = algorithm(job.algo).train(source, job.budget, job.seed, folder)
-    except UserError as error:  # it cannot fly this task (the planner on a drawn episode)
+    except CannotFly as error:  # e.g. the planner on a task that draws its episodes
         return Row(
             task=job.task,
             condition=CONDITION,
@@ -207,6 +213,8 @@ def run_benchmark(
     out = Path(out)
     if out.is_symlink():
         raise UserError(f"--out {out} is a link: give a plain folder")
+    if out.is_dir() and (link := link_out_of(out)) is not None:  # a shared folder's trap
+        raise UserError(f"{link} is a link out of {out}: remove it, or give another --out")
     path = out / FILE
     rows: list[dict[str, Any]] = []
     if path.exists() or path.is_symlink():
@@ -252,7 +260,13 @@ def run_benchmark(
                 ended, _ = wait(running, return_when=FIRST_COMPLETED)
                 for future in ended:
                     job = running.pop(future)
-                    rows.append(future.result())
+                    try:
+                        rows.append(future.result())
+                    except BaseException:  # keep what ended; --resume runs the rest
+                        for other in running:
+                            other.cancel()
+                        save()
+                        raise
                     finished += 1
                     say(finished, total, job.label)
                 data = save()

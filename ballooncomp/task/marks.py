@@ -183,9 +183,14 @@ class BestTrackPoint:
         put_rows(self.values, env_ids, np.nan)
         self._clean = every_env(env_ids)
 
-    def log(self, point_values: np.ndarray, flying: np.ndarray) -> None:
-        """Keep each flying balloon's ``point_values`` (E, N) where it beats its best so far."""
-        np.copyto(self.values, self._pick(self.values, point_values), where=flying)
+    def log(self, point_values: np.ndarray, world: World, flying: np.ndarray | None = None) -> None:
+        """Keep ``point_values`` (E, N) where it beats a balloon's best so far, for the balloons
+        ``flying`` (default: ``world.alive``) whose point the world says is valid
+        (``world.track_valid``: the rules' scoring period)."""
+        logged = world.alive if flying is None else flying
+        if world.track_valid is not None:
+            logged = logged & world.track_valid
+        np.copyto(self.values, self._pick(self.values, point_values), where=logged)
         self._clean = False
 
     def better_of(self, results: np.ndarray) -> np.ndarray:

@@ -265,7 +265,10 @@ class RuledTask(Task):
         self.inner.decide(world, self._masked(world, task_action, after_move=False))
 
     def step(self, world: World, left: np.ndarray, task_action: np.ndarray | None) -> TaskStep:
-        verdict = self.inner.step(world, left, self._masked(world, task_action, after_move=True))
+        seen = world
+        if self.rules_config.scoring_period is not None:  # a point out of it is no track point
+            seen = _InPeriod(world, self._in_period(world.steps)[:, None])
+        verdict = self.inner.step(seen, left, self._masked(world, task_action, after_move=True))
         flying = world.alive | left
         coords = world.coords
         for number, zone in enumerate(self.zones):
@@ -381,3 +384,15 @@ def with_rules(task: Task, rules: RulesConfig | None, site: Site | None = None) 
     if (rules is None or rules.empty()) and not limited:
         return task
     return RuledTask(task, rules or RulesConfig(), site)
+
+
+class _InPeriod:
+    """The world as the task sees it under a scoring period: its positions are valid track
+    points only within the period (``track_valid``); everything else is the world's."""
+
+    def __init__(self, world: World, in_period: np.ndarray) -> None:
+        self._world = world
+        self.track_valid = in_period if world.track_valid is None else world.track_valid & in_period
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._world, name)

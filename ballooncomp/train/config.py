@@ -235,6 +235,12 @@ class CurriculumConfig(StrictModel):
                 f"the adaptive schedule's default start and goal are vertical speeds; give "
                 f"adaptive.start and adaptive.goal as values of {self.parameter!r}",
             )
+        if self.schedule == "adaptive" and self.total_steps is not None:
+            raise FieldProblem.at(
+                ("total_steps",),
+                "the adaptive schedule ends by its sampling iterations: remove total_steps "
+                "(or give max_steps per task)",
+            )
         named = self.schedule not in ("custom", "adaptive")
         if named and self.parameter != NAMED_PARAMETER:
             raise FieldProblem.at(

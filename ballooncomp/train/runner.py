@@ -492,7 +492,11 @@ class Trial:
         tasks, phase = saved.tasks, saved.phase
         if not all(self._finished(task) for task in tasks[:-1]):
             return "a task before the last one is unfinished"
-        if self._finished(tasks[-1]) == (phase == "train"):  # training ends with its last task
+        budget = self.curriculum.total_steps
+        spent = budget is not None and saved.total_steps >= budget  # it ended the training
+        if phase != "train" and spent:
+            pass  # the trial's budget ended its last task's training, finished or not
+        elif self._finished(tasks[-1]) == (phase == "train"):  # training ends with its last task
             return f"phase {phase!r} with its last task {'' if phase == 'train' else 'un'}finished"
         if not self.adaptive:
             if phase in ("goal", "sample") or saved.goal_tests or saved.sampling_iteration != 1:

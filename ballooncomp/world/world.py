@@ -43,6 +43,11 @@ class World:
     Balloons that are no longer alive (left, landed, finished) stay where they are.
     """
 
+    #: which balloons' positions this step are valid track points, (E, N) bool, for a task's
+    #: best track point (:class:`ballooncomp.task.marks.BestTrackPoint`); None: every one. The
+    #: rules' scoring period shows the task a view of the world that sets it.
+    track_valid: np.ndarray | None = None
+
     def __init__(
         self,
         wind: WindField | WindSchedule,

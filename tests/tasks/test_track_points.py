@@ -124,3 +124,50 @@ def test_the_best_track_point_is_result_only_state():
     assert other.results()[0, 0] == result
     sim.reset(seed=0)  # a new episode forgets the last one's track
     assert np.isnan(sim.task.closest.values).all()
+
+
+def test_an_mdt_marker_beats_the_track_where_it_is_closer():
+    # the marker falls where the step started: dropped at step 40 it lies at step 39's x, a point
+    # the track cannot give (before the minimum time); drifting east, it is the closest
+    hover = [(UP, 0), (DOWN, 0)] * 20
+    plan = [*hover[:39], (hover[39][0], DROP)]
+    sim = Simulator(ballooncomp.load_scenario("task:mdt"), 1, 1)
+    sim.reset(seed=0)
+    reference = sim.world.start_coords[:2, 0, 0].copy()
+    for vertical, task in plan:
+        sim.step(np.array([[[vertical, task]]]))
+    marker = math.dist(sim.task.marks.mark(0)[:2, 0, 0], reference)
+    track = math.dist(sim.world.coords[:2, 0, 0], reference)
+    assert marker == pytest.approx(0.39) and track == pytest.approx(0.40)
+    assert sim.results()[0, 0] == pytest.approx(marker)
+
+
+def test_an_mdt_landing_is_timed_by_its_own_flight_not_its_neighbours():
+    """Two balloons of one environment: the first lands at step 3, the second flies past the
+    minimum time; the first still has no result (it landed before the minimum time)."""
+    sim = Simulator(ballooncomp.load_scenario("task:mdt"), 1, 2)
+    sim.reset(seed=0)
+    for step in range(45):
+        first = (UP, DOWN, DOWN)[step] if step < 3 else DOWN
+        second = UP if step % 2 == 0 else DOWN
+        sim.step(np.array([[[first, 0], [second, 0]]]))
+    assert sim.world.landed[0, 0] and not sim.world.landed[0, 1]
+    results = sim.results()[0]
+    assert math.isnan(results[0]) and not math.isnan(results[1])
+
+
+def test_a_track_point_out_of_the_scoring_period_does_not_count():
+    rules = {"scoring_period": {"start": 10, "end": 150}}
+    sim = Simulator(ballooncomp.load_scenario("paper", rules=rules), 1, 1)
+    sim.reset(seed=0)
+    goal, closest = (0.4, 0.5, 0.0), math.inf
+    for step, action in enumerate([UP] * 12 + [DOWN] * 30, start=1):
+        outcome = sim.step(np.array([[action]]))
+        if outcome.terminated[0, 0]:
+            closest = min(closest, math.dist(sim.world.landing[:, 0, 0], goal))
+            break
+        if step >= 10:
+            closest = min(closest, math.dist(sim.world.coords[:, 0, 0], goal))
+    first = math.dist((0.51, 0.5, 0.025), goal)  # step 1's point: closer, but too early
+    assert first < closest
+    assert sim.results()[0, 0] == pytest.approx(closest)

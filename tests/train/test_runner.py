@@ -253,3 +253,28 @@ def test_a_trial_budget_ends_it_on_the_task_it_reached(tmp_path):
     assert summary.training_steps == 2 * 512 and summary.tasks == 1
     assert not summary.solved
     assert (tmp_path / "run" / "checkpoints" / "version-01.pt").exists()
+
+
+def test_a_trial_its_budget_ended_resumes_from_its_final_tests(tmp_path, monkeypatch):
+    config = {"preset": "fast", "seed": 0, "curriculum": {"total_steps": 600}}
+    final = Trial._final
+
+    class Stop(Exception):
+        pass
+
+    def stop_once(self):
+        monkeypatch.setattr(Trial, "_final", final)
+        raise Stop  # killed with the final tests to run, the last task unfinished
+
+    monkeypatch.setattr(Trial, "_final", stop_once)
+    with pytest.raises(Stop):
+        Trial(load_train_config(config), tmp_path / "run").run()
+    summary = Trial(load_train_config(config), tmp_path / "run").run(resume=True)
+    assert summary.training_steps == 1024 and summary.tasks == 1
+
+
+def test_a_trial_budget_is_for_fixed_curricula(tmp_path):
+    from ballooncomp.core.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="total_steps: the adaptive schedule ends"):
+        load_train_config({"curriculum": {"schedule": "adaptive", "total_steps": 600}})
