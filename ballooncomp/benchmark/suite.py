@@ -25,7 +25,7 @@ from ballooncomp.benchmark.algorithms import CannotFly, algorithm
 from ballooncomp.core.errors import UserError, explain
 from ballooncomp.core.files import atomic_write, link_out_of, read_text
 from ballooncomp.core.schema import StrictModel
-from ballooncomp.core.version import package_version, source_commit
+from ballooncomp.core.version import COMMIT_PATTERN, UNKNOWN, package_version, source_commit
 from ballooncomp.task import registry
 
 FILE = "benchmark.json"
@@ -59,6 +59,7 @@ class Row(StrictModel):
     skipped: str | None = Field(
         None, max_length=1000, description="why the algorithm cannot fly the task (no test)"
     )
+    commit: str = Field(UNKNOWN, pattern=COMMIT_PATTERN, description="the code that made it")
 
 
 class Protocol(StrictModel):
@@ -114,6 +115,7 @@ def run_job(job: Job) -> dict[str, Any]:
             mean_result=None,
             score=0.0,
             skipped=str(error)[:1000],
+            commit=source_commit(),
         ).model_dump()
     scenario = protocol.reference_scenario(job.task)
     flights = test_flights(
@@ -136,6 +138,7 @@ def run_job(job: Job) -> dict[str, Any]:
         success=float(np.mean([flight.success for flight in flights])) if flights else 0.0,
         mean_result=float(np.mean(results)) if results else None,
         score=float(values.mean()) if len(values) else 0.0,
+        commit=source_commit(),
     ).model_dump()
 
 

@@ -64,11 +64,12 @@ def table_markdown(data: dict[str, Any]) -> str:
     algos = _algos(rows)
     tasks = list(dict.fromkeys(row["task"] for row in rows))
     made = data["made_by"]
+    commits = sorted({row.get("commit", "unknown") for row in rows} or {made["commit"]})
     budget, episodes = data["protocol"]["budget"], data["protocol"]["episodes"]
     lines = [
         "# Benchmark",
         "",
-        f"Made by commit {made['commit']} (ballooncomp {made['version']}). Each task's "
+        f"Made by commit {', '.join(commits)} (ballooncomp {made['version']}). Each task's "
         f"reference scenario; at most {budget:,} training steps per task and seed; "
         f"{episodes} test episodes per row. Normalised score: 0 is the random pilot, 1 the "
         "planner (docs/benchmark.md); the median over seeds (min–max); — where undefined "

@@ -56,6 +56,7 @@ def test_a_benchmark_runs_end_to_end_and_resumes(tmp_path, monkeypatch):
     stored = json.loads((out / "benchmark.json").read_text())
     assert stored["protocol"] == {"budget": 10, "episodes": 4}
     assert stored["made_by"]["commit"]
+    assert {row["commit"] for row in stored["rows"]} == {stored["made_by"]["commit"]}
     table = (out / "benchmark.md").read_text()
     assert "| jdg | 0.00 (" in table and "| **mean over tasks** |" in table
     assert (out / "benchmark.png").read_bytes()[:4] == b"\x89PNG"
