@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Protocol
+from typing import Any, Protocol
 
 from ballooncomp.core.errors import UserError
 from ballooncomp.envs.rollout import Pilot
@@ -71,6 +71,8 @@ class Ours:
         "ballooncomp's PPO (fast preset) on the default reverse curriculum, greedy final agent"
     )
     seedless: bool = False
+    #: PPO fields over the fast preset's
+    ppo: tuple[tuple[str, Any], ...] = ()
 
     def train(self, source: str, steps: int, seed: int, folder: Path) -> Trained:
         from ballooncomp.train import rundir
@@ -82,6 +84,7 @@ class Ours:
             {
                 "scenario": source,
                 "preset": "fast",
+                "ppo": dict(self.ppo),
                 "seed": seed,
                 "curriculum": {"total_steps": steps},
             }

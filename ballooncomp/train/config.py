@@ -54,6 +54,14 @@ class PPOConfig(StrictModel):
     orthogonal_init: bool = Field(
         False, description="orthogonal weights, zero biases, small policy head"
     )
+    task_action_prior: float | None = Field(
+        None,
+        gt=0,
+        lt=1,
+        description="where the task has an action of its own (a marker, a declaration): the "
+        "fresh policy's probability of its action 0, nothing (a random drop every other step "
+        "ends most flights at once); None: as initialised",
+    )
     network: str = Field(
         "mlp",
         max_length=100,

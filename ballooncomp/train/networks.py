@@ -144,6 +144,21 @@ class Agent(nn.Module):
         """The actor for acting (collection, tests, pilots): here the torch network itself."""
         return TorchPolicy(self)
 
+    def prefer_nothing(self, probability: float) -> None:
+        """Start the task action's part of the policy (the second of ``action_nvec``) at
+        ``probability`` for its action 0, nothing, the others alike, through the bias of the
+        actor's last layer (with a small head, as orthogonal initialisation makes it, the
+        logits are nearly that bias). Nothing for an action of one part, or a network
+        without an ``actor``."""
+        actor = getattr(self, "actor", None)
+        if len(self.action_nvec) < 2 or actor is None:
+            return
+        first, count = self.action_nvec[0], self.action_nvec[1]
+        head = _last_linear(actor)
+        with torch.no_grad():
+            head.bias[first : first + count] = 0.0
+            head.bias[first] = float(np.log(probability * (count - 1) / (1.0 - probability)))
+
     def _orthogonal(self) -> None:
         """CleanRL's initialisation: orthogonal weights (√2; a recurrent cell's 1), zero biases,
         a small policy head and a unit value head."""

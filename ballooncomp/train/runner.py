@@ -397,6 +397,8 @@ class Trial:
             ppo.network_settings(),
             ppo.orthogonal_init,
         )
+        if ppo.task_action_prior is not None:
+            self.agent.prefer_nothing(ppo.task_action_prior)
         self.learner = PPO(self.agent, self.ppo_config, self.config.device)
 
     def _restore(self) -> TrialState:

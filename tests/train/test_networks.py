@@ -317,3 +317,23 @@ def test_the_figure_is_drawn_from_the_trained_agent_in_memory(tmp_path, monkeypa
     result = CliRunner().invoke(app, ["train", str(config_file), "--out", str(out), "--quiet"])
     assert result.exit_code == 0, result.output
     assert (out / rundir.FLIGHT).is_file()
+
+
+@pytest.mark.parametrize("network", ["mlp", "gru"])
+def test_a_task_action_prior_starts_the_policy_at_nothing(network):
+    """ppo.task_action_prior: the fresh policy takes the task's action 0 (nothing) with that
+    probability, the others alike; the climb part and a one-part action are untouched."""
+    agent = networks.make_agent(network, 10, (2, 4), {}, True)
+    agent.prefer_nothing(0.95)
+    observations = torch.zeros(1, 10)
+    if agent.memory_size:
+        logits = agent.step(observations, torch.zeros(1, agent.memory_size))[0]
+    else:
+        logits = agent(observations)[0]
+    task = torch.softmax(logits[0, 2:], -1)
+    assert task[0].item() == pytest.approx(0.95, abs=0.01)
+    assert torch.allclose(task[1:], task[1:].mean(), atol=0.005)
+    single = networks.make_agent(network, 10, (2,), {}, True)
+    before = single.weights()
+    single.prefer_nothing(0.95)
+    assert all(torch.equal(before[k], v) for k, v in single.weights().items())
