@@ -70,7 +70,7 @@ def table_markdown(data: dict[str, Any]) -> str:
         "# Benchmark",
         "",
         f"Made by commit {', '.join(commits)} (ballooncomp {made['version']}). Each task's "
-        f"reference scenario; at most {budget:,} training steps per task and seed; "
+        f"reference scenario; a budget of {budget:,} training steps per task and seed; "
         f"{episodes} test episodes per row. Normalised score: 0 is the random pilot, 1 the "
         "planner (docs/benchmark.md); the median over seeds (min–max); — where undefined "
         "(the planner no better than random, or not run).",

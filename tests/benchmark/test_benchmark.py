@@ -148,3 +148,14 @@ def test_a_task_the_planner_cannot_fly_has_no_normalised_score(tmp_path):
     assert all(row["normalised"] is None for row in data["rows"])
     table = (tmp_path / "b" / "benchmark.md").read_text()
     assert "| mixture | — | skipped | — |" in table and "- mixture · planner: planning" in table
+
+
+def test_the_committed_results_are_the_committed_benchmarks_table():
+    """docs/benchmark.md's results are the table ``benchmark`` wrote from docs/benchmark.json
+    (a number edited in either one alone fails here)."""
+    from ballooncomp.benchmark.table import table_markdown
+
+    docs = Path(__file__).parents[2] / "docs"
+    data = suite.read_benchmark(docs / "benchmark.json").model_dump()
+    table = table_markdown(data).split("\n", 2)[2]  # without its title
+    assert table.strip() in (docs / "benchmark.md").read_text()
