@@ -22,6 +22,7 @@ from pydantic import Field, ValidationError
 
 from ballooncomp.benchmark import protocol
 from ballooncomp.benchmark.algorithms import CannotFly, algorithm
+from ballooncomp.benchmark.table import write_table
 from ballooncomp.core.errors import UserError, explain
 from ballooncomp.core.files import atomic_write, link_out_of, read_text
 from ballooncomp.core.schema import StrictModel
@@ -210,8 +211,6 @@ def run_benchmark(
     progress: Progress | None = None,
 ) -> dict[str, Any]:
     """Run (or continue) a benchmark in ``out``; its benchmark.json as a dict."""
-    from ballooncomp.benchmark.table import write_table
-
     say = progress or (lambda done, total, label: None)
     out = Path(out)
     if out.is_symlink():

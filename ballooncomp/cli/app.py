@@ -15,6 +15,7 @@ from ballooncomp.cli.benchmark import benchmark_command
 from ballooncomp.cli.common import (
     MARKUP,
     Settings,
+    comma_names,
     console,
     err,
     fail,
@@ -509,9 +510,7 @@ def reproduce_command(
 
     from ballooncomp.train.sweep import reproduce
 
-    chosen = (
-        None if experiments is None else [n.strip() for n in experiments.split(",") if n.strip()]
-    )
+    chosen = comma_names(experiments)
     started = time.perf_counter()
     run = functools.partial(
         reproduce,

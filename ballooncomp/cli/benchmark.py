@@ -7,16 +7,13 @@ from typing import Annotated
 
 import typer
 
-from ballooncomp.cli.common import console, progress_line, user_errors
+from ballooncomp.cli.common import comma_names, console, progress_line, user_errors
+from ballooncomp.core.errors import UserError
 
 
-def _names(text: str | None, option: str) -> list[str] | None:
-    if text is None:
-        return None
-    names = [name.strip() for name in text.split(",") if name.strip()]
+def _names(text: str, option: str) -> list[str]:
+    names = comma_names(text) or []
     if not names:
-        from ballooncomp.core.errors import UserError
-
         raise UserError(f"{option}: give one or more names, comma-separated")
     return names
 
@@ -66,8 +63,8 @@ def benchmark_command(
 
         data = run_benchmark(
             out,
-            tasks=_names(tasks, "--tasks"),
-            algos=_names(algos, "--algos") or ["ours"],
+            tasks=None if tasks is None else _names(tasks, "--tasks"),
+            algos=_names(algos, "--algos"),
             seeds=seeds,
             budget=steps,
             episodes=episodes,

@@ -28,6 +28,11 @@ err = Console(stderr=True)
 MARKUP: Literal["markdown"] = "markdown"
 
 
+def comma_names(text: str | None) -> list[str] | None:
+    """An option's comma-separated names, blanks dropped; None where the option was not given."""
+    return None if text is None else [name.strip() for name in text.split(",") if name.strip()]
+
+
 @contextlib.contextmanager
 def progress_line(
     label: str, total: int | None = None, *, counted: bool = False, quiet: bool = False

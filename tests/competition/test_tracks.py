@@ -446,19 +446,27 @@ class _DropNear(Task):
         return np.where(self.marks.steps[0] <= self.config.window, near, np.nan)
 
 
-def test_a_third_party_task_is_scored_through_its_own_contract(tmp_path, monkeypatch):
+def drop_near_tracks(tmp_path: Path, monkeypatch, task_id: str, task_class: type) -> Path:
+    """``task_class`` registered as ``task_id``, and two pilots' tracks to it in ``tmp_path``:
+    one drops its marker 300 s after 09:00 at (6200, 4600), inside the task's 600 s window,
+    the other at 900 s, after it; returns the task file (goal (6200, 4300))."""
     registry.task_ids()  # the built-ins scanned, then a copy of the registry to add to
     monkeypatch.setattr(registry.tasks, "entries", dict(registry.tasks.entries))
-    registry.register_task("drop-near", _DropNear, source="a test")
+    registry.register_task(task_id, task_class, source="a test")
     projection = Projection(47.5, 8.0, 10_000.0)
     start = 9 * 3600
     for name, at in (("early", 300), ("late", 900)):
         fixes = straight(projection, start, [(300, 6200.0, 4600.0), (1200, 7000.0, 6000.0)])
         text = write_igc(fixes, name, date(2026, 6, 1), [Marker(1, start + at)])
         (tmp_path / f"{name}.igc").write_text(text)
-    task = {"id": "drop-near", "goal": [6200, 4300, 0], "window": 600}  # 600 s: 60 steps
+    task = {"id": task_id, "goal": [6200, 4300, 0], "window": 600}  # 600 s: 60 steps
     (tmp_path / "task.yaml").write_text(yaml.safe_dump({"site": SITE, "task": task}))
-    outcome = score_tracks(sorted(tmp_path.glob("*.igc")), tmp_path / "task.yaml")
+    return tmp_path / "task.yaml"
+
+
+def test_a_third_party_task_is_scored_through_its_own_contract(tmp_path, monkeypatch):
+    task_file = drop_near_tracks(tmp_path, monkeypatch, "drop-near", _DropNear)
+    outcome = score_tracks(sorted(tmp_path.glob("*.igc")), task_file)
     early, late = outcome.flights[0].scores.results[0] * 10_000
     assert early == pytest.approx(300.0, abs=2.0)  # dropped at (6200, 4600), in the window
     assert np.isnan(late)  # dropped at step 91, after it
@@ -473,19 +481,8 @@ class _DropNearFined(_DropNear):
 
 
 def test_a_tracks_competition_penalties_come_off_its_score(tmp_path, monkeypatch):
-    registry.task_ids()
-    monkeypatch.setattr(registry.tasks, "entries", dict(registry.tasks.entries))
-    registry.register_task("drop-near-fined", _DropNearFined, source="a test")
-    projection = Projection(47.5, 8.0, 10_000.0)
-    start = 9 * 3600
-    for name, at in (("early", 300), ("late", 900)):
-        fixes = straight(projection, start, [(300, 6200.0, 4600.0), (1200, 7000.0, 6000.0)])
-        text = write_igc(fixes, name, date(2026, 6, 1), [Marker(1, start + at)])
-        (tmp_path / f"{name}.igc").write_text(text)
-    task = {"id": "drop-near-fined", "goal": [6200, 4300, 0], "window": 600}
-    (tmp_path / "task.yaml").write_text(yaml.safe_dump({"site": SITE, "task": task}))
-    scores = score_tracks(sorted(tmp_path.glob("*.igc")), tmp_path / "task.yaml").flights[0]
-    scores = scores.scores
+    task_file = drop_near_tracks(tmp_path, monkeypatch, "drop-near-fined", _DropNearFined)
+    scores = score_tracks(sorted(tmp_path.glob("*.igc")), task_file).flights[0].scores
     assert scores.competition_penalties.tolist() == [0.0, 100.0]
     # early: the only result, 1000; late: no result, group B (P = 2, A = 1):
     # 1000 · (2 + 1 − 1) / 2 − 200 = 800, and its 100 competition points off the total
