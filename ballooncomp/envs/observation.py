@@ -10,10 +10,18 @@ position            3           [-1, 2]       the balloon (x, y, z); outside [0,
                                               HWZ; a task's (K, 3) key is flattened row by row
 station_positions   3 S         [0, 1]        every wind station (x, y, z), station by station
                                               (a layer: its centre column)
-station_winds       2 S         [-1, 1]       every station's wind (u, v), cube units per step
+station_winds       2 S         [-1, 1]       every station's wind (u, v), cube units per step:
+                                              the wind flown (``wind_observation: truth``) or
+                                              the one briefed (``forecast``)
 vertical_speed      1           [0, 1]        the balloon's climb/sink per step
+felt_wind           3 k         [-1, 2]       with ``felt_steps`` k > 0: the wind the balloon
+                                              felt in each of its last k steps and the altitude
+                                              it felt it at, (u, v, z) newest first; a step not
+                                              yet flown reads (0, 0, -1)
 others              4 (N − 1)   [-1, 2]       parallel env with ``observe_others``: the other
                                               balloons' (x, y, z, flying) in agent order
+others_felt         3 (N − 1)   [-1, 2]       ``observe_others`` with k > 0: the wind each other
+                                              balloon felt in its last step, and where, (u, v, z)
 ==================  ==========  ============  ==============================================
 
 On the reference scenario this is 3 + 3 + 36 + 24 + 1 = 67 floats: the paper's observation.
@@ -27,12 +35,20 @@ import numpy as np
 from gymnasium import spaces
 
 from ballooncomp.task import ObservationKey, Task
-from ballooncomp.world import World
+from ballooncomp.world import Forecast, World
 
 # Positions can be seen at most one step outside the cube, and a step is at most 1 long (wind
 # and vertical speed are both validated to be at most 1 cube unit per step).
 POSITION_BOUNDS = (-1.0, 2.0)
-WORLD_KEYS = ("position", "station_positions", "station_winds", "vertical_speed", "others")
+WORLD_KEYS = (
+    "position",
+    "station_positions",
+    "station_winds",
+    "vertical_speed",
+    "felt_wind",
+    "others",
+    "others_felt",
+)
 #: names no entry may have: attributes of the spec and container types clients map a Dict
 #: observation to (torchrl's Composite refuses the first four as keys; TensorDict, Composite
 #: and Gymnasium's Dict space would have an entry shadow the others)
@@ -59,9 +75,16 @@ def observation_keys(world: World, task: Task, others: bool = False) -> dict[str
     keys["station_positions"] = ObservationKey((3 * stations,), 0.0, 1.0, "station positions")
     keys["station_winds"] = ObservationKey((2 * stations,), -1.0, 1.0, "station winds (u, v)")
     keys["vertical_speed"] = ObservationKey((1,), 0.0, 1.0, "vertical speed per step")
+    felt = len(world.felt)
+    if felt:
+        keys["felt_wind"] = ObservationKey((3 * felt,), *POSITION_BOUNDS, "wind felt, where")
     if others:
-        count = 4 * (world.num_balloons - 1)
-        keys["others"] = ObservationKey((count,), *POSITION_BOUNDS, "other balloons, flying")
+        count = world.num_balloons - 1
+        keys["others"] = ObservationKey((4 * count,), *POSITION_BOUNDS, "other balloons, flying")
+        if felt:
+            keys["others_felt"] = ObservationKey(
+                (3 * count,), *POSITION_BOUNDS, "wind the others felt, where"
+            )
     return keys
 
 
@@ -80,12 +103,18 @@ def observation_space(keys: dict[str, ObservationKey], flat: bool) -> spaces.Spa
 
 
 class Observer:
-    """Builds observations from a world and its task: for the whole batch, or for one balloon."""
+    """Builds observations from a world and its task: for the whole batch, or for one balloon.
 
-    def __init__(self, world: World, task: Task, others: bool = False) -> None:
+    ``forecast``: the station winds shown are this briefing's, not the world's."""
+
+    def __init__(
+        self, world: World, task: Task, others: bool = False, forecast: Forecast | None = None
+    ) -> None:
         self.world, self.task = world, task
         self.keys = observation_keys(world, task, others)
         self.others = others
+        self.forecast = forecast
+        self._felt = len(world.felt) > 0
         self._shape = (world.num_envs, world.num_balloons)
         self._stations = world.wind.stations.astype(np.float32).reshape(-1)
         self._stations_batch = np.broadcast_to(self._stations, (*self._shape, len(self._stations)))
@@ -102,11 +131,27 @@ class Observer:
             # row i lists every balloon but i, in order
             self._others_index = columns + (columns >= np.arange(count)[:, None])
 
+    def _shown_tables(self) -> np.ndarray:
+        """The station winds shown, (E, S) complex: the world's, or the briefing's at each
+        environment's step (one array while they stay the same: caches compare by identity)."""
+        forecast = self.forecast
+        if forecast is None:
+            return self.world.tables
+        if forecast.varies:
+            steps = self.world.steps
+            if self._winds_source is None or not np.array_equal(steps, self._forecast_steps):
+                self._forecast_steps = steps.copy()
+                return forecast.tables(steps)
+            return self._winds_source
+        if self._winds_source is None:
+            return forecast.tables(self.world.steps)
+        return self._winds_source
+
     def _station_winds(self) -> np.ndarray:
-        """(E, 2 S) float32, recomputed only when the world's wind tables changed."""
-        tables = self.world.tables
+        """(E, 2 S) float32, recomputed only when the wind tables shown changed."""
+        tables = self._shown_tables()
         if tables is not self._winds_source:
-            winds = self.world.station_winds().astype(np.float32)
+            winds = np.stack([tables.real, tables.imag], axis=-1).astype(np.float32)
             self._winds = winds.reshape(len(winds), -1)
             self._winds_batch = np.broadcast_to(
                 self._winds[:, None], (*self._shape, self._winds.shape[1])
@@ -141,11 +186,17 @@ class Observer:
             speed.flags.writeable = False
             self._speed, self._speed_launch = speed, world.launches
         values["vertical_speed"] = self._speed
+        if self._felt:  # (k, 3, E, N) → (E, N, 3 k), newest step first
+            values["felt_wind"] = world.felt.transpose(2, 3, 0, 1).reshape(*self._shape, -1)
+            values["felt_wind"] = values["felt_wind"].astype(np.float32)
         if self.others:
             mine = np.concatenate([world.coords, world.alive[None]], axis=0).astype(np.float32)
             # (4, E, N) → per balloon the others' rows, (E, N, N − 1, 4) → (E, N, 4 (N − 1))
             gathered = mine.transpose(1, 2, 0)[:, self._others_index]
             values["others"] = gathered.reshape(*self._shape, -1)
+            if self._felt:
+                latest = world.felt[0].transpose(1, 2, 0).astype(np.float32)  # (E, N, 3)
+                values["others_felt"] = latest[:, self._others_index].reshape(*self._shape, -1)
         return values
 
     def flat_batch(self) -> np.ndarray:
@@ -168,8 +219,13 @@ class Observer:
             row = world.vertical_speed[env, balloon : balloon + 1].astype(np.float32)
             speed = self._speed_row = ((world.launches, env, balloon), row)
         values["vertical_speed"] = speed[1].copy()
+        if self._felt:
+            values["felt_wind"] = world.felt[:, :, env, balloon].astype(np.float32).reshape(-1)
         if self.others:
-            values["others"] = self.batch()["others"][env, balloon]
+            batch = self.batch()
+            values["others"] = batch["others"][env, balloon]
+            if self._felt:
+                values["others_felt"] = batch["others_felt"][env, balloon]
         return values
 
     def _row(self, name: str, value: np.ndarray, env: int, balloon: int) -> np.ndarray:

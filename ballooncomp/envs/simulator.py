@@ -118,6 +118,7 @@ class Simulator:
             if randomization is None
             else randomization.build(scenario.max_steps),
             descent_ratio=scenario.balloon.descent_ratio,
+            felt_steps=scenario.felt_memory,
         )
         task_class = registry.get_task(scenario.task.id)
         self.task: Task = with_rules(
@@ -128,7 +129,11 @@ class Simulator:
         self.start = np.array(scenario.balloon.start, dtype=np.float64)
         self.vertical_speed = float(scenario.balloon.vertical_speed)
         self.actions = ActionSpec(self.world.num_actions, self.task.task_actions)
-        self.observer = Observer(self.world, self.task, others)
+        #: what the observation shows of the wind: the world's, or the briefing's
+        self.forecast = (
+            scenario.build_forecast() if scenario.wind_observation == "forecast" else None
+        )
+        self.observer = Observer(self.world, self.task, others, self.forecast)
         self.flat = scenario.observation == "flat"
         #: one balloon's observation and action spaces
         self.observation_space = observation_space(self.observer.keys, self.flat)

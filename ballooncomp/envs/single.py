@@ -43,8 +43,11 @@ class BalloonEnv(gym.Env):
     | position          | 3    | -1  | 2   | balloon (x, y, z)                        |
     | goal (JDG)        | 3    | 0   | 1   | the task's entries come here             |
     | station_positions | 3 S  | 0   | 1   | wind stations (x, y, z), one after another|
-    | station_winds     | 2 S  | -1  | 1   | their wind (u, v) per step               |
+    | station_winds     | 2 S  | -1  | 1   | their wind (u, v) per step: flown or, in |
+    |                   |      |     |     | forecast mode, briefed                   |
     | vertical_speed    | 1    | 0   | 1   | climb/sink per step                      |
+    | felt_wind         | 3 k  | -1  | 2   | ``felt_steps`` k > 0: (u, v, z) felt in  |
+    |                   |      |     |     | each of the last k steps, newest first   |
 
     67 floats on the reference scenario, the paper's observation. ``info`` has the same keys,
     types and shapes from ``reset`` on (docs/api.md#infos): ``position`` (the exact float64

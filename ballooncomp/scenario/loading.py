@@ -143,15 +143,20 @@ _WIND: TypeAdapter[WindConfig] = TypeAdapter(WindConfig)
 def carry_wind_files(
     data: dict[str, Any], folder: Path, copy: bool = True, written: list[Path] | None = None
 ) -> dict[str, Any]:
-    """A scenario's data (``Scenario.to_dict``) with the files its wind reads (soundings, model
-    grids: ``files()`` of its wind config) in ``folder``, named relative to it: one already
+    """A scenario's data (``Scenario.to_dict``) with the files its winds read (soundings, model
+    grids: ``files()`` of its wind and forecast configs) in ``folder``, named relative to it: one already
     inside keeps its place, any other is copied to ``folder/winds/<name>-<digest><suffix>``
     (the same content once; appended to ``written``), or with ``copy`` false only named so. A
     run directory and a competition's output carry their winds so: they read the same wherever
     they are moved, and reading them never leaves their folder (:func:`load_shared_scenario`)."""
-    wind = _WIND.validate_python(data["wind"])  # paths only: no file is read here
-    carried = {file: _carried(Path(file), Path(folder), copy, written) for file in wind.files()}
-    return {**data, "wind": wind.with_files(carried).model_dump(mode="json", exclude_none=True)}
+    carried = dict(data)
+    for key in ("wind", "forecast"):  # the wind flown and the one briefed
+        if data.get(key) is None:
+            continue
+        wind = _WIND.validate_python(data[key])  # paths only: no file is read here
+        renamed = {file: _carried(Path(file), Path(folder), copy, written) for file in wind.files()}
+        carried[key] = wind.with_files(renamed).model_dump(mode="json", exclude_none=True)
+    return carried
 
 
 def _carried(source: Path, folder: Path, copy: bool, written: list[Path] | None) -> str:

@@ -26,7 +26,10 @@ from ballooncomp.scenario.site import SiteConfig, derived_balloon
 from ballooncomp.task import TaskConfig, registry
 from ballooncomp.task.rules import RulesConfig
 from ballooncomp.weather import WindConfig, WindRandomizationConfig
-from ballooncomp.world import Site, WindField, WindSchedule
+from ballooncomp.world import MAX_FELT_STEPS, Forecast, Site, WindField, WindSchedule
+
+#: the steps the felt_wind entry remembers by default in the forecast wind observation
+FORECAST_FELT_STEPS = 4
 
 ClimbSpeed = Annotated[float, Field(gt=0.0, le=1.0)]
 
@@ -150,6 +153,24 @@ class Scenario(StrictModel):
         None,
         description="per-episode rotation, speed scaling and noise of the wind, per-layer errors and a drift",
     )
+    wind_observation: Literal["truth", "forecast"] = Field(
+        "truth",
+        description="what station_winds show: truth, the winds flown (the paper's); forecast, "
+        "the winds the pilot was briefed with (`forecast`, else `wind` without its per-episode "
+        "draws: unperturbed, an ensemble's mean)",
+    )
+    forecast: WindConfig | None = Field(
+        None,
+        description="the briefing, when it is another wind than the one flown (an earlier "
+        "sounding, a model run): the same stations as `wind`; needs wind_observation: forecast",
+    )
+    felt_steps: int | None = Field(
+        None,
+        ge=0,
+        le=MAX_FELT_STEPS,
+        description="the felt_wind entry shows the wind felt in each of the last this many "
+        "steps and its altitude (default: 4 with wind_observation: forecast, else 0: none)",
+    )
     balloon: BalloonConfig = BalloonConfig()
     task: TaskSpec
     rules: RulesConfig | None = Field(
@@ -181,6 +202,41 @@ class Scenario(StrictModel):
         except (ConfigError, ValueError) as error:
             lines = error.problems if isinstance(error, ConfigError) else [str(error)]
             raise FieldProblem.at(("wind", "file"), "; ".join(lines)) from None
+        return self
+
+    @model_validator(mode="after")
+    def _forecast_fits(self) -> Scenario:
+        """A briefing is shown only in forecast mode, and must describe the same stations."""
+        if self.forecast is None:
+            return self
+        if self.wind_observation != "forecast":
+            raise FieldProblem.at(
+                ("forecast",),
+                "is shown only with wind_observation: forecast; set it, or remove forecast",
+            )
+        if self.forecast.needs_site and self.site is None:
+            raise FieldProblem.at(
+                ("site",),
+                f"is required by forecast kind {self.forecast.kind!r}: give size_m, "
+                "ceiling_m and step_s at least",
+            )
+        try:
+            briefed = Forecast(self.forecast.build(self.build_site())).geometry
+        except FieldProblem as problem:
+            raise FieldProblem(
+                [(("forecast", *path), message) for path, message in problem.problems]
+            ) from None
+        except (ConfigError, ValueError) as error:
+            lines = error.problems if isinstance(error, ConfigError) else [str(error)]
+            raise FieldProblem.at(("forecast", "file"), "; ".join(lines)) from None
+        flown = self.build_wind()
+        if not briefed.same_geometry(flown.geometry if isinstance(flown, WindSchedule) else flown):
+            raise FieldProblem.at(
+                ("forecast",),
+                f"a {self.forecast.kind} wind with other stations than the wind's "
+                f"({self.wind.kind}): the observation shows both on the same stations; give the "
+                "same kind and layout (soundings: the same levels)",
+            )
         return self
 
     @model_validator(mode="after")
@@ -222,6 +278,19 @@ class Scenario(StrictModel):
 
     def build_wind(self) -> WindField | WindSchedule:
         return self.wind.build(self.build_site())
+
+    @property
+    def felt_memory(self) -> int:
+        """The steps the felt_wind entry remembers (``felt_steps`` or its mode's default)."""
+        if self.felt_steps is not None:
+            return self.felt_steps
+        return FORECAST_FELT_STEPS if self.wind_observation == "forecast" else 0
+
+    def build_forecast(self) -> Forecast:
+        """The winds the pilot was briefed with: ``forecast``, else ``wind`` as built, before any
+        per-episode draw (no randomisation; an ensemble's members averaged)."""
+        source = self.forecast if self.forecast is not None else self.wind
+        return Forecast(source.build(self.build_site()))
 
     def result_text(self, value: float | None, unit: str | None = None) -> str:
         """A task's result as people read it: cube units, and the site's units with a site.

@@ -1,5 +1,6 @@
 """The physics of ballooncomp. Imports numpy only: no gymnasium, pettingzoo, torch or typer."""
 
+from ballooncomp.world.forecast import Forecast
 from ballooncomp.world.schedule import WindRandomization, WindSchedule
 from ballooncomp.world.site import Site
 from ballooncomp.world.wind import (
@@ -12,6 +13,8 @@ from ballooncomp.world.wind import (
 )
 from ballooncomp.world.world import (
     CLIMB,
+    MAX_FELT_STEPS,
+    NOT_FELT,
     World,
     WorldStep,
     any_true,
@@ -24,6 +27,9 @@ from ballooncomp.world.world import (
 
 __all__ = [
     "CLIMB",
+    "MAX_FELT_STEPS",
+    "NOT_FELT",
+    "Forecast",
     "GridWind",
     "LayerWind",
     "Site",

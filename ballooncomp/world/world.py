@@ -59,11 +59,14 @@ class World:
         randomization: WindRandomization | None = None,
         bounds_tolerance: float = 1e-9,
         descent_ratio: float = 1.0,
+        felt_steps: int = 0,
     ) -> None:
         if actions not in CLIMB:
             raise ValueError(f"actions must be 2 or 3, got {actions}")
         if not descent_ratio > 0:
             raise ValueError(f"descent_ratio must be positive, got {descent_ratio}")
+        if not 0 <= felt_steps <= MAX_FELT_STEPS:
+            raise ValueError(f"felt_steps must lie in [0, {MAX_FELT_STEPS}], got {felt_steps}")
         if num_envs < 1 or num_balloons < 1:
             raise ValueError(f"need at least one env and balloon, got {num_envs}×{num_balloons}")
         self.num_envs, self.num_balloons = int(num_envs), int(num_balloons)
@@ -84,6 +87,11 @@ class World:
         #: where each landed balloon touched the floor, (3, E, N) (meaningful where ``landed``)
         self.landing = np.zeros((3, *shape))
         self.steps = np.zeros(self.num_envs, dtype=np.int64)
+        #: what each balloon measured in its last ``felt_steps`` steps, newest first, (k, 3, E,
+        #: N): the wind it felt (its horizontal drift, u and v per step) and the altitude it felt
+        #: it at; a step not yet flown in this episode reads (0, 0, -1)
+        self.felt = np.zeros((felt_steps, 3, *shape))
+        self.felt[:, 2] = NOT_FELT
         # Counts changes of the launch state (launch points and vertical speeds, set at a
         # reset, moved by a task, restored): values that change only with it can be cached by
         # observers until it moves.
@@ -237,6 +245,8 @@ class World:
         put_rows(self.left_cube, env_ids, False)
         put_rows(self.landed, env_ids, False)
         self.steps[env_ids] = 0
+        if len(self.felt):
+            self._forget(env_ids)
         if self.draws_at_launch:
             self._draw_winds(env_ids, rngs)
         if self._per_env:
@@ -264,8 +274,22 @@ class World:
         self.left_cube[0, 0] = False
         self.landed[0, 0] = False
         self.steps[0] = 0
+        if len(self.felt):
+            self._forget(slice(None))
         if self._per_env:
             self._refresh_tables()
+
+    def _forget(self, env_ids: np.ndarray | slice) -> None:
+        """Clear the felt winds of environments that launch: nothing measured yet."""
+        self.felt[:, :2, env_ids] = 0.0
+        self.felt[:, 2, env_ids] = NOT_FELT
+
+    def _feel(self) -> None:
+        """Remember the step just flown: each balloon's drift and the altitude it started at."""
+        felt = self.felt
+        felt[1:] = felt[:-1]  # numpy copies overlapping slices safely
+        np.subtract(self.coords[:2], self.previous_coords[:2], out=felt[0, :2])
+        felt[0, 2] = self.previous_coords[2]
 
     def _draw_winds(
         self, env_ids: np.ndarray | slice, rngs: Sequence[np.random.Generator] | None
@@ -323,6 +347,8 @@ class World:
         self.steps += 1
         if self._time_varying:
             self._refresh_tables()  # the wind of the coming step, which observations show
+        if len(self.felt):
+            self._feel()
         outside = (flat < self._low) | (flat > self._high)
         left = (outside[0] | outside[1] | outside[2]).reshape(alive.shape)
         left &= alive
@@ -364,6 +390,8 @@ class World:
         self.steps[0] = steps
         if self._time_varying:
             self._refresh_tables()
+        if len(self.felt):
+            self._feel()
         return left, steps >= self.max_steps
 
     def _land(self, sank: np.ndarray) -> None:
@@ -422,10 +450,14 @@ class World:
             names["member"] = "member"
         return names
 
+    @property
+    def _state_names(self) -> tuple[str, ...]:
+        return (*self._STATE, "felt") if len(self.felt) else self._STATE
+
     def state(self) -> dict[str, np.ndarray]:
         """Everything that changes as the world flies, as arrays (copies): with the same wind,
         :meth:`restore` puts a new world where this one is."""
-        state = {name: getattr(self, name).copy() for name in self._STATE}
+        state = {name: getattr(self, name).copy() for name in self._state_names}
         state["launches"] = np.array(self.launches)
         state |= {name: getattr(self, attr).copy() for name, attr in self._drawn().items()}
         return state
@@ -434,10 +466,11 @@ class World:
         """Put the world where :meth:`state` was taken; arrays of other shapes or types are a
         ValueError, naming the first."""
         drawn = self._drawn()
-        missing = [name for name in [*self._STATE, "launches", *drawn] if name not in state]
+        names = self._state_names
+        missing = [name for name in [*names, "launches", *drawn] if name not in state]
         if missing:
             raise ValueError(f"the world's state lacks {missing[0]!r}")
-        for name in self._STATE:
+        for name in names:
             copy_into(getattr(self, name), state[name], name)
         # The launch state changed, whatever the count saved: caches keyed on it start again.
         self.launches = max(self.launches, int(state["launches"])) + 1
@@ -459,12 +492,18 @@ class World:
             self.landed,
             self.landing,
             self.steps,
+            self.felt,
         ]
         if self._per_env:
             arrays += [self.tables, self._offsets]
         arrays += [getattr(self, attr) for attr in self._drawn().values()]
         return int(sum(a.nbytes for a in arrays)) + int(self._base.nbytes)
 
+
+#: the most steps a world remembers what its balloons felt
+MAX_FELT_STEPS = 64
+#: the altitude a felt-wind row reads before the balloon has flown that step: below the floor
+NOT_FELT = -1.0
 
 #: the (1, 1) mask of a batch of one's balloon
 _FLAGS_ONE = np.ones((1, 1), dtype=bool)

@@ -15,7 +15,7 @@ import ballooncomp
 from ballooncomp.core.errors import ConfigError, UnknownOptionError
 
 IDS = sorted(env_id for env_id in gymnasium.registry if env_id.startswith("ballooncomp/"))
-MODES = [{}, {"observation": "flat"}]
+MODES = [{}, {"observation": "flat"}, {"wind_observation": "forecast", "observation": "flat"}]
 
 
 def caught_warnings(function, *args) -> list[str]:
@@ -25,7 +25,7 @@ def caught_warnings(function, *args) -> list[str]:
     return [str(w.message) for w in caught]
 
 
-@pytest.mark.parametrize("mode", MODES, ids=["dict", "flat"])
+@pytest.mark.parametrize("mode", MODES, ids=["dict", "flat", "forecast"])
 @pytest.mark.parametrize("env_id", IDS)
 def test_gymnasium_and_sb3_check_env_are_silent(env_id, mode):
     from stable_baselines3.common.env_checker import check_env as sb3_check_env

@@ -47,14 +47,17 @@ TASKS = [task for task in registry.task_ids() if task != "jdm"]
     vertical_speed=st.sampled_from([0.025, 0.05, 0.1, 0.25, 1 / 3]),
     task=st.sampled_from(["paper", "hwz", "xdt", *(f"task:{task}" for task in TASKS)]),
     actions=st.lists(st.tuples(st.integers(0, 1), st.integers(0, 9)), min_size=1, max_size=40),
+    felt_steps=st.sampled_from([0, 3]),
 )
 def test_the_batch_of_one_steps_bit_for_bit_as_the_batched_step(
-    start, vertical_speed, task, actions
+    start, vertical_speed, task, actions, felt_steps
 ):
     """The seam of the batch of one (its step and its launch in Python scalars, its observation
     rows kept) against the batched code, for every task: the same outcomes, world, rewards,
     results and observations, before and after the end of a flight and across a new launch."""
-    scenario = ballooncomp.load_scenario(task, start=start, vertical_speed=vertical_speed)
+    scenario = ballooncomp.load_scenario(
+        task, start=start, vertical_speed=vertical_speed, felt_steps=felt_steps
+    )
     one, batched = Simulator(scenario), Simulator(scenario)
     assert one.advance == one._advance_one and one._launch_one  # the seam is taken
     batched.advance, batched._launch_one = batched._advance_batch, False
@@ -77,7 +80,7 @@ def test_the_batch_of_one_steps_bit_for_bit_as_the_batched_step(
             assert the_same(first, second), field
         for name in ("coords", "previous_coords", "start_coords", "vertical_speed", "alive"):
             assert the_same(getattr(one.world, name), getattr(batched.world, name)), name
-        for name in ("left_cube", "steps"):
+        for name in ("left_cube", "steps", "felt"):
             assert the_same(getattr(one.world, name), getattr(batched.world, name)), name
         assert the_same(one.episode_reward, batched.episode_reward)
         assert the_same(one.results(), batched.results())
