@@ -22,7 +22,7 @@ from ballooncomp.core.errors import UserError
 from ballooncomp.envs.registration import env_id
 from ballooncomp.envs.rollout import Rollout
 from ballooncomp.envs.simulator import Simulator
-from ballooncomp.pilots.scripted import make_pilot
+from ballooncomp.pilots.by_name import make_pilot
 from ballooncomp.scenario import load_scenario
 from ballooncomp.scenario.builtin import PAPER_TASK, REFERENCE_PREFIX
 from ballooncomp.task import registry

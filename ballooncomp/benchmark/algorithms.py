@@ -17,7 +17,7 @@ from typing import Any, Protocol
 
 from ballooncomp.core.errors import UserError
 from ballooncomp.envs.rollout import Pilot
-from ballooncomp.pilots.scripted import make_pilot
+from ballooncomp.pilots.by_name import make_pilot
 from ballooncomp.scenario import load_scenario
 
 

@@ -143,8 +143,9 @@ def fly_command(
             "--pilot",
             "--policy",
             help="planner: a planned flight (the shortest successful one where exhaustive search "
-            "applies, else the best a search finds); random: seeded random actions; hover; "
-            "climb-then-descend.",
+            "applies, else the best a search finds; on the briefing where the wind flown is "
+            "drawn); random: seeded random actions; hover; climb-then-descend; mpc: replans on "
+            "the briefing corrected by the wind felt; oracle: plans on the wind flown.",
         ),
     ] = "planner",
     seed: Annotated[int, seed_option("Seed for the environment and the random pilot.")] = 0,
@@ -155,7 +156,8 @@ def fly_command(
 ) -> None:
     """Fly a scenario with a scripted pilot and draw the flight (3-D, x–y and x–z panels)."""
     from ballooncomp.core.files import output_path
-    from ballooncomp.pilots.scripted import PlanPilot, make_pilot
+    from ballooncomp.pilots.by_name import make_pilot
+    from ballooncomp.pilots.scripted import PlanPilot
     from ballooncomp.report.flights import draw_flights, fly_one
     from ballooncomp.scenario import load_scenario
 
@@ -301,7 +303,18 @@ def run_with_progress(trial: Any, resume: bool, quiet: bool) -> dict[str, Any]:
 @app.command("eval")
 @user_errors
 def eval_command(
-    run: Annotated[Path, typer.Argument(help="A run directory made by `ballooncomp train`.")],
+    run: Annotated[
+        Path | None,
+        typer.Argument(help="A run directory made by `ballooncomp train` (or give --pilot)."),
+    ] = None,
+    pilot: Annotated[
+        str | None,
+        typer.Option(
+            help="Instead of an agent, fly this pilot over --episodes episodes of --scenario: "
+            "planner (open loop on the briefing), mpc, oracle, random, hover, "
+            "climb-then-descend."
+        ),
+    ] = None,
     vertical_speed: Annotated[
         float | None, typer.Option(help="Test on the run's scenario with this vertical speed.")
     ] = None,
@@ -345,6 +358,13 @@ def eval_command(
 
     from ballooncomp.train.evaluate import evaluate_run
 
+    if pilot is not None:
+        if run is not None:
+            fail("give a run directory or --pilot, not both")
+        print_pilot(pilot, scenario, episodes, seed)
+        return
+    if run is None:
+        fail("give a run directory to test its agent, or --pilot NAME --scenario FILE")
     if vertical_speed is not None and scenario is not None:
         fail("give --vertical-speed or --scenario, not both")
     if held_out is not None:
@@ -396,6 +416,25 @@ def eval_command(
             f"{competition.median_points:.0f}; ranks {ranks}",
             highlight=False,
         )
+
+
+def print_pilot(pilot: str, scenario: str | None, episodes: int | None, seed: int) -> None:
+    """``eval --pilot``: the pilot's success over drawn episodes, episode i seeded seed + i."""
+    from ballooncomp.pilots.episodes import fly_pilot
+    from ballooncomp.scenario import load_scenario
+
+    if scenario is None:
+        fail("--pilot flies a scenario: give --scenario FILE (or a built-in name)")
+    count = 100 if episodes is None else episodes
+    target = load_scenario(scenario)
+    with progress_line(f"flying {pilot}", count, counted=True) as update:
+        report = fly_pilot(target, pilot, count, seed, lambda n: update(advance=n))
+    console.print(
+        f"pilot {pilot} on {target.name}: success rate {report.success:.3f} ({report.successes} of "
+        f"{report.episodes} episodes, seeds {seed} to {seed + count - 1}); episode length mean "
+        f"{report.mean_length:.1f}; median result {target.result_text(report.median_result)}",
+        highlight=False,
+    )
 
 
 def print_held_out(

@@ -20,7 +20,7 @@ from ballooncomp.core.errors import ConfigError, UserError
 from ballooncomp.core.files import confined
 from ballooncomp.envs.rollout import Flight, Pilot, Rollout
 from ballooncomp.envs.simulator import Simulator
-from ballooncomp.pilots.scripted import make_pilot
+from ballooncomp.pilots.by_name import make_pilot
 from ballooncomp.scenario import Scenario, load_scenario, load_shared_scenario
 from ballooncomp.scenario.builtin import is_name
 from ballooncomp.task.scoring import FlightScores, rank_results

@@ -30,9 +30,10 @@ from pydantic import Field, PrivateAttr, ValidationError
 from ballooncomp.core.errors import ConfigError, explain
 from ballooncomp.core.files import read_config_file
 from ballooncomp.core.schema import Seed, StrictModel
+from ballooncomp.pilots.by_name import PILOTS
 
-#: the scripted pilots a field may name; anything else is a run directory
-SCRIPTED = ("planner", "random", "hover", "climb-then-descend")
+#: the pilots that are not learned a field may name; anything else is a run directory
+SCRIPTED = tuple(PILOTS)
 
 
 class Entry(StrictModel):

@@ -20,7 +20,7 @@ import numpy as np
 from ballooncomp.envs.conventions import result_value
 from ballooncomp.envs.simulator import Outcome, Simulator
 from ballooncomp.envs.tracks import Tracks
-from ballooncomp.world import copy_into
+from ballooncomp.world import World, copy_into
 
 
 @dataclass(frozen=True)
@@ -33,6 +33,13 @@ class View:
     positions: np.ndarray
     #: steps taken in each balloon's episode, (B,)
     steps: np.ndarray
+    #: the environment each row flies in, (B,)
+    envs: np.ndarray
+    #: whether each row's balloon still flies, (B,) (an ended flight waits for its world)
+    flying: np.ndarray
+    #: the world flown, for pilots that know more than a pilot can (the oracle reads the
+    #: episode's true wind from it): a learned policy reads ``flat`` only
+    world: World
 
     @property
     def starts(self) -> np.ndarray:
@@ -135,6 +142,7 @@ class Rollout:
         sim = self.sim
         positions = sim.world.positions
         steps = np.broadcast_to(sim.world.steps[:, None], sim.shape)
+        envs = np.broadcast_to(np.arange(sim.num_envs)[:, None], sim.shape)
         flat = self.observation.reshape(*sim.shape, -1)
         actions = np.zeros((*sim.shape, *((2,) if sim.actions.task > 1 else ())), dtype=np.int64)
         for pilot, columns in self._groups:
@@ -142,6 +150,9 @@ class Rollout:
                 flat[:, columns].reshape(-1, flat.shape[-1]),
                 positions[:, columns].reshape(-1, 3),
                 steps[:, columns].reshape(-1),
+                envs[:, columns].reshape(-1),
+                sim.world.alive[:, columns].reshape(-1),
+                sim.world,
             )
             chosen = np.asarray(pilot.act(view, self.rng))
             actions[:, columns] = chosen.reshape(sim.num_envs, len(columns), *actions.shape[2:])

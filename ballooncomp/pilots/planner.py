@@ -23,7 +23,8 @@ import numpy as np
 
 from ballooncomp.core.errors import UserError
 from ballooncomp.envs.simulator import Simulator
-from ballooncomp.scenario import Scenario
+from ballooncomp.scenario import Scenario, load_scenario
+from ballooncomp.world import WindField, WindSchedule
 
 #: the most states the search keeps per depth: the reference scenario needs a few hundred;
 #: capped, a search of 200 steps takes about 5 s and 200 MB on this machine
@@ -31,6 +32,37 @@ MAX_STATES = 20_000
 #: beyond MAX_STATES distinct states, states within one cell of this size (cube units: 10 m
 #: on a 10 km site) are merged, the cells doubled until the states fit
 MERGE_CELL = 1e-3
+
+
+def draws_its_wind(scenario: Scenario) -> bool:
+    """Whether the wind flown is not the one briefed: drawn per episode (randomised, an
+    ensemble's member) or another than the ``forecast`` the pilot was given."""
+    return (
+        scenario.wind_randomization is not None
+        or scenario.forecast is not None
+        or scenario.build_wind().num_members > 1
+    )
+
+
+def planning_scenario(scenario: Scenario, wind: WindField | WindSchedule | None) -> Scenario:
+    """The scenario to plan ``scenario`` in: itself, or to plan in ``wind`` instead of its own,
+    without the draws of its wind and without a briefing."""
+    if wind is None:
+        return scenario
+    return load_scenario(
+        scenario, wind_randomization=None, wind_observation="truth", forecast=None, felt_steps=0
+    )
+
+
+def planning_simulator(
+    plain: Scenario, count: int, wind: WindField | WindSchedule | None = None
+) -> Simulator:
+    """``count`` environments of a :func:`planning_scenario` to plan in, in ``wind`` if given
+    (a briefing, a corrected forecast, a truth)."""
+    sim = Simulator(plain, count, 1)
+    if wind is not None:
+        sim.world.set_wind(wind)
+    return sim
 
 
 def require_one_wind(scenario: Scenario) -> None:
@@ -45,17 +77,18 @@ def require_one_wind(scenario: Scenario) -> None:
         )
 
 
-def require_fixed_episode(scenario: Scenario) -> None:
+def require_fixed_episode(scenario: Scenario, wind: WindField | WindSchedule | None = None) -> None:
     """Planning flies one episode: refuse a scenario whose episodes are drawn (a vertical speed,
     a launch point, a goal or anything else a task draws at a reset): two environments seeded
-    apart must start alike."""
-    require_one_wind(scenario)
+    apart must start alike. With ``wind``, planned in that wind, the scenario's may be drawn."""
+    if wind is None:
+        require_one_wind(scenario)
     if scenario.balloon.vertical_speed_range is not None:
         raise UserError(
             "planning needs one vertical speed: remove balloon.vertical_speed_range (plan each "
             "speed as its own scenario)"
         )
-    sim = Simulator(scenario, 2, 1)
+    sim = planning_simulator(planning_scenario(scenario, wind), 2, wind)
     sim.reset(seed=[0, 1])
     observation = sim.observe()
     values = observation.values() if isinstance(observation, dict) else [observation]
@@ -71,24 +104,36 @@ class PlanNotFound(UserError):
 
 
 def shortest_flight(
-    scenario: Scenario, max_depth: int | None = None, max_states: int = MAX_STATES
+    scenario: Scenario,
+    max_depth: int | None = None,
+    max_states: int = MAX_STATES,
+    *,
+    wind: WindField | WindSchedule | None = None,
+    start: np.ndarray | None = None,
+    first_step: int = 0,
 ) -> list[int] | None:
-    """The shortest action sequence that reaches the task's goal, or None within ``max_depth``.
+    """The shortest action sequence that reaches the task's goal, or None within ``max_depth``
+    steps of the episode.
 
     Among flights of the shortest length, the one whose action sequence comes first (as a
     number in base "number of actions") is returned, so the answer is deterministic. If the
     frontier had to be capped at ``max_states`` and nothing was found, :class:`PlanNotFound`
-    says so (None would claim that no flight exists).
+    says so (None would claim that no flight exists). ``wind``: plan in this wind instead of the
+    scenario's; ``start`` and ``first_step``: plan the rest of a flight, from a balloon at
+    ``start`` (3,) after ``first_step`` steps (the task's state must be its position and step:
+    :func:`~ballooncomp.pilots.scripted.searchable_by_states`).
     """
-    require_fixed_episode(scenario)
+    require_fixed_episode(scenario, wind)
+    scenario = planning_scenario(scenario, wind)
     actions = scenario.actions
     max_depth = scenario.max_steps if max_depth is None else min(max_depth, scenario.max_steps)
-    frontier = np.array(scenario.balloon.start, dtype=np.float64).reshape(3, 1)
+    launch = scenario.balloon.start if start is None else start
+    frontier = np.array(launch, dtype=np.float64).reshape(3, 1)
     capped = False
     history: list[tuple[np.ndarray, np.ndarray]] = []  # per depth: (parent index, action)
-    for depth in range(1, max_depth + 1):
+    for depth in range(first_step + 1, max_depth + 1):
         count = frontier.shape[1]
-        sim = Simulator(scenario, count * actions, 1)
+        sim = planning_simulator(scenario, count * actions, wind)
         sim.reset(seed=0)  # a deterministic scenario draws nothing: any seed will do
         sim.world.coords[:, :, 0] = np.repeat(frontier, actions, axis=1)
         sim.world.set_steps(depth - 1)

@@ -20,10 +20,16 @@ import numpy as np
 from ballooncomp.core.errors import UserError
 from ballooncomp.envs.rollout import View
 from ballooncomp.envs.simulator import Simulator
-from ballooncomp.pilots.planner import require_fixed_episode, shortest_flight
+from ballooncomp.pilots.planner import (
+    MAX_STATES,
+    draws_its_wind,
+    require_fixed_episode,
+    shortest_flight,
+)
 from ballooncomp.pilots.search import search_flight
 from ballooncomp.scenario import Scenario
 from ballooncomp.task.marks import DROP
+from ballooncomp.world import WindField, WindSchedule
 
 
 def _nvec(scenario: Scenario) -> tuple[int, ...]:
@@ -115,32 +121,42 @@ def searchable_by_states(scenario: Scenario) -> bool:
 def planned_pilot(scenario: Scenario) -> PlanPilot:
     """A pilot flying a planned flight: the shortest successful one by exhaustive search
     (:mod:`ballooncomp.pilots.planner`) where the task allows it, else the best one the
-    cross-entropy search finds (:mod:`ballooncomp.pilots.search`), successful or not."""
+    cross-entropy search finds (:mod:`ballooncomp.pilots.search`), successful or not. Where the
+    wind flown is drawn per episode or is not the briefing, it is planned on the briefing
+    (:meth:`~ballooncomp.scenario.Scenario.build_forecast`) and flown open loop: the pilot who
+    never looks out."""
+    briefing = scenario.build_forecast().wind if draws_its_wind(scenario) else None
+    return PlanPilot(plan_in(scenario, briefing))
+
+
+def plan_in(
+    scenario: Scenario,
+    wind: WindField | WindSchedule | None = None,
+    *,
+    start: np.ndarray | None = None,
+    first_step: int = 0,
+    max_states: int = MAX_STATES,
+) -> np.ndarray:
+    """The planner's flight in ``scenario`` (in ``wind`` instead of its own, if given), from its
+    launch or from ``start`` after ``first_step`` steps; a UserError when none succeeds.
+    ``max_states``: the breadth-first search's cap per step."""
     if scenario.balloon.launch_area is not None:
         raise UserError("the planner needs one launch point: remove balloon.launch_area")
-    require_fixed_episode(scenario)
+    require_fixed_episode(scenario, wind)
     if not searchable_by_states(scenario):
-        return PlanPilot(search_flight(scenario).actions)
-    plan = shortest_flight(scenario)
+        if first_step:
+            raise UserError(
+                f"task {scenario.task.id!r} carries a flight state its verdicts read, so a "
+                "flight cannot be planned again from a position: use the planner or the oracle"
+            )
+        return search_flight(scenario, wind=wind).actions
+    plan = shortest_flight(
+        scenario, wind=wind, start=start, first_step=first_step, max_states=max_states
+    )
     if plan is None:
+        where = "" if wind is None else " in the wind planned on"
         raise UserError(
-            f"no flight succeeds within {scenario.max_steps} steps in scenario "
+            f"no flight succeeds within {scenario.max_steps} steps{where} in scenario "
             f"{scenario.name!r}; try --pilot random or a faster vertical speed"
         )
-    return PlanPilot(plan)
-
-
-#: scripted pilots by name, as ``fly --pilot`` and competitions name them
-PILOTS: dict[str, Callable[[Scenario], object]] = {
-    "planner": planned_pilot,
-    "random": RandomPilot.of,
-    "hover": hover_pilot,
-    "climb-then-descend": climb_then_descend_pilot,
-}
-
-
-def make_pilot(name: str, scenario: Scenario) -> PlanPilot | RandomPilot | PatternPilot:
-    """The scripted pilot called ``name`` for ``scenario``; a UserError naming the choices."""
-    if name not in PILOTS:
-        raise UserError(f"unknown pilot {name!r}; use one of {', '.join(PILOTS)}")
-    return PILOTS[name](scenario)  # type: ignore[return-value]
+    return np.array(plan, dtype=np.int64)

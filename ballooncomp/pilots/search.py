@@ -16,7 +16,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ballooncomp.envs.simulator import Simulator
+from ballooncomp.pilots.planner import planning_scenario, planning_simulator
 from ballooncomp.scenario import Scenario
+from ballooncomp.world import WindField, WindSchedule
 
 
 @dataclass(frozen=True)
@@ -64,14 +66,16 @@ def search_flight(
     elite_fraction: float = 0.1,
     smoothing: float = 0.7,
     seed: int = 0,
+    wind: WindField | WindSchedule | None = None,
 ) -> Plan:
-    """The best flight the cross-entropy method finds in ``scenario`` (deterministic wind).
+    """The best flight the cross-entropy method finds in ``scenario`` (deterministic wind), or
+    in ``wind`` instead of the scenario's.
 
     Deterministic for a seed. Each iteration flies ``population`` sequences of the scenario's
     whole length, so the cost is ``iterations × population × max_steps`` balloon steps.
     """
     rng = np.random.default_rng(seed)
-    sim = Simulator(scenario, population, 1)
+    sim = planning_simulator(planning_scenario(scenario, wind), population, wind)
     horizon, vertical_count, task_count = scenario.max_steps, sim.actions.vertical, sim.actions.task
     better = sim.task.better
     p_vertical = np.full((horizon, vertical_count), 1.0 / vertical_count)

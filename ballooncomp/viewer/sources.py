@@ -20,7 +20,7 @@ from ballooncomp.competition.report import MARKS, SCOREBOARD_CSV
 from ballooncomp.core.errors import ConfigError, UserError, explain
 from ballooncomp.core.files import confined, read_config_file, read_text
 from ballooncomp.envs.rollout import Flight
-from ballooncomp.pilots.scripted import make_pilot
+from ballooncomp.pilots.by_name import make_pilot
 from ballooncomp.report.flights import agent_flights, fly_one
 from ballooncomp.scenario import Scenario, load_shared_scenario
 from ballooncomp.viewer.model import Entry, replay, scene

@@ -33,6 +33,11 @@ class Forecast:
             return self.wind.table_at(np.asarray(steps))
         return np.broadcast_to(self.wind.table, (len(steps), self.wind.num_stations))
 
-    def field(self, step: int) -> WindField:
-        """The briefed wind at one step as a field: what a pilot plans on."""
-        return with_table(self.geometry, self.tables(np.array([step]))[0])
+    def corrected(self, correction: np.ndarray) -> WindField | WindSchedule:
+        """The briefed wind with ``correction`` (S,) complex added to every station's wind at
+        every step: a forecast a pilot corrected by the winds it felt."""
+        wind = self.wind
+        if isinstance(wind, WindSchedule):
+            fields = [with_table(self.geometry, table + correction) for table in wind.tables[0]]
+            return WindSchedule(wind.steps.tolist(), fields, wind.interpolation)
+        return with_table(wind, wind.table + correction)

@@ -12,7 +12,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from ballooncomp.world.schedule import WindRandomization, WindSchedule, drift_factor
-from ballooncomp.world.wind import WindField
+from ballooncomp.world.wind import WindField, with_table
 
 #: climb per action, in units of the balloon's vertical speed
 CLIMB = {
@@ -161,17 +161,36 @@ class World:
             self._flat_table = self._base
             self._table_list = self._base.tolist()
             return
-        schedule, randomization = self.schedule, self.randomization
-        base = schedule.table_at(self.steps, self.member) if schedule is not None else self._base
-        if randomization is not None:
-            if randomization.layered:
-                base = self._profile * base
-            base = self._factor[:, None] * base + self._noise
-            if randomization.drifts:
-                base = base * drift_factor(self._drift, self.steps)[:, None]
+        base = self._drawn_tables(self.steps, slice(None))
         self.tables = np.ascontiguousarray(np.broadcast_to(base, (self.num_envs, len(self._base))))
         self._flat_table = self.tables.reshape(-1)
         self._table_list = self._flat_table.tolist() if self.one_balloon else None
+
+    def _drawn_tables(self, steps: np.ndarray, envs: np.ndarray | slice) -> np.ndarray:
+        """The station winds of environments ``envs`` at ``steps`` (one each), with their
+        episodes' draws (an ensemble member, a perturbation, a drift): (len, S), or (S,)
+        shared by all when nothing varies."""
+        schedule, randomization = self.schedule, self.randomization
+        base = schedule.table_at(steps, self.member[envs]) if schedule is not None else self._base
+        if randomization is not None:
+            if randomization.layered:
+                base = self._profile[envs] * base
+            base = self._factor[envs, None] * base + self._noise[envs]
+            if randomization.drifts:
+                base = base * drift_factor(self._drift[envs], steps)[:, None]
+        return base
+
+    def episode_wind(self, env: int) -> WindField | WindSchedule:
+        """The wind environment ``env`` flies this episode, fixed as drawn at its launch: a field
+        (a schedule, one keyframe per step, where it changes with time) that a world without
+        draws flies exactly as this one: what an oracle plans on."""
+        if not self._per_env:
+            return self.wind
+        if not self._time_varying:
+            return with_table(self.wind, self.tables[env])
+        steps = np.arange(self.max_steps + 1)
+        tables = self._drawn_tables(steps, np.full(len(steps), env))
+        return WindSchedule(steps.tolist(), [with_table(self.wind, table) for table in tables])
 
     def set_wind(self, wind: WindField | WindSchedule) -> None:
         """Replace the wind for every environment, effective from the next step.

@@ -61,9 +61,13 @@ def test_fly_random_policy(tmp_path):
         (("bench", "env", "--seconds", "nan"), "--seconds"),
         (("bench", "train", "--preset", "slow"), "unknown preset 'slow'; use paper, fast"),
         (("bench", "train", "--curriculum", "nope"), "unknown experiment 'nope'"),
+        (("eval",), "give a run directory to test its agent, or --pilot NAME"),
+        (("eval", "--pilot", "mpc"), "--pilot flies a scenario: give --scenario FILE"),
+        (("eval", "runs/x", "--pilot", "mpc"), "give a run directory or --pilot, not both"),
+        (("eval", "--pilot", "nope", "--scenario", "paper"), "unknown pilot 'nope'; use one of"),
         (
-            ("fly", "--set", "wind_randomization.rotation_deg=5"),
-            "planning needs a deterministic wind",
+            ("eval", "--pilot", "mpc", "--scenario", "task:mdt"),
+            "carries a flight state its verdicts read",
         ),
     ],
 )

@@ -11,7 +11,7 @@ import ballooncomp
 from ballooncomp.cli import app
 from ballooncomp.envs.parallel import BalloonParallelEnv
 from ballooncomp.envs.simulator import Simulator
-from ballooncomp.pilots.scripted import make_pilot
+from ballooncomp.pilots.by_name import make_pilot
 from ballooncomp.report.flights import fly_one
 from ballooncomp.task import registry
 

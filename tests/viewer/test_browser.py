@@ -140,7 +140,7 @@ def test_a_screenshot_of_the_page(browser, tmp_path):
 
 
 def test_names_from_shared_files_are_text_not_markup(tmp_path):
-    from ballooncomp.pilots.scripted import make_pilot
+    from ballooncomp.pilots.by_name import make_pilot
     from ballooncomp.report.flights import fly_one
     from ballooncomp.scenario import load_scenario
     from ballooncomp.viewer.model import Entry, replay, scene

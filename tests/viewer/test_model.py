@@ -108,7 +108,7 @@ def test_replay_refuses_what_it_cannot_fly(tmp_path):
 def test_tracks_are_rounded_but_faithful():
     scenario = load_scenario(EXAMPLES / "sounding.yaml")
     (scene,) = from_scenario(scenario, ["planner"], None, None, seed=0)["scenes"]
-    from ballooncomp.pilots.scripted import make_pilot
+    from ballooncomp.pilots.by_name import make_pilot
     from ballooncomp.report.flights import fly_one
 
     flight = fly_one(scenario, make_pilot("planner", scenario), 0)
@@ -193,7 +193,7 @@ def test_damaged_marks_records_are_left_out(tmp_path):
 
 
 def test_markup_in_names_never_reaches_the_page_as_markup(tmp_path):
-    from ballooncomp.pilots.scripted import make_pilot
+    from ballooncomp.pilots.by_name import make_pilot
     from ballooncomp.report.flights import fly_one
     from ballooncomp.viewer.model import Entry, replay, scene
     from ballooncomp.viewer.page import render_page

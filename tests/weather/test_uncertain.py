@@ -197,12 +197,17 @@ def ensemble_scenario(tmp_path) -> dict:
     }
 
 
-def test_planning_refuses_a_wind_drawn_per_episode(tmp_path):
+def test_the_planner_plans_an_ensemble_on_its_members_mean(tmp_path):
     from ballooncomp.core.errors import UserError
-    from ballooncomp.pilots.scripted import make_pilot
+    from ballooncomp.pilots.by_name import make_pilot
+    from ballooncomp.pilots.planner import shortest_flight
 
+    scenario = load_scenario(ensemble_scenario(tmp_path))
     with pytest.raises(UserError, match="this ensemble draws one of 2 per episode"):
-        make_pilot("planner", load_scenario(ensemble_scenario(tmp_path)))
+        shortest_flight(scenario)  # the search itself plans one wind only
+    # the members blow from 90° and 270°: their mean is calm, and nothing reaches the goal
+    with pytest.raises(UserError, match="no flight succeeds within 200 steps in the wind planned"):
+        make_pilot("planner", scenario)
 
 
 def test_steering_in_each_member_of_an_ensemble(tmp_path):
@@ -219,7 +224,7 @@ def test_steering_in_each_member_of_an_ensemble(tmp_path):
 
 
 def test_a_replay_finds_the_member_each_balloon_flew(tmp_path):
-    from ballooncomp.pilots.scripted import make_pilot
+    from ballooncomp.pilots.by_name import make_pilot
     from ballooncomp.report.flights import fly_one
     from ballooncomp.viewer.model import Entry, scene
 

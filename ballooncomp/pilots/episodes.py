@@ -1,0 +1,72 @@
+"""Flying a pilot that is not learned over drawn episodes: ``ballooncomp eval --pilot``.
+
+Episode i is launched in an environment seeded with ``seed + i``, so every pilot meets the same
+episodes (the same drawn winds, launch points and goals), and each is counted once, however
+long it flies.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from ballooncomp.envs.rollout import Flight, Rollout
+from ballooncomp.envs.simulator import Simulator
+from ballooncomp.pilots.by_name import make_pilot
+from ballooncomp.scenario import Scenario
+
+#: episodes flown side by side in one batch
+BATCH = 25
+
+
+@dataclass(frozen=True)
+class PilotReport:
+    """A pilot's flights over drawn episodes, in the order of their seeds."""
+
+    pilot: str
+    flights: list[Flight]
+
+    @property
+    def episodes(self) -> int:
+        return len(self.flights)
+
+    @property
+    def successes(self) -> int:
+        return sum(flight.success for flight in self.flights)
+
+    @property
+    def success(self) -> float:
+        return self.successes / max(1, self.episodes)
+
+    @property
+    def median_result(self) -> float:
+        """The median competition result of the flights that have one (NaN: none has)."""
+        results = [flight.result for flight in self.flights if flight.result is not None]
+        return float(np.median(results)) if results else float("nan")
+
+    @property
+    def mean_length(self) -> float:
+        return float(np.mean([flight.steps for flight in self.flights]))
+
+
+def fly_pilot(
+    scenario: Scenario,
+    pilot: str,
+    episodes: int,
+    seed: int = 0,
+    progress: Callable[[int], None] | None = None,
+) -> PilotReport:
+    """Fly the pilot called ``pilot`` over ``episodes`` episodes of ``scenario``, episode i in
+    an environment seeded with ``seed + i``; ``progress(n)`` hears each batch's n episodes."""
+    flights: list[Flight] = []
+    for first in range(0, episodes, BATCH):
+        count = min(BATCH, episodes - first)
+        sim = Simulator(scenario, count, 1)
+        rollout = Rollout(sim, make_pilot(pilot, scenario), seed=seed + first, restart=False)
+        batch = sorted(rollout.run(count), key=lambda flight: flight.env)
+        flights += batch
+        if progress is not None:
+            progress(len(batch))
+    return PilotReport(pilot, flights)

@@ -1,0 +1,108 @@
+"""Pilots for a wind that is not the briefing: the planner open loop on the briefing, the
+oracle on the truth, the MPC pilot on the briefing corrected by the wind it felt."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from ballooncomp.cli import app
+from ballooncomp.core.errors import UserError
+from ballooncomp.envs.rollout import Rollout
+from ballooncomp.envs.simulator import Simulator
+from ballooncomp.pilots.by_name import make_pilot
+from ballooncomp.pilots.episodes import fly_pilot
+from ballooncomp.pilots.replanning import MPCPilot
+from ballooncomp.scenario import load_scenario
+from ballooncomp.world import World
+
+PERTURBED = {"rotation_deg": 15, "speed_scale": [0.8, 1.2], "layer_rotation_deg": 10}
+
+
+def perturbed(**fields):
+    return load_scenario("paper", wind_randomization=PERTURBED, **fields)
+
+
+def flights(scenario, pilot: str, count: int = 6, seed: int = 100):
+    sim = Simulator(scenario, count, 1)
+    done = Rollout(sim, make_pilot(pilot, scenario), seed=seed, restart=False).run(count)
+    return sorted(done, key=lambda flight: flight.env)
+
+
+@pytest.mark.parametrize("drift", [0.0, 30.0])
+def test_an_episodes_wind_flies_as_drawn_in_a_world_without_draws(drift):
+    scenario = load_scenario("paper", wind_randomization={**PERTURBED, "drift_deg": drift})
+    sim = Simulator(scenario, 3, 1)
+    sim.reset(seed=4)
+    alone = World(sim.world.episode_wind(2), max_steps=scenario.max_steps)
+    alone.reset(slice(None), np.array(scenario.balloon.start), scenario.balloon.vertical_speed)
+    for step in range(60):
+        actions = np.full((3, 1), step // 7 % 2, dtype=np.intp)
+        sim.world.step(actions)
+        alone.step(actions[:1])
+        assert np.array_equal(alone.coords[:, 0], sim.world.coords[:, 2]), step
+
+
+def test_in_a_known_wind_the_three_planners_fly_the_same_flight():
+    scenario = load_scenario("paper")
+    paths = {name: flights(scenario, name, count=2) for name in ("planner", "oracle", "mpc")}
+    for name, flown in paths.items():
+        assert [flight.success for flight in flown] == [True, True], name
+        np.testing.assert_array_equal(flown[0].actions, paths["planner"][0].actions)
+
+
+def test_the_mpc_pilot_corrects_the_briefing_where_it_flew_by_what_it_felt():
+    """The briefing is the unperturbed grid; the truth is turned. After the flight, the
+    correction at each station the balloon flew through is exactly truth minus briefing, and
+    nothing elsewhere."""
+    scenario = perturbed(wind_observation="forecast")
+    sim = Simulator(scenario, 1, 1)
+    pilot = MPCPilot(scenario)
+    rollout = Rollout(sim, pilot, seed=3, restart=False)
+    visited = set()
+    while rollout.flying.any():
+        before = sim.world.coords[:, 0, :].copy()
+        rollout.step()
+        if sim.world.alive[0, 0] or sim.world.left_cube[0, 0]:
+            visited.add(int(sim.world.wind.nearest(before)[0]))
+    correction = pilot._flights[0].correction
+    truth, briefing = sim.world.tables[0], scenario.build_wind().table
+    flown = sorted(visited)
+    np.testing.assert_allclose(correction[flown], (truth - briefing)[flown], atol=1e-12)
+    untouched = np.setdiff1d(np.arange(len(truth)), flown)
+    assert np.all(correction[untouched] == 0)
+
+
+def test_on_drawn_winds_the_oracle_and_mpc_land_where_the_open_loop_planner_does():
+    scenario = perturbed(wind_observation="forecast")
+    success = {
+        name: [f.success for f in flights(scenario, name)] for name in ("planner", "mpc", "oracle")
+    }
+    # each episode the open-loop plan succeeds in, the others succeed in too on these episodes
+    # (not a law: a replan may choose a flight that fails where the first plan would not)
+    for name in ("mpc", "oracle"):
+        assert all(
+            other for own, other in zip(success["planner"], success[name], strict=True) if own
+        )
+    assert sum(success["oracle"]) > sum(success["planner"])  # these truths need another flight
+
+
+def test_the_mpc_pilot_refuses_a_task_whose_flight_carries_state():
+    with pytest.raises(UserError, match="task 'mdt' carries a flight state its verdicts read"):
+        make_pilot("mpc", load_scenario("task:mdt"))
+
+
+def test_eval_pilot_flies_episode_i_with_seed_plus_i():
+    scenario = perturbed()
+    report = fly_pilot(scenario, "planner", 4, seed=10)
+    for number, flight in enumerate(report.flights):
+        alone = flights(scenario, "planner", count=1, seed=10 + number)[0]
+        assert (flight.success, flight.steps) == (alone.success, alone.steps)
+    result = CliRunner().invoke(
+        app, ["eval", "--pilot", "planner", "--scenario", "paper", "--episodes", "3"]
+    )
+    assert result.exit_code == 0, result.output
+    assert "pilot planner on paper: success rate 1.000 (3 of 3 episodes, seeds 0 to 2)" in (
+        " ".join(result.output.split())
+    )
