@@ -31,6 +31,9 @@ from ballooncomp.core.errors import ConfigError, UserError, format_path
 
 #: the largest file read, in bytes (a scenario with 10,000 stations is about 1 MB)
 MAX_BYTES = 8_000_000
+#: the largest JSON-lines log read (a training log's line is about 130 bytes: some two million
+#: episodes; the paper preset's longest trial, from scratch, logs about 12 MB), read line by line
+MAX_LOG_BYTES = 256_000_000
 #: the deepest nesting of lists and mappings
 MAX_DEPTH = 32
 #: the most values a file may hold (numbers, strings, lists, mappings), aliases expanded
@@ -238,15 +241,26 @@ def read_config_file(path: Path, what: str = "configuration") -> Any:
 
 
 def read_json_lines(path: Path) -> list[dict[str, Any]]:
-    """Every line of a JSON-lines file as a mapping; a damaged line is named by its number."""
+    """Every line of a JSON-lines file (at most ``MAX_LOG_BYTES``) as a mapping, read line by
+    line; a damaged line is named by its number."""
+    path = Path(path)
+    require_regular_file(path, "JSON-lines file", MAX_LOG_BYTES)
     rows = []
-    for number, line in enumerate(read_text(path, "JSON-lines file").splitlines(), start=1):
-        if not line.strip():
-            continue
-        row = parse_text(line, "json", f"{path}, line {number},")
-        if not isinstance(row, dict):
-            raise ConfigError([f"{path}, line {number}, is not a JSON object"])
-        rows.append(row)
+    try:
+        with path.open(encoding="utf-8-sig") as lines:
+            for number, line in enumerate(lines, start=1):
+                if not line.strip():
+                    continue
+                if len(line) > MAX_BYTES:
+                    raise ConfigError([f"{path}, line {number}, is longer than {MAX_BYTES:,}"])
+                row = parse_text(line, "json", f"{path}, line {number},")
+                if not isinstance(row, dict):
+                    raise ConfigError([f"{path}, line {number}, is not a JSON object"])
+                rows.append(row)
+    except UnicodeDecodeError:
+        raise ConfigError([f"{path} is not a text file (not UTF-8)"]) from None
+    except OSError as error:
+        raise ConfigError([f"cannot read {path}: {error.strerror}"]) from None
     return rows
 
 

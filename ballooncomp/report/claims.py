@@ -210,6 +210,10 @@ def collapse_claim(experiment: str, runs: Sequence[Any]) -> Claim | None:
     )
 
 
+#: the curricula whose training steps the paper ranks (its Table 1's rows)
+RANKED = ("fast", "slow", "linear", "two_steps", "adaptive")
+
+
 def adaptive_claims(runs: Sequence[Any], steps_by_experiment: dict[str, float]) -> list[Claim]:
     if not runs:
         return []
@@ -217,8 +221,9 @@ def adaptive_claims(runs: Sequence[Any], steps_by_experiment: dict[str, float]) 
     below = sum(value < 0.1 for value in second)
     tasks = [run.summary.tasks for run in runs]
     reached = [run for run in runs if abs(run.summary.task_list[-1].value - 0.025) < 1e-12]
+    # the paper ranks its five curricula: not from scratch, nor experiments of ours beyond it
     ranking = sorted(
-        (name for name in steps_by_experiment if name != "from_scratch"),
+        (name for name in steps_by_experiment if name in RANKED),
         key=lambda name: -steps_by_experiment[name],
     )
     place = ranking.index("adaptive") + 1 if "adaptive" in ranking else None

@@ -239,3 +239,18 @@ def test_the_planner_stays_within_a_memory_cap_and_says_it_found_nothing(tmp_pat
     assert done.returncode == 2, done.stderr
     assert "no successful flight found" in done.stderr and "20,000 states per step" in done.stderr
     assert "Traceback" not in done.stderr and not (tmp_path / "f.png").exists()
+
+
+def test_a_long_training_log_reads_and_one_beyond_the_log_limit_is_refused(tmp_path, monkeypatch):
+    """A paper-preset trial from scratch logs about 12 MB: more than a configuration may be (a
+    bug: the report refused it), within the JSON-lines bound."""
+    from ballooncomp.core import files
+
+    path = tmp_path / "train.jsonl"
+    line = '{"episode": 1, "reward": 0.0, "success": false, "steps": 7, "total_steps": 8}\n'
+    path.write_text(line * (files.MAX_BYTES // len(line) + 1000))
+    assert path.stat().st_size > files.MAX_BYTES
+    assert len(files.read_json_lines(path)) == files.MAX_BYTES // len(line) + 1000
+    monkeypatch.setattr(files, "MAX_LOG_BYTES", path.stat().st_size - 1)
+    with pytest.raises(ConfigError, match="larger than the .* a JSON-lines file may be"):
+        files.read_json_lines(path)

@@ -51,11 +51,13 @@ def test_adaptive_claims_count_speeds_tasks_and_the_step_ranking():
         "adaptive": 170_000,
         "slow": 120_000,
         "from_scratch": 999_999,
+        "from_scratch_explore": 180_000,  # ours, beyond the paper: not in its ranking (a bug)
     }
     first, second, third = claims.adaptive_claims(runs, steps)
     assert first.verdict == claims.PARTLY  # one of two trials below 0.1
     assert second.verdict == claims.REPRODUCED  # at most 5 tasks, mean 4.5
     assert third.verdict == claims.REPRODUCED and "adaptive is number 2" in third.evidence
+    assert "from_scratch_explore" not in third.evidence
 
 
 def test_forgetting_claims_read_the_heat_map():
