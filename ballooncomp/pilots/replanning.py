@@ -32,7 +32,8 @@ NEWS = 1e-9
 
 class OraclePilot:
     """Plans each episode on the wind it really flies (read from the world, as drawn at the
-    launch) and flies that plan: the ceiling the other pilots are measured against."""
+    launch) and flies that plan (where nothing succeeds, the best attempt the cross-entropy
+    search finds): the ceiling the other pilots are measured against."""
 
     def __init__(self, scenario: Scenario) -> None:
         if scenario.balloon.launch_area is not None:
@@ -45,10 +46,9 @@ class OraclePilot:
     def _plan(self, wind: WindField | WindSchedule) -> np.ndarray:
         key = (wind.tables if isinstance(wind, WindSchedule) else wind.table).tobytes()
         if key not in self._known:
-            try:
-                self._known[key] = plan_in(self.scenario, wind, max_states=REPLAN_MAX_STATES)
-            except UserError:  # nothing succeeds in this episode's wind: descend
-                self._known[key] = self._nothing
+            self._known[key] = plan_in(
+                self.scenario, wind, max_states=REPLAN_MAX_STATES, best_attempt=True
+            )
         return self._known[key]
 
     def act(self, view: View, rng: np.random.Generator) -> np.ndarray:
@@ -139,7 +139,12 @@ class MPCPilot:
         flight.tried_at, flight.news = step, False
         try:
             plan = plan_in(
-                self.scenario, wind, start=position, first_step=step, max_states=REPLAN_MAX_STATES
+                self.scenario,
+                wind,
+                start=position,
+                first_step=step,
+                max_states=REPLAN_MAX_STATES,
+                best_attempt=True,  # at the launch: the best attempt, where nothing succeeds
             )
         except UserError:  # nothing succeeds from here in the corrected wind: keep the plan
             return

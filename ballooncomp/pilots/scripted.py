@@ -22,6 +22,7 @@ from ballooncomp.envs.rollout import View
 from ballooncomp.envs.simulator import Simulator
 from ballooncomp.pilots.planner import (
     MAX_STATES,
+    PlanNotFound,
     draws_its_wind,
     require_fixed_episode,
     shortest_flight,
@@ -124,9 +125,11 @@ def planned_pilot(scenario: Scenario) -> PlanPilot:
     cross-entropy search finds (:mod:`ballooncomp.pilots.search`), successful or not. Where the
     wind flown is drawn per episode or is not the briefing, it is planned on the briefing
     (:meth:`~ballooncomp.scenario.Scenario.build_forecast`) and flown open loop: the pilot who
-    never looks out."""
-    briefing = scenario.build_forecast().wind if draws_its_wind(scenario) else None
-    return PlanPilot(plan_in(scenario, briefing))
+    never looks out; where nothing succeeds in the briefing, it flies the best attempt the
+    cross-entropy search finds (it is flown in another wind, which may be kinder)."""
+    if not draws_its_wind(scenario):
+        return PlanPilot(plan_in(scenario))
+    return PlanPilot(plan_in(scenario, scenario.build_forecast().wind, best_attempt=True))
 
 
 def plan_in(
@@ -136,9 +139,11 @@ def plan_in(
     start: np.ndarray | None = None,
     first_step: int = 0,
     max_states: int = MAX_STATES,
+    best_attempt: bool = False,
 ) -> np.ndarray:
     """The planner's flight in ``scenario`` (in ``wind`` instead of its own, if given), from its
-    launch or from ``start`` after ``first_step`` steps; a UserError when none succeeds.
+    launch or from ``start`` after ``first_step`` steps; a UserError when none succeeds, or
+    with ``best_attempt`` (from the launch) the best flight the cross-entropy search finds.
     ``max_states``: the breadth-first search's cap per step."""
     if scenario.balloon.launch_area is not None:
         raise UserError("the planner needs one launch point: remove balloon.launch_area")
@@ -150,9 +155,16 @@ def plan_in(
                 "flight cannot be planned again from a position: use the planner or the oracle"
             )
         return search_flight(scenario, wind=wind).actions
-    plan = shortest_flight(
-        scenario, wind=wind, start=start, first_step=first_step, max_states=max_states
-    )
+    try:
+        plan = shortest_flight(
+            scenario, wind=wind, start=start, first_step=first_step, max_states=max_states
+        )
+    except PlanNotFound:
+        if not (best_attempt and first_step == 0):
+            raise
+        plan = None
+    if plan is None and best_attempt and first_step == 0:
+        return search_flight(scenario, wind=wind).actions
     if plan is None:
         where = "" if wind is None else " in the wind planned on"
         raise UserError(

@@ -106,3 +106,16 @@ def test_eval_pilot_flies_episode_i_with_seed_plus_i():
     assert "pilot planner on paper: success rate 1.000 (3 of 3 episodes, seeds 0 to 2)" in (
         " ".join(result.output.split())
     )
+
+
+def test_the_analogue_day_example_briefs_one_may_sounding_and_flies_another():
+    """examples/scenarios/forecast.yaml: the oracle lands within the radius, the open-loop
+    planner on the 1999 briefing does not (docs/uncertainty.md's table)."""
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "examples" / "scenarios" / "forecast.yaml"
+    scenario = load_scenario(path)
+    briefed, flown = scenario.build_forecast().wind.table, scenario.build_wind().table
+    assert briefed.shape == flown.shape and not np.allclose(briefed, flown)
+    assert fly_pilot(scenario, "oracle", 1).successes == 1
+    assert fly_pilot(scenario, "planner", 1).successes == 0
