@@ -361,6 +361,21 @@ def eval_command(
     if pilot is not None:
         if run is not None:
             fail("give a run directory or --pilot, not both")
+        ignored = [
+            flag
+            for flag, value in (
+                ("--vertical-speed", vertical_speed),
+                ("--version", version),
+                ("--greedy", greedy or None),
+                ("--balloons", balloons),
+                ("--held-out", held_out),
+            )
+            if value is not None
+        ]
+        if ignored:
+            fail(
+                f"--pilot flies the scenario as it is, an agent's options aside; drop {', '.join(ignored)}"
+            )
         print_pilot(pilot, scenario, episodes, seed)
         return
     if run is None:

@@ -151,7 +151,7 @@ class Rollout:
                 positions[:, columns].reshape(-1, 3),
                 steps[:, columns].reshape(-1),
                 envs[:, columns].reshape(-1),
-                sim.world.alive[:, columns].reshape(-1),
+                (self.flying[:, columns] & sim.world.alive[:, columns]).reshape(-1),
                 sim.world,
             )
             chosen = np.asarray(pilot.act(view, self.rng))

@@ -86,7 +86,7 @@ class MPCPilot:
     def __init__(self, scenario: Scenario, every: int = REPLAN_EVERY) -> None:
         if every < 1:
             raise UserError(
-                f"the MPC pilot replans every --replan-every steps: give ≥ 1, got {every}"
+                f"the MPC pilot replans at most every `every` steps: give at least 1, got {every}"
             )
         if scenario.balloon.launch_area is not None:
             raise UserError("the MPC pilot needs one launch point: remove balloon.launch_area")
@@ -100,6 +100,7 @@ class MPCPilot:
         require_fixed_episode(scenario, self.forecast.wind)
         self._nothing = no_plan(scenario)
         self._flights: dict[int, _Flight] = {}
+        self._launch_plan: np.ndarray | None = None  # every episode's first: the briefing's
 
     def _learn(self, flight: _Flight, position: np.ndarray, step: int) -> None:
         """Correct the briefing by the wind felt in the step from ``flight.previous``."""
@@ -135,8 +136,11 @@ class MPCPilot:
         return np.stack(actions)
 
     def _replan(self, flight: _Flight, position: np.ndarray, step: int) -> None:
-        wind = self.forecast.corrected(flight.correction)
         flight.tried_at, flight.news = step, False
+        if step == 0 and self._launch_plan is not None:  # nothing felt yet: the same plan
+            flight.plan, flight.planned_at = self._launch_plan, 0
+            return
+        wind = self.forecast.corrected(flight.correction)
         try:
             plan = plan_in(
                 self.scenario,
@@ -149,6 +153,8 @@ class MPCPilot:
         except UserError:  # nothing succeeds from here in the corrected wind: keep the plan
             return
         flight.plan, flight.planned_at = plan, step
+        if step == 0:
+            self._launch_plan = plan
 
 
 def no_plan(scenario: Scenario) -> np.ndarray:

@@ -89,7 +89,8 @@ class World:
         self.steps = np.zeros(self.num_envs, dtype=np.int64)
         #: what each balloon measured in its last ``felt_steps`` steps, newest first, (k, 3, E,
         #: N): the wind it felt (its horizontal drift, u and v per step) and the altitude it felt
-        #: it at; a step not yet flown in this episode reads (0, 0, -1)
+        #: it at; a step not yet flown in this episode reads (0, 0, -1); a balloon whose flight
+        #: ended keeps what it felt last
         self.felt = np.zeros((felt_steps, 3, *shape))
         self.felt[:, 2] = NOT_FELT
         # Counts changes of the launch state (launch points and vertical speeds, set at a
@@ -170,8 +171,15 @@ class World:
         """The station winds of environments ``envs`` at ``steps`` (one each), with their
         episodes' draws (an ensemble member, a perturbation, a drift): (len, S), or (S,)
         shared by all when nothing varies."""
-        schedule, randomization = self.schedule, self.randomization
+        schedule = self.schedule
         base = schedule.table_at(steps, self.member[envs]) if schedule is not None else self._base
+        return self._perturbed(base, steps, envs)
+
+    def _perturbed(
+        self, base: np.ndarray, steps: np.ndarray, envs: np.ndarray | slice
+    ) -> np.ndarray:
+        """``base`` tables with the draws of environments ``envs`` at ``steps``."""
+        randomization = self.randomization
         if randomization is not None:
             if randomization.layered:
                 base = self._profile[envs] * base
@@ -181,16 +189,41 @@ class World:
         return base
 
     def episode_wind(self, env: int) -> WindField | WindSchedule:
-        """The wind environment ``env`` flies this episode, fixed as drawn at its launch: a field
-        (a schedule, one keyframe per step, where it changes with time) that a world without
-        draws flies exactly as this one: what an oracle plans on."""
+        """The wind environment ``env`` flies this episode, fixed as drawn at its launch: a
+        field, or a schedule where it changes with time, that a world without draws flies as
+        this one (exactly; a blended schedule's to rounding): what an oracle plans on. A schedule's own keyframes carry the
+        draws (they are linear in the keyframes' winds); a drifting wind needs one keyframe
+        per step, at most ``MAX_EPISODE_TABLE`` station winds in all, else a ValueError."""
         if not self._per_env:
             return self.wind
         if not self._time_varying:
             return with_table(self.wind, self.tables[env])
-        steps = np.arange(self.max_steps + 1)
-        tables = self._drawn_tables(steps, np.full(len(steps), env))
-        return WindSchedule(steps.tolist(), [with_table(self.wind, table) for table in tables])
+        schedule = self.schedule
+        if self.randomization is not None and self.randomization.drifts:
+            steps = np.arange(self.max_steps + 1)
+            if len(steps) * self.wind.num_stations > MAX_EPISODE_TABLE:
+                raise ValueError(
+                    f"a drifting wind of {self.wind.num_stations} stations over "
+                    f"{self.max_steps:,} steps is too large to plan step by step (at most "
+                    f"{MAX_EPISODE_TABLE:,} station winds); shorten the episode"
+                )
+            interpolation = "hold"
+        else:  # the schedule's keyframes, each with the episode's draws
+            assert schedule is not None
+            steps, interpolation = schedule.steps, schedule.interpolation
+        tables = self._drawn_keyframes(steps, env)
+        fields = [with_table(self.wind, table) for table in tables]
+        return WindSchedule(steps.tolist(), fields, interpolation)
+
+    def _drawn_keyframes(self, steps: np.ndarray, env: int) -> np.ndarray:
+        """The drawn station winds of ``env`` at ``steps``: a schedule's keyframes themselves
+        (not blended) with the episode's draws, (len, S)."""
+        schedule, envs = self.schedule, np.full(len(steps), env)
+        if schedule is None or schedule.interpolation == "hold":
+            return self._drawn_tables(steps, envs)
+        key = np.searchsorted(schedule.steps, steps, side="right") - 1
+        base = schedule.tables[self.member[env], key]  # the keyframes, not blended
+        return self._perturbed(base, steps, envs)
 
     def set_wind(self, wind: WindField | WindSchedule) -> None:
         """Replace the wind for every environment, effective from the next step.
@@ -303,12 +336,17 @@ class World:
         self.felt[:, :2, env_ids] = 0.0
         self.felt[:, 2, env_ids] = NOT_FELT
 
-    def _feel(self) -> None:
-        """Remember the step just flown: each balloon's drift and the altitude it started at."""
+    def _feel(self, flew: np.ndarray | None = None) -> None:
+        """Remember the step just flown: each balloon's drift and the altitude it started at.
+        ``flew`` (E, N): the balloons that flew it (default all); the others, whose flights
+        had ended, keep what they felt last."""
         felt = self.felt
+        kept = None if flew is None or flew.all() else felt[:, :, ~flew]
         felt[1:] = felt[:-1]  # numpy copies overlapping slices safely
         np.subtract(self.coords[:2], self.previous_coords[:2], out=felt[0, :2])
         felt[0, 2] = self.previous_coords[2]
+        if kept is not None:
+            felt[:, :, ~flew] = kept
 
     def _draw_winds(
         self, env_ids: np.ndarray | slice, rngs: Sequence[np.random.Generator] | None
@@ -349,6 +387,7 @@ class World:
         # A view made per step rather than kept: views do not survive pickling (resume).
         flat = self.coords.reshape(3, -1)
         np.copyto(self.previous_coords, self.coords)
+        flew = self.alive.copy() if len(self.felt) else None  # who feels this step's wind
         index, weight = self.wind.lookup(flat)
         if self._per_env:
             index = index + self._offsets
@@ -366,8 +405,8 @@ class World:
         self.steps += 1
         if self._time_varying:
             self._refresh_tables()  # the wind of the coming step, which observations show
-        if len(self.felt):
-            self._feel()
+        if flew is not None:
+            self._feel(flew)
         outside = (flat < self._low) | (flat > self._high)
         left = (outside[0] | outside[1] | outside[2]).reshape(alive.shape)
         left &= alive
@@ -392,7 +431,8 @@ class World:
         x, y, z = flat[:, 0].tolist()
         previous = self.previous_coords
         previous[0, 0, 0], previous[1, 0, 0], previous[2, 0, 0] = x, y, z
-        if self.alive[0, 0]:
+        flew = bool(self.alive[0, 0])
+        if flew:
             wind = self._table_list[self.wind.nearest_one(x, y, z)]
             x += wind.real
             y += wind.imag
@@ -409,7 +449,7 @@ class World:
         self.steps[0] = steps
         if self._time_varying:
             self._refresh_tables()
-        if len(self.felt):
+        if len(self.felt) and flew:
             self._feel()
         return left, steps >= self.max_steps
 
@@ -519,6 +559,9 @@ class World:
         return int(sum(a.nbytes for a in arrays)) + int(self._base.nbytes)
 
 
+#: the most station winds an episode's drifting wind is written out as, one keyframe per step
+#: (16 bytes each: 80 MB)
+MAX_EPISODE_TABLE = 5_000_000
 #: the most steps a world remembers what its balloons felt
 MAX_FELT_STEPS = 64
 #: the altitude a felt-wind row reads before the balloon has flown that step: below the floor

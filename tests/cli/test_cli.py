@@ -64,6 +64,7 @@ def test_fly_random_policy(tmp_path):
         (("eval",), "give a run directory to test its agent, or --pilot NAME"),
         (("eval", "--pilot", "mpc"), "--pilot flies a scenario: give --scenario FILE"),
         (("eval", "runs/x", "--pilot", "mpc"), "give a run directory or --pilot, not both"),
+        (("eval", "--pilot", "mpc", "--scenario", "paper", "--greedy"), "drop --greedy"),
         (("eval", "--pilot", "nope", "--scenario", "paper"), "unknown pilot 'nope'; use one of"),
         (
             ("eval", "--pilot", "mpc", "--scenario", "task:mdt"),

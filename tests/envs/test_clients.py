@@ -15,7 +15,7 @@ import ballooncomp
 from ballooncomp.core.errors import ConfigError, UnknownOptionError
 
 IDS = sorted(env_id for env_id in gymnasium.registry if env_id.startswith("ballooncomp/"))
-MODES = [{}, {"observation": "flat"}, {"wind_observation": "forecast", "observation": "flat"}]
+MODES = [{}, {"observation": "flat"}, {"wind_observation": "forecast"}]
 
 
 def caught_warnings(function, *args) -> list[str]:

@@ -3,6 +3,8 @@ with while the world flies another wind; the wind it felt in its last steps, and
 
 from __future__ import annotations
 
+import warnings
+
 import gymnasium
 import numpy as np
 import pytest
@@ -170,8 +172,17 @@ def test_the_felt_wind_is_part_of_the_worlds_state():
 
 @pytest.mark.parametrize("observation", ["dict", "flat"])
 @pytest.mark.parametrize("env_id", ["ballooncomp/JDG-v0", "ballooncomp/HWZ-v0"])
-def test_the_forecast_mode_passes_pettingzoos_api_test(env_id, observation):
-    """(Gymnasium's and SB3's checkers take every id in forecast mode: tests/envs/test_clients.py.)"""
+def test_the_forecast_mode_passes_gymnasiums_sb3s_and_pettingzoos_checks(env_id, observation):
+    """(Gymnasium's and SB3's checkers take every id in forecast mode, Dict observations:
+    tests/envs/test_clients.py.)"""
+    from gymnasium.utils.env_checker import check_env as gymnasium_check_env
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
     options = {"wind_observation": "forecast", "observation": observation}
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        gymnasium_check_env(gymnasium.make(env_id, **options).unwrapped)
+        sb3_check_env(gymnasium.make(env_id, **options))
+    assert [str(w.message) for w in caught] == []
     parallel = ballooncomp.make_parallel(env_id, num_balloons=3, observe_others=True, **options)
     parallel_api_test(parallel, num_cycles=30)

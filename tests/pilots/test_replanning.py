@@ -64,7 +64,7 @@ def test_the_mpc_pilot_corrects_the_briefing_where_it_flew_by_what_it_felt():
     while rollout.flying.any():
         before = sim.world.coords[:, 0, :].copy()
         rollout.step()
-        if sim.world.alive[0, 0] or sim.world.left_cube[0, 0]:
+        if sim.world.alive[0, 0]:  # the pilot learns from a step when asked for the next
             visited.add(int(sim.world.wind.nearest(before)[0]))
     correction = pilot._flights[0].correction
     truth, briefing = sim.world.tables[0], scenario.build_wind().table
@@ -75,12 +75,12 @@ def test_the_mpc_pilot_corrects_the_briefing_where_it_flew_by_what_it_felt():
 
 
 def test_on_drawn_winds_the_oracle_and_mpc_land_where_the_open_loop_planner_does():
+    """A seeded regression check, not a law (a replan may choose a flight that fails where
+    the first plan would not; the searches are capped): what docs/uncertainty.md reports."""
     scenario = perturbed(wind_observation="forecast")
     success = {
         name: [f.success for f in flights(scenario, name)] for name in ("planner", "mpc", "oracle")
     }
-    # each episode the open-loop plan succeeds in, the others succeed in too on these episodes
-    # (not a law: a replan may choose a flight that fails where the first plan would not)
     for name in ("mpc", "oracle"):
         assert all(
             other for own, other in zip(success["planner"], success[name], strict=True) if own
@@ -119,3 +119,34 @@ def test_the_analogue_day_example_briefs_one_may_sounding_and_flies_another():
     assert briefed.shape == flown.shape and not np.allclose(briefed, flown)
     assert fly_pilot(scenario, "oracle", 1).successes == 1
     assert fly_pilot(scenario, "planner", 1).successes == 0
+
+
+def test_a_balloon_whose_flight_ended_keeps_what_it_felt_last():
+    scenario = load_scenario("paper", felt_steps=2, start=[0.5, 0.5, 0.02])
+    sim = Simulator(scenario, 1, 2)
+    sim.reset(seed=0)
+    sim.step(np.array([[0, 1]]))  # balloon 0 sinks through the floor and lands; 1 climbs
+    assert not sim.world.alive[0, 0] and sim.world.alive[0, 1]
+    landed = sim.world.felt[:, :, 0, 0].copy()
+    for _ in range(3):
+        sim.step(np.array([[0, 1]]))
+    np.testing.assert_array_equal(sim.world.felt[:, :, 0, 0], landed)
+    assert sim.world.felt[0, 2, 0, 1] > sim.world.felt[1, 2, 0, 1]  # the other goes on climbing
+
+
+def test_the_mpc_pilot_plans_the_launch_once(monkeypatch):
+    import ballooncomp.pilots.replanning as replanning
+
+    scenario = perturbed(wind_observation="forecast")
+    pilot = MPCPilot(scenario)
+    calls = []
+    original = replanning.plan_in
+
+    def counted(*args, **kwargs):
+        calls.append(kwargs.get("first_step", 0))
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(replanning, "plan_in", counted)
+    Rollout(Simulator(scenario, 4, 1), pilot, seed=0, restart=False).run(4)
+    assert calls.count(0) == 1  # four launches, one plan of the briefing
+    assert len(calls) > 1  # and replans from where the balloons were

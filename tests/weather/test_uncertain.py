@@ -201,13 +201,17 @@ def test_the_planner_plans_an_ensemble_on_its_members_mean(tmp_path):
     from ballooncomp.core.errors import UserError
     from ballooncomp.pilots.by_name import make_pilot
     from ballooncomp.pilots.planner import shortest_flight
+    from ballooncomp.pilots.search import search_flight
 
     scenario = load_scenario(ensemble_scenario(tmp_path))
     with pytest.raises(UserError, match="this ensemble draws one of 2 per episode"):
         shortest_flight(scenario)  # the search itself plans one wind only
-    # the members blow from 90° and 270°: their mean is calm, and nothing reaches the goal
-    with pytest.raises(UserError, match="no flight succeeds within 200 steps in the wind planned"):
-        make_pilot("planner", scenario)
+    # the members blow from 90° and 270°: their mean is calm, nothing reaches the goal, and
+    # the planner flies the best attempt the cross-entropy search finds in the mean
+    mean = scenario.build_forecast().wind
+    np.testing.assert_allclose(mean.tables[0], scenario.build_wind().tables.mean(axis=0))
+    expected = search_flight(scenario, wind=mean).actions
+    np.testing.assert_array_equal(make_pilot("planner", scenario).plan[:-1], expected)
 
 
 def test_steering_in_each_member_of_an_ensemble(tmp_path):
