@@ -21,6 +21,7 @@ import pytest
 import torch
 import yaml
 
+from ballooncomp.scenario import Scenario
 from ballooncomp.train.runner import Trial
 from ballooncomp.train.summary import RunSummary
 from ballooncomp.train.sweep import TrialJob
@@ -60,12 +61,19 @@ def rerun(tmp_path_factory) -> Path:
     return out
 
 
+def is_off(key: str, value: object) -> bool:
+    """Whether a configuration value is an option left off: None, or a scenario field at its
+    default (``wind_observation: truth``)."""
+    field = Scenario.model_fields.get(key)
+    return value is None or (field is not None and value == field.default)
+
+
 def without_new_options(config: dict, committed: dict) -> dict:
-    """``config`` less the options added since ``committed`` was made that are off (None): a
-    new option's default changes no number."""
+    """``config`` less the options added since ``committed`` was made that are off (None, or
+    a scenario field's default): a new option's default changes no number."""
     kept = {}
     for key, value in config.items():
-        if key not in committed and value is None:
+        if key not in committed and is_off(key, value):
             continue
         if isinstance(value, dict) and isinstance(committed.get(key), dict):
             value = without_new_options(value, committed[key])
