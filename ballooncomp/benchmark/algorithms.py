@@ -45,7 +45,7 @@ class Algorithm(Protocol):
 
 @dataclass(frozen=True)
 class Scripted:
-    """A scripted pilot of :mod:`ballooncomp.pilots.scripted`; trains nothing."""
+    """A pilot that is not learned (:mod:`ballooncomp.pilots.by_name`); trains nothing."""
 
     pilot: str
     description: str
@@ -123,6 +123,8 @@ ALGORITHMS: dict[str, Algorithm] = {
     "hover": Scripted("hover", "up and down in turn along the ground"),
     "climb-then-descend": Scripted("climb-then-descend", "climbs, then descends"),
     "planner": Scripted("planner", "the planned flight on the known wind (the score's 1)"),
+    "mpc": Scripted("mpc", "replans on the briefing corrected by the wind felt"),
+    "oracle": Scripted("oracle", "plans on the wind each episode really flies"),
     "ours": Ours(),
     "sb3": SB3PPO(),
 }

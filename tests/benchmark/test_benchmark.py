@@ -159,3 +159,16 @@ def test_the_committed_results_are_the_committed_benchmarks_table():
     data = suite.read_benchmark(docs / "benchmark.json").model_dump()
     table = table_markdown(data).split("\n", 2)[2]  # without its title
     assert table.strip() in (docs / "benchmark.md").read_text()
+
+
+def test_the_mpc_pilot_and_the_oracle_fly_the_reference_as_the_planner_or_say_why_not(tmp_path):
+    """A reference scenario's wind is the briefing: both plan the planner's flight; the MPC
+    pilot cannot replan a task whose flight carries state (MDT's marker) and is skipped."""
+    data = suite.run_benchmark(
+        tmp_path / "b", tasks=["jdg", "mdt"], algos=["mpc", "oracle"], seeds=1, budget=1, episodes=2
+    )
+    rows = {(row["task"], row["algo"]): row for row in data["rows"]}
+    for task in ("jdg", "mdt"):
+        assert rows[task, "oracle"]["normalised"] == rows[task, "planner"]["normalised"] == 1.0
+    assert rows["jdg", "mpc"]["normalised"] == 1.0
+    assert "task 'mdt' carries a flight state" in rows["mdt", "mpc"]["skipped"]
