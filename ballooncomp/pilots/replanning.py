@@ -24,7 +24,7 @@ from ballooncomp.world import WindField, WindSchedule
 REPLAN_EVERY = 10
 #: the oracle's and the MPC pilot's breadth-first searches keep at most this many states per
 #: step (the planner's keeps ten times as many): they plan many times, and a search that finds
-#: nothing costs about a tenth of the planner's (a second on the reference scenario)
+#: nothing runs to the episode's end, at a cost that grows with the states kept
 REPLAN_MAX_STATES = 2_000
 #: a felt wind this far from the corrected briefing's (cube units per step) is news
 NEWS = 1e-9
