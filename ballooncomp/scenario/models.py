@@ -193,16 +193,21 @@ class Scenario(StrictModel):
                 f"is required by wind kind {self.wind.kind!r} (its winds are in metres): give "
                 "size_m, ceiling_m and step_s at least",
             )
+        self._built("wind", self.wind)
+        return self
+
+    def _built(self, name: str, config: WindConfig) -> WindField | WindSchedule:
+        """The wind ``config`` (the scenario's field ``name``) built on the site; a problem in
+        it or in a file it reads is a FieldProblem under ``name``."""
         try:
-            self.build_wind()
+            return config.build(self.build_site())
         except FieldProblem as problem:
             raise FieldProblem(
-                [(("wind", *path), message) for path, message in problem.problems]
+                [((name, *path), message) for path, message in problem.problems]
             ) from None
         except (ConfigError, ValueError) as error:
             lines = error.problems if isinstance(error, ConfigError) else [str(error)]
-            raise FieldProblem.at(("wind", "file"), "; ".join(lines)) from None
-        return self
+            raise FieldProblem.at((name, "file"), "; ".join(lines)) from None
 
     @model_validator(mode="after")
     def _forecast_fits(self) -> Scenario:
@@ -220,15 +225,7 @@ class Scenario(StrictModel):
                 f"is required by forecast kind {self.forecast.kind!r}: give size_m, "
                 "ceiling_m and step_s at least",
             )
-        try:
-            briefed = Forecast(self.forecast.build(self.build_site())).geometry
-        except FieldProblem as problem:
-            raise FieldProblem(
-                [(("forecast", *path), message) for path, message in problem.problems]
-            ) from None
-        except (ConfigError, ValueError) as error:
-            lines = error.problems if isinstance(error, ConfigError) else [str(error)]
-            raise FieldProblem.at(("forecast", "file"), "; ".join(lines)) from None
+        briefed = Forecast(self._built("forecast", self.forecast)).geometry
         flown = self.build_wind()
         if not briefed.same_geometry(flown.geometry if isinstance(flown, WindSchedule) else flown):
             raise FieldProblem.at(
