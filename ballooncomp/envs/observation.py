@@ -13,7 +13,13 @@ station_positions   3 S         [0, 1]        every wind station (x, y, z), stat
 station_winds       2 S         [-1, 1]       every station's wind (u, v), cube units per step:
                                               the wind flown (``wind_observation: truth``) or
                                               the one briefed (``forecast``)
-vertical_speed      1           [0, 1]        the balloon's climb/sink per step
+vertical_speed      1           [0, 1]        the balloon's climb/sink per step (the
+                                              kinematic balloon's)
+envelope            3           [-1, 2]       ``balloon.kind: thermal``: the balloon's
+                                              vertical speed (cube units per step), its
+                                              envelope's temperature above the ambient air
+                                              (units of 100 K) and the fuel left (a fraction
+                                              of the launch's), each clipped to the bounds
 felt_wind           3 k         [-1, 2]       with ``felt_steps`` k > 0: the wind the balloon
                                               felt in each of its last k steps and the altitude
                                               it felt it at, (u, v, z) newest first; a step not
@@ -40,11 +46,13 @@ from ballooncomp.world import Forecast, World
 # Positions can be seen at most one step outside the cube, and a step is at most 1 long (wind
 # and vertical speed are both validated to be at most 1 cube unit per step).
 POSITION_BOUNDS = (-1.0, 2.0)
+ENVELOPE_BOUNDS = (-1.0, 2.0)
 WORLD_KEYS = (
     "position",
     "station_positions",
     "station_winds",
     "vertical_speed",
+    "envelope",
     "felt_wind",
     "others",
     "others_felt",
@@ -75,6 +83,8 @@ def observation_keys(world: World, task: Task, others: bool = False) -> dict[str
     keys["station_positions"] = ObservationKey((3 * stations,), 0.0, 1.0, "station positions")
     keys["station_winds"] = ObservationKey((2 * stations,), -1.0, 1.0, "station winds (u, v)")
     keys["vertical_speed"] = ObservationKey((1,), 0.0, 1.0, "vertical speed per step")
+    if world.thermal is not None:
+        keys["envelope"] = ObservationKey((3,), *ENVELOPE_BOUNDS, "speed, envelope heat, fuel")
     felt = len(world.felt)
     if felt:
         keys["felt_wind"] = ObservationKey((3 * felt,), *POSITION_BOUNDS, "wind felt, where")
@@ -186,6 +196,8 @@ class Observer:
             speed.flags.writeable = False
             self._speed, self._speed_launch = speed, world.launches
         values["vertical_speed"] = self._speed
+        if world.thermal is not None:
+            values["envelope"] = envelope_gauges(world)
         if self._felt:  # (k, 3, E, N) → (E, N, 3 k), newest step first
             values["felt_wind"] = world.felt.transpose(2, 3, 0, 1).reshape(*self._shape, -1)
             values["felt_wind"] = values["felt_wind"].astype(np.float32)
@@ -219,6 +231,8 @@ class Observer:
             row = world.vertical_speed[env, balloon : balloon + 1].astype(np.float32)
             speed = self._speed_row = ((world.launches, env, balloon), row)
         values["vertical_speed"] = speed[1].copy()
+        if world.thermal is not None:
+            values["envelope"] = envelope_gauges(world)[env, balloon]
         if self._felt:
             values["felt_wind"] = world.felt[:, :, env, balloon].astype(np.float32).reshape(-1)
         if self.others:
@@ -241,3 +255,23 @@ class Observer:
     def one_flat(self, env: int = 0, balloon: int = 0) -> np.ndarray:
         """The observation of one balloon as one fresh vector, (D,) float32."""
         return np.concatenate(list(self.one(env, balloon).values()), dtype=np.float32)
+
+
+def envelope_gauges(world: World) -> np.ndarray:
+    """What a hot-air pilot reads off the instruments, (E, N, 3) float32: the variometer (cube
+    units per step), the envelope's temperature above the ambient air (100 K) and the fuel
+    gauge (a fraction of the launch's fuel), clipped to the entry's bounds."""
+    thermal = world.thermal
+    assert thermal is not None
+    site = thermal.site
+    ambient, _ = thermal.ambient.at(world.coords[2])
+    full = thermal.envelope.fuel_kg
+    gauges = np.stack(
+        [
+            world.speed_ms * (site.step_s / site.depth_m),
+            (world.envelope_k - ambient) / 100.0,
+            world.fuel_kg / full if full > 0 else np.zeros_like(world.fuel_kg),
+        ],
+        axis=-1,
+    )
+    return np.clip(gauges, *ENVELOPE_BOUNDS).astype(np.float32)

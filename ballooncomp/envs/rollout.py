@@ -35,6 +35,8 @@ class View:
     steps: np.ndarray
     #: the environment each row flies in, (B,)
     envs: np.ndarray
+    #: the balloon of its environment each row is, (B,)
+    balloons: np.ndarray
     #: whether each row's balloon still flies, (B,) (an ended flight waits for its world)
     flying: np.ndarray
     #: the world flown, for pilots that know more than a pilot can (the oracle reads the
@@ -143,6 +145,7 @@ class Rollout:
         positions = sim.world.positions
         steps = np.broadcast_to(sim.world.steps[:, None], sim.shape)
         envs = np.broadcast_to(np.arange(sim.num_envs)[:, None], sim.shape)
+        balloons = np.broadcast_to(np.arange(sim.num_balloons), sim.shape)
         flat = self.observation.reshape(*sim.shape, -1)
         actions = np.zeros((*sim.shape, *((2,) if sim.actions.task > 1 else ())), dtype=np.int64)
         for pilot, columns in self._groups:
@@ -151,6 +154,7 @@ class Rollout:
                 positions[:, columns].reshape(-1, 3),
                 steps[:, columns].reshape(-1),
                 envs[:, columns].reshape(-1),
+                balloons[:, columns].reshape(-1),
                 (self.flying[:, columns] & sim.world.alive[:, columns]).reshape(-1),
                 sim.world,
             )

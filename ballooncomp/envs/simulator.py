@@ -119,6 +119,7 @@ class Simulator:
             else randomization.build(scenario.max_steps),
             descent_ratio=scenario.balloon.descent_ratio,
             felt_steps=scenario.felt_memory,
+            thermal=scenario.build_thermal(),
         )
         task_class = registry.get_task(scenario.task.id)
         self.task: Task = with_rules(

@@ -119,23 +119,27 @@ def shortest_flight(
     number in base "number of actions") is returned, so the answer is deterministic. If the
     frontier had to be capped at ``max_states`` and nothing was found, :class:`PlanNotFound`
     says so (None would claim that no flight exists). ``wind``: plan in this wind instead of the
-    scenario's; ``start`` and ``first_step``: plan the rest of a flight, from a balloon at
-    ``start`` (3,) after ``first_step`` steps (the task's state must be its position and step:
+    scenario's; ``start`` and ``first_step``: plan the rest of a flight, from a balloon in state
+    ``start`` (its position, (3,); a thermal balloon's :meth:`~ballooncomp.world.World.search_states`
+    row, (6,)) after ``first_step`` steps (the task's state must be its position and step:
     :func:`~ballooncomp.pilots.scripted.searchable_by_states`).
     """
     require_fixed_episode(scenario, wind)
     scenario = planning_scenario(scenario, wind)
     actions = scenario.actions
     max_depth = scenario.max_steps if max_depth is None else min(max_depth, scenario.max_steps)
-    launch = scenario.balloon.start if start is None else start
-    frontier = np.array(launch, dtype=np.float64).reshape(3, 1)
+    if start is None:  # the launch's state: its position (a thermal balloon's own state too)
+        launched = planning_simulator(scenario, 1, wind)
+        launched.reset(seed=0)
+        start = launched.world.search_states()[:, 0, 0]
+    frontier = np.array(start, dtype=np.float64).reshape(-1, 1)
     capped = False
     history: list[tuple[np.ndarray, np.ndarray]] = []  # per depth: (parent index, action)
     for depth in range(first_step + 1, max_depth + 1):
         count = frontier.shape[1]
         sim = planning_simulator(scenario, count * actions, wind)
         sim.reset(seed=0)  # a deterministic scenario draws nothing: any seed will do
-        sim.world.coords[:, :, 0] = np.repeat(frontier, actions, axis=1)
+        sim.world.put_search_states(np.repeat(frontier, actions, axis=1)[:, :, None])
         sim.world.set_steps(depth - 1)
         choice = np.tile(np.arange(actions), count)
         outcome = sim.advance(choice[:, None])
@@ -152,14 +156,15 @@ def shortest_flight(
         flying = np.flatnonzero(~(outcome.terminated | outcome.truncated)[:, 0])
         if len(flying) == 0:
             break
-        coords = sim.world.coords[:, flying, 0]
-        _, first = np.unique(coords, axis=1, return_index=True)
+        states = sim.world.search_states()[:, flying, 0]
+        _, first = np.unique(states, axis=1, return_index=True)
         cell = MERGE_CELL
+        scaled = states * sim.world.search_scales[:, None]  # cube distances
         while len(first) > max_states and cell < 1.0:
-            # Too many distinct states (an interpolated wind): merge those in the same cell,
-            # keeping one, in cells twice as large until they fit. The kept state's own
-            # flight is exact, so a plan found is a real one.
-            _, first = np.unique(np.floor(coords / cell), axis=1, return_index=True)
+            # Too many distinct states (an interpolated wind, a thermal balloon): merge those
+            # in the same cell, keeping one, in cells twice as large until they fit. The kept
+            # state's own flight is exact, so a plan found is a real one.
+            _, first = np.unique(np.floor(scaled / cell), axis=1, return_index=True)
             cell *= 2.0
             capped = True
         first.sort()  # keep the earliest action sequence of each merged state
@@ -169,7 +174,7 @@ def shortest_flight(
         kept = flying[first]
         # compact: a search that runs the whole episode keeps one pair of these per step
         history.append((parent[kept].astype(np.int32), choice[kept].astype(np.int8)))
-        frontier = sim.world.coords[:, kept, 0].copy()
+        frontier = sim.world.search_states()[:, kept, 0]
     if capped:
         raise PlanNotFound(
             f"no successful flight found within {max_depth} steps, searching at most "

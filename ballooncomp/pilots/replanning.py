@@ -80,8 +80,9 @@ class MPCPilot:
     correction holds at every step of a briefing that changes with time. Where no flight
     succeeds in the corrected wind, it keeps its plan.
 
-    It replans by the breadth-first search from a position, so the task's flight state must be
-    its position and step (:func:`~ballooncomp.pilots.scripted.searchable_by_states`)."""
+    It replans by the breadth-first search from the balloon's state (its position; a thermal
+    balloon's speed, envelope temperature and fuel too), so the task's flight state must be
+    the balloon's and the step (:func:`~ballooncomp.pilots.scripted.searchable_by_states`)."""
 
     def __init__(self, scenario: Scenario, every: int = REPLAN_EVERY) -> None:
         if every < 1:
@@ -130,12 +131,14 @@ class MPCPilot:
                 self._learn(flight, position, step)
             due = flight.news and step - flight.tried_at >= self.every
             if view.flying[row] and (step == 0 or due):
-                self._replan(flight, position, step)
+                env, balloon = int(view.envs[row]), int(view.balloons[row])
+                self._replan(flight, view.world.search_states()[:, env, balloon], step)
             flight.previous = position.copy()
             actions.append(_planned(flight.plan, step - flight.planned_at))
         return np.stack(actions)
 
-    def _replan(self, flight: _Flight, position: np.ndarray, step: int) -> None:
+    def _replan(self, flight: _Flight, state: np.ndarray, step: int) -> None:
+        """Plan again from the balloon's ``state`` (its position; a thermal balloon's own too)."""
         flight.tried_at, flight.news = step, False
         if step == 0 and self._launch_plan is not None:  # nothing felt yet: the same plan
             flight.plan, flight.planned_at = self._launch_plan, 0
@@ -145,7 +148,7 @@ class MPCPilot:
             plan = plan_in(
                 self.scenario,
                 wind,
-                start=position,
+                start=state,
                 first_step=step,
                 max_states=REPLAN_MAX_STATES,
                 best_attempt=True,  # at the launch: the best attempt, where nothing succeeds

@@ -26,7 +26,16 @@ from ballooncomp.scenario.site import SiteConfig, derived_balloon
 from ballooncomp.task import TaskConfig, registry
 from ballooncomp.task.rules import RulesConfig
 from ballooncomp.weather import WindConfig, WindRandomizationConfig
-from ballooncomp.world import MAX_FELT_STEPS, Forecast, Site, WindField, WindSchedule
+from ballooncomp.world import (
+    MAX_FELT_STEPS,
+    Ambient,
+    Envelope,
+    Forecast,
+    Site,
+    ThermalBalloon,
+    WindField,
+    WindSchedule,
+)
 
 #: the steps the felt_wind entry remembers by default in the forecast wind observation
 FORECAST_FELT_STEPS = 4
@@ -49,7 +58,58 @@ class LaunchArea(StrictModel):
         return self
 
 
+class EnvelopeConfig(StrictModel):
+    """A hot-air balloon's physical parameters (``balloon.kind: thermal``); the defaults are an
+    AX-7 competition balloon of 2,180 m³ (docs/uncertainty.md gives their sources)."""
+
+    volume_m3: float = Field(2180.0, ge=100.0, le=20_000.0, description="envelope volume, m³")
+    mass_kg: float = Field(
+        467.0,
+        gt=0.0,
+        le=10_000.0,
+        description="everything but the air inside and the fuel (envelope, basket, burner, tanks, crew), kg",
+    )
+    fuel_kg: float = Field(57.0, ge=0.0, le=1_000.0, description="propane at the launch, kg")
+    heating_w: float = Field(
+        1.26e6, gt=0.0, le=1e8, description="heat the envelope's air absorbs while burning, W"
+    )
+    fuel_use_kg_s: float = Field(
+        0.039, ge=0.0, le=10.0, description="propane burnt while burning, kg/s"
+    )
+    loss_time_s: float = Field(
+        600.0, gt=0.0, le=1e6, description="the envelope's cooling time constant, s"
+    )
+    vent_time_s: float = Field(
+        150.0, gt=0.0, le=1e6, description="the extra cooling time constant, vent open, s"
+    )
+    drag_area_m2: float = Field(
+        37.0, gt=0.0, le=10_000.0, description="drag coefficient × area in vertical motion, m²"
+    )
+    max_temperature_c: float = Field(
+        120.0, gt=0.0, le=200.0, description="the burner is not used above this temperature, °C"
+    )
+    burn_s: float | None = Field(
+        None,
+        gt=0.0,
+        le=86_400.0,
+        description="seconds of burner in a burn step (default: the whole step)",
+    )
+
+    def build(self) -> Envelope:
+        return Envelope(**self.model_dump())
+
+
 class BalloonConfig(StrictModel):
+    kind: Literal["kinematic", "thermal"] = Field(
+        "kinematic",
+        description="kinematic: moves ± vertical_speed the step it is told (the paper's); "
+        "thermal: a hot-air balloon whose burner and vent heat and cool the envelope "
+        "(needs a site)",
+    )
+    envelope: EnvelopeConfig | None = Field(
+        None,
+        description="the thermal balloon's parameters (kind: thermal; default: an AX-7 of 2,180 m³)",
+    )
     start: Point = Field((0.5, 0.5, 0.0), description="launch position (x, y, z) in the cube")
     launch_area: LaunchArea | None = Field(
         None, description="draw each balloon's launch point in this box instead of `start`"
@@ -235,6 +295,63 @@ class Scenario(StrictModel):
                 "same kind and layout (soundings: the same levels)",
             )
         return self
+
+    @model_validator(mode="after")
+    def _thermal_fits(self) -> Scenario:
+        """A thermal balloon flies in metres and seconds, and must float at its launch."""
+        balloon = self.balloon
+        if balloon.kind != "thermal":
+            if balloon.envelope is not None:
+                raise FieldProblem.at(
+                    ("balloon", "envelope"),
+                    "is read only by the thermal balloon: set balloon.kind: thermal, or remove it",
+                )
+            return self
+        if self.site is None:
+            raise FieldProblem.at(
+                ("site",),
+                "is required by balloon.kind 'thermal' (its physics is in metres and seconds): "
+                "give size_m, ceiling_m and step_s at least",
+            )
+        kinematic = {"vertical_speed_range": None, "descent_ratio": 1.0}
+        for name, default in kinematic.items():
+            if getattr(balloon, name) != default:
+                raise FieldProblem.at(
+                    ("balloon", name),
+                    "applies to the kinematic balloon only; a thermal balloon's speed follows "
+                    "its envelope: remove it",
+                )
+        thermal = self.build_thermal()
+        assert thermal is not None
+        starts = (
+            [balloon.start[2]]
+            if balloon.launch_area is None
+            else [balloon.launch_area.low[2], balloon.launch_area.high[2]]
+        )
+        envelope = balloon.envelope or EnvelopeConfig()
+        for z in starts:
+            hover = thermal.hover_temperature(np.array([z]), envelope.fuel_kg)[0]
+            if not 0 < hover <= envelope.max_temperature_c + 273.15:
+                raise FieldProblem.at(
+                    ("balloon", "envelope"),
+                    f"cannot float at its launch altitude (z {z:g}): it needs an envelope hotter than "
+                    f"max_temperature_c {envelope.max_temperature_c:g} °C; lighten mass_kg or "
+                    "fuel_kg, or enlarge volume_m3",
+                )
+        return self
+
+    def build_thermal(self) -> ThermalBalloon | None:
+        """The thermal balloon's physics over the site, in the air the wind's sounding states (else
+        the International Standard Atmosphere); None for the kinematic balloon."""
+        site = self.build_site()
+        if self.balloon.kind != "thermal" or site is None:
+            return None
+        envelope = (self.balloon.envelope or EnvelopeConfig()).build()
+        stated = self.wind.air_temperature(site)  # a sounding's; else the standard atmosphere
+        ambient = (
+            Ambient.standard(site) if stated is None else Ambient.from_temperatures(site, *stated)
+        )
+        return ThermalBalloon(envelope, site, ambient, self.actions)
 
     @model_validator(mode="after")
     def _task_fits(self) -> Scenario:

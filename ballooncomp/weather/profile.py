@@ -33,6 +33,8 @@ class Profile:
     v_ms: np.ndarray
     surface_m: float
     label: str = ""
+    #: the air's temperature at each level, °C (NaN where the file gives none); None: no column
+    temperature_c: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if len(self.height_m) < 1 or np.any(np.diff(self.height_m) <= 0):

@@ -8,13 +8,15 @@ fixed-width columns of seven characters. A blank field is a missing value. Rows 
 or without a wind (DRCT and SKNT) are skipped, and so are rows below the ground: below the
 ``Station elevation`` the file states, or, when it states none, below the first row with a
 temperature (the surface observation). HGHT is metres above mean sea level, DRCT the direction
-the wind comes *from* (degrees clockwise from north), SKNT knots. The table ends at the first
+the wind comes *from* (degrees clockwise from north), SKNT knots, TEMP °C (the air's, which a
+thermal balloon flies in). The table ends at the first
 line that is not a row of numbers when no row of numbers follows it (the station information,
 an HTML page's tail); a line that is not one *between* rows (a typo) is refused, naming it.
 
 **CSV**: a header row and one row per level, ``#`` starting a comment line. Columns
 ``height_m, direction_deg, speed_ms`` (direction the wind comes from, m/s; ``speed_kt`` for
-knots) or ``height_m, u_ms, v_ms`` (towards east and north). Heights are metres above mean sea
+knots) or ``height_m, u_ms, v_ms`` (towards east and north), and optionally ``temperature_c``
+(the air's, which a thermal balloon flies in). Heights are metres above mean sea
 level; the first level is taken as the ground. A row with an empty field is skipped.
 
 Every value used is checked against :mod:`ballooncomp.weather.limits` (finite, a speed at most
@@ -38,6 +40,7 @@ from ballooncomp.weather.limits import (
     HEIGHT_M,
     SPEED_KT,
     SPEED_MS,
+    TEMPERATURE_C,
 )
 from ballooncomp.weather.profile import Profile, from_direction
 from ballooncomp.world.site import KNOT
@@ -49,9 +52,10 @@ MAX_LEVELS = 20_000
 
 
 def _levels(
-    rows: list[tuple[int, float, float, float]], label: str, what: str
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """A profile from (line, height, u, v) rows in file order; heights must increase."""
+    rows: list[tuple[int, float, float, float, float]], label: str, what: str
+) -> tuple[np.ndarray, ...]:
+    """Height, u, v and temperature (°C, NaN where none) from (line, height, u, v, temperature)
+    rows in file order; heights must increase."""
     if not rows:
         raise ConfigError([f"{label}: no level with a height and a wind; is this {what}?"])
     if len(rows) > MAX_LEVELS:
@@ -68,8 +72,8 @@ def _levels(
                 ]
             )
         kept.append(row)
-    _, height, u, v = (np.array(column) for column in zip(*kept, strict=True))
-    return height, u, v
+    _, height, u, v, temperature = (np.array(column) for column in zip(*kept, strict=True))
+    return height, u, v, temperature.astype(float)
 
 
 def _fields(line: str, count: int) -> tuple[list[float | None], int | None]:
@@ -153,6 +157,8 @@ def read_wyoming(text: str, label: str = "sounding") -> Profile:
         if height is None:
             continue
         HEIGHT_M.check(height, f"{where} HGHT", "correct the line")
+        if temperature is not None:
+            TEMPERATURE_C.check(temperature, f"{where} TEMP", "correct the line")
         if ground is None and temperature is not None:
             ground = height  # the surface observation: the first row with a temperature
         if direction is None or knots is None:
@@ -162,12 +168,12 @@ def read_wyoming(text: str, label: str = "sounding") -> Profile:
         rows.append((number, height, direction, knots * KNOT, temperature))
     surface = ground if ground is not None else (rows[0][1] if rows else 0.0)
     above = [
-        (number, height, *from_direction(direction, speed))
-        for number, height, direction, speed, _ in rows
+        (number, height, *from_direction(direction, speed), np.nan if air is None else air)
+        for number, height, direction, speed, air in rows
         if height >= surface
     ]
-    height, u, v = _levels(above, label, "a Wyoming text list")
-    return Profile(height, u.astype(float), v.astype(float), surface, Path(label).name)
+    height, u, v, air = _levels(above, label, "a Wyoming text list")
+    return Profile(height, u.astype(float), v.astype(float), surface, Path(label).name, air)
 
 
 def read_csv(text: str, label: str = "sounding") -> Profile:
@@ -191,6 +197,7 @@ def read_csv(text: str, label: str = "sounding") -> Profile:
             ]
         )
     index = [header.index(name) for name in form]
+    air_column = header.index("temperature_c") if "temperature_c" in header else None
     rows = []
     for row in reader:
         where = f"{label} line {reader.line_num}:"
@@ -205,6 +212,7 @@ def read_csv(text: str, label: str = "sounding") -> Profile:
                 raise ConfigError([f"{where} {name} is not a number; correct it"]) from None
         height, first, second = values
         HEIGHT_M.check(height, f"{where} height_m", "correct the line")
+        air = _air_temperature(row, air_column, where)
         if forms[form] is None:
             speed = float(np.hypot(first, second))
             if not SPEED_MS.holds(speed):
@@ -214,11 +222,30 @@ def read_csv(text: str, label: str = "sounding") -> Profile:
                         f"{SPEED_MS.outside()}; correct the line"
                     ]
                 )
-            rows.append((reader.line_num, height, first, second))
+            rows.append((reader.line_num, height, first, second, air))
         else:
             limit, factor = forms[form]
             DIRECTION_DEG.check(first, f"{where} direction_deg", "correct the line")
             limit.check(second, f"{where} {form[2]}", "correct the line")
-            rows.append((reader.line_num, height, *from_direction(first, second * factor)))
-    height, u, v = _levels(rows, label, "a CSV sounding")
-    return Profile(height, u.astype(float), v.astype(float), float(height[0]), Path(label).name)
+            rows.append((reader.line_num, height, *from_direction(first, second * factor), air))
+    height, u, v, air = _levels(rows, label, "a CSV sounding")
+    return Profile(
+        height,
+        u.astype(float),
+        v.astype(float),
+        float(height[0]),
+        Path(label).name,
+        air if air_column is not None else None,
+    )
+
+
+def _air_temperature(row: list[str], column: int | None, where: str) -> float:
+    """A CSV row's ``temperature_c`` (NaN where there is no such column or the cell is empty)."""
+    cell = row[column].strip() if column is not None and column < len(row) else ""
+    if not cell:
+        return np.nan
+    try:
+        value = float(cell)
+    except ValueError:
+        raise ConfigError([f"{where} temperature_c is not a number; correct it"]) from None
+    return TEMPERATURE_C.check(value, f"{where} temperature_c", "correct the line")

@@ -3,6 +3,7 @@
 from ballooncomp.world.forecast import Forecast
 from ballooncomp.world.schedule import WindRandomization, WindSchedule
 from ballooncomp.world.site import Site
+from ballooncomp.world.thermal import Ambient, Envelope, ThermalBalloon
 from ballooncomp.world.wind import (
     GridWind,
     LayerWind,
@@ -29,11 +30,14 @@ __all__ = [
     "CLIMB",
     "MAX_FELT_STEPS",
     "NOT_FELT",
+    "Ambient",
+    "Envelope",
     "Forecast",
     "GridWind",
     "LayerWind",
     "Site",
     "StationWind",
+    "ThermalBalloon",
     "WindField",
     "WindRandomization",
     "WindSchedule",

@@ -12,6 +12,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from ballooncomp.world.schedule import WindRandomization, WindSchedule, drift_factor
+from ballooncomp.world.thermal import ThermalBalloon
 from ballooncomp.world.wind import WindField, with_table
 
 #: climb per action, in units of the balloon's vertical speed
@@ -60,6 +61,7 @@ class World:
         bounds_tolerance: float = 1e-9,
         descent_ratio: float = 1.0,
         felt_steps: int = 0,
+        thermal: ThermalBalloon | None = None,
     ) -> None:
         if actions not in CLIMB:
             raise ValueError(f"actions must be 2 or 3, got {actions}")
@@ -93,6 +95,12 @@ class World:
         #: ended keeps what it felt last
         self.felt = np.zeros((felt_steps, 3, *shape))
         self.felt[:, 2] = NOT_FELT
+        #: a hot-air balloon's vertical motion (None: the kinematic balloon, ± vertical_speed);
+        #: its state per balloon: vertical speed (m/s), envelope temperature (K), propane (kg)
+        self.thermal = thermal
+        self.speed_ms = np.zeros(shape)
+        self.envelope_k = np.zeros(shape)
+        self.fuel_kg = np.zeros(shape)
         # Counts changes of the launch state (launch points and vertical speeds, set at a
         # reset, moved by a task, restored): values that change only with it can be cached by
         # observers until it moves.
@@ -125,6 +133,7 @@ class World:
         #: a batch of one with a single-station lookup: :meth:`step_one` can step it
         self.one_balloon = (
             self.num_envs * self.num_balloons == 1
+            and self.thermal is None  # the batch-of-one seam steps the kinematic balloon
             and geometry.nearest_one(0.5, 0.5, 0.5) is not None
         )
         stations = geometry.num_stations
@@ -291,6 +300,8 @@ class World:
         put_rows(self.coords, env_ids, start)
         put_rows(self.start_coords, env_ids, start)
         put_rows(self.vertical_speed, env_ids, vertical_speed)
+        if self.thermal is not None:
+            self._inflate(env_ids)
         self.launches += 1
         self._launched = None
         put_rows(self.alive, env_ids, True)
@@ -330,6 +341,15 @@ class World:
             self._forget(slice(None))
         if self._per_env:
             self._refresh_tables()
+
+    def _inflate(self, env_ids: Any, balloons: Any = slice(None)) -> None:
+        """Thermal balloons at their launch: at rest, fuel full, the envelope as hot as floating
+        where they are takes."""
+        fuel = self.thermal.envelope.fuel_kg
+        self.speed_ms[env_ids, balloons] = 0.0
+        self.fuel_kg[env_ids, balloons] = fuel
+        z = self.coords[2][env_ids, balloons]
+        self.envelope_k[env_ids, balloons] = self.thermal.hover_temperature(z, fuel)
 
     def _forget(self, env_ids: np.ndarray | slice) -> None:
         """Clear the felt winds of environments that launch: nothing measured yet."""
@@ -375,6 +395,8 @@ class World:
         move, and the launch state counts the change (observers caching the launch follow)."""
         self.coords[:, env, balloon] = points
         self.start_coords[:, env, balloon] = points
+        if self.thermal is not None:
+            self._inflate(env, balloon)
         self.launches += 1
         self._launched = None
 
@@ -396,8 +418,11 @@ class World:
             wind = (wind * weight).sum(axis=0)
         alive = self.alive
         wind *= alive.reshape(-1)
-        climb = self._climb.take(actions)
-        climb *= self.vertical_speed
+        if self.thermal is None:
+            climb = self._climb.take(actions)
+            climb *= self.vertical_speed
+        else:
+            climb = self._thermal_climb(actions)
         climb *= alive
         flat[0] += wind.real
         flat[1] += wind.imag
@@ -417,6 +442,16 @@ class World:
         truncated = self.steps >= self.max_steps
         left.flags.writeable = truncated.flags.writeable = False
         return WorldStep(left, truncated)
+
+    def _thermal_climb(self, actions: np.ndarray) -> np.ndarray:
+        """The thermal balloons' climb this step, cube units (E, N); the speed, temperature and
+        fuel of those still flying move with it."""
+        state = (self.speed_ms, self.envelope_k, self.fuel_kg)
+        speed, temperature, fuel = (array.copy() for array in state)
+        climb = self.thermal.fly(self.coords[2], speed, temperature, fuel, actions)
+        for array, new in zip(state, (speed, temperature, fuel), strict=True):
+            np.copyto(array, new, where=self.alive)
+        return climb
 
     def step_one(self, action: int) -> tuple[bool, bool]:
         """:meth:`step` for a batch of one (``one_balloon``), in Python floats: whether the
@@ -511,7 +546,34 @@ class World:
 
     @property
     def _state_names(self) -> tuple[str, ...]:
-        return (*self._STATE, "felt") if len(self.felt) else self._STATE
+        names = (*self._STATE, *(THERMAL_STATE if self.thermal is not None else ()))
+        return (*names, "felt") if len(self.felt) else names
+
+    def search_states(self) -> np.ndarray:
+        """Every balloon's state as a planner searches it, (R, E, N): its position, then a
+        thermal balloon's own (vertical speed, envelope temperature, fuel). Two balloons of
+        equal states at the same step fly alike."""
+        rows = [self.coords] if self.thermal is None else [self.coords, self._thermal_rows()]
+        return np.concatenate(rows, axis=0)
+
+    def _thermal_rows(self) -> np.ndarray:
+        return np.stack([self.speed_ms, self.envelope_k, self.fuel_kg])
+
+    def put_search_states(self, states: np.ndarray) -> None:
+        """Put every balloon in the states ``states`` (R, E, N) of :meth:`search_states`."""
+        self.coords[...] = states[:3]
+        if self.thermal is not None:
+            self.speed_ms[...], self.envelope_k[...], self.fuel_kg[...] = states[3:6]
+
+    @property
+    def search_scales(self) -> np.ndarray:
+        """(R,) how far apart two search states are, per row, in units of cube distance: a
+        thermal balloon's speed by the altitude it makes in a step, a kelvin as 10 m on a 1 km
+        cube's side (1e-2), a kilogram of fuel as 1e-3."""
+        if self.thermal is None:
+            return np.ones(3)
+        site = self.thermal.site
+        return np.array([1.0, 1.0, 1.0, site.step_s / site.depth_m, 1e-2, 1e-3])
 
     def state(self) -> dict[str, np.ndarray]:
         """Everything that changes as the world flies, as arrays (copies): with the same wind,
@@ -553,12 +615,16 @@ class World:
             self.steps,
             self.felt,
         ]
+        if self.thermal is not None:
+            arrays += [self.speed_ms, self.envelope_k, self.fuel_kg]
         if self._per_env:
             arrays += [self.tables, self._offsets]
         arrays += [getattr(self, attr) for attr in self._drawn().values()]
         return int(sum(a.nbytes for a in arrays)) + int(self._base.nbytes)
 
 
+#: a thermal balloon's state arrays, beside the positions
+THERMAL_STATE = ("speed_ms", "envelope_k", "fuel_kg")
 #: the most station winds an episode's drifting wind is written out as, one keyframe per step
 #: (16 bytes each: 80 MB)
 MAX_EPISODE_TABLE = 5_000_000

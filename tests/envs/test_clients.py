@@ -15,7 +15,8 @@ import ballooncomp
 from ballooncomp.core.errors import ConfigError, UnknownOptionError
 
 IDS = sorted(env_id for env_id in gymnasium.registry if env_id.startswith("ballooncomp/"))
-MODES = [{}, {"observation": "flat"}, {"wind_observation": "forecast"}]
+THERMAL = {"balloon.kind": "thermal", "site": {"size_m": 10_000, "ceiling_m": 3000, "step_s": 10}}
+MODES = [{}, {"observation": "flat"}, {"wind_observation": "forecast"}, THERMAL]
 
 
 def caught_warnings(function, *args) -> list[str]:
@@ -25,7 +26,7 @@ def caught_warnings(function, *args) -> list[str]:
     return [str(w.message) for w in caught]
 
 
-@pytest.mark.parametrize("mode", MODES, ids=["dict", "flat", "forecast"])
+@pytest.mark.parametrize("mode", MODES, ids=["dict", "flat", "forecast", "thermal"])
 @pytest.mark.parametrize("env_id", IDS)
 def test_gymnasium_and_sb3_check_env_are_silent(env_id, mode):
     from stable_baselines3.common.env_checker import check_env as sb3_check_env

@@ -291,6 +291,7 @@ def test_every_documented_field_is_in_docs():
     models = [
         config.Scenario,
         config.BalloonConfig,
+        config.EnvelopeConfig,
         config.LaunchArea,
         weather.GridWindConfig,
         weather.StationsWindConfig,

@@ -6,6 +6,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Self
 
+import numpy as np
+
 from ballooncomp.core.schema import StrictModel
 from ballooncomp.world import Site, WindField, WindSchedule
 
@@ -21,6 +23,11 @@ class WindConfigBase(StrictModel):
 
     def surface_m(self) -> float | None:
         """The ground the wind states (a sounding's surface), the site's default ground."""
+        return None
+
+    def air_temperature(self, site: Site) -> tuple[np.ndarray, np.ndarray] | None:
+        """The air's temperature the wind's source states: heights (m above mean sea level)
+        and kelvins; None when it states none (a thermal balloon then flies in the ISA)."""
         return None
 
     def files(self) -> list[str]:

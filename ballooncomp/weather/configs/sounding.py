@@ -50,6 +50,15 @@ class SoundingWindConfig(FileWind):
     def surface_m(self) -> float | None:
         return None if self.heights == "agl" else self.profile().surface_m
 
+    def air_temperature(self, site: Site) -> tuple[np.ndarray, np.ndarray] | None:
+        profile = self.profile()
+        if profile.temperature_c is None:
+            return None
+        known = np.isfinite(profile.temperature_c)
+        if not known.any():
+            return None
+        return self._heights(site)[known], profile.temperature_c[known] + 273.15
+
     def layers(self, site: Site) -> np.ndarray:
         """The layers' cube altitudes: ``levels`` evenly spaced, or the sounding's own levels
         within the site with its floor (0) and ceiling (1)."""
