@@ -1,14 +1,18 @@
 """The benchmark's protocol and its score (docs/benchmark.md has them in words).
 
-Each task is flown on its reference scenario (``task:<id>``). An algorithm trains within a
+Each task is flown on its reference scenario (``task:<id>``), under a *condition*
+(:data:`CONDITIONS`): ``reference`` as it is; ``forecast``, the pilot shown the briefing while
+each episode flies a truth drawn with errors (:data:`FORECAST_ERRORS`); ``thermal``, a hot-air
+balloon that answers late (:data:`THERMAL_SITE` where the scenario has no site). An algorithm trains within a
 budget of environment steps (:data:`BUDGET`), then its policy (greedy for a learner) flies
 :data:`TEST_EPISODES` test episodes, seeded apart from training. Each test episode is worth
 its result's ``result`` reward (:func:`~ballooncomp.task.scoring.result_rewards`: 0 without a
 result; for smaller-is-better, ``1 − result / scale``, at least 0; else ``result / scale``), a
 number of the task's own result alone; an algorithm's *score* is the mean over its episodes.
-The *normalised* score puts the random pilot's score at 0 and the planner's at 1 on the same
-task: ``(score − random) / (planner − random)``, undefined where the planner does no better
-than random (or cannot fly the task).
+The *normalised* score puts the random pilot's score at 0 and the ceiling's at 1 on the same
+task and condition: ``(score − random) / (ceiling − random)``, undefined where the ceiling
+does no better than random (or cannot fly the task). The ceiling (:data:`CEILING`) is the
+planner where the wind flown is the one known, the oracle where it is drawn.
 """
 
 from __future__ import annotations
@@ -29,13 +33,44 @@ BUDGET = 300_000
 TEST_EPISODES = 100
 #: the baselines that define the normalised score's 0 and 1
 ZERO, ONE = "random", "planner"
-#: below this gap between the planner and random, the normalised score is undefined
+#: below this gap between the ceiling and random, the normalised score is undefined
 MIN_GAP = 1e-9
+#: what a task is flown under, the first its reference as it is
+CONDITIONS = ("reference", "forecast", "thermal")
+REFERENCE = CONDITIONS[0]
+#: the score's 1 per condition: the planner where the wind is known, the oracle where drawn
+CEILING = {"reference": ONE, "forecast": "oracle", "thermal": ONE}
+#: the forecast condition's drawn truths (examples/scenarios/perturbed.yaml's): the field
+#: turned by up to ±15°, its speeds scaled by 0.8–1.2, each altitude turned by 10° (sd)
+FORECAST_ERRORS = {"rotation_deg": 15.0, "speed_scale": [0.8, 1.2], "layer_rotation_deg": 10.0}
+#: the thermal condition's site where a scenario has none: the cube is 10 km by 3 km high, a
+#: step a minute (the paper's wind of 0.05 a step is then 8.3 m/s)
+THERMAL_SITE = {"size_m": 10_000.0, "ceiling_m": 3_000.0, "step_s": 60.0}
+#: a thermal balloon's burn runs the burner this share of a step (floating: about 3 in 5)
+THERMAL_BURN_SHARE = 1.0 / 3.0
 
 
 def reference_scenario(task_id: str) -> Scenario:
     """The scenario a task is benchmarked on: its reference scenario."""
     return load_scenario(f"{REFERENCE_PREFIX}{task_id}")
+
+
+def condition_scenario(task_id: str, condition: str) -> Scenario:
+    """The task's reference scenario under ``condition`` (one of :data:`CONDITIONS`)."""
+    reference = reference_scenario(task_id)
+    if condition == REFERENCE:
+        return reference
+    if condition == "forecast":
+        return load_scenario(
+            reference, wind_observation="forecast", wind_randomization=FORECAST_ERRORS
+        )
+    if condition == "thermal":
+        site = THERMAL_SITE if reference.site is None else reference.site.model_dump()
+        envelope = {"burn_s": float(site["step_s"]) * THERMAL_BURN_SHARE}
+        return load_scenario(
+            reference, site=site, **{"balloon.kind": "thermal", "balloon.envelope": envelope}
+        )
+    raise ValueError(f"unknown condition {condition!r}; use one of {', '.join(CONDITIONS)}")
 
 
 def episode_values(flights: Sequence[Flight], scenario: Scenario) -> np.ndarray:

@@ -3,8 +3,11 @@ row written to ``benchmark.json`` as it ends, so that ``--resume`` continues an 
 benchmark where it stopped (a learner's trial resumes from its own saved state).
 
 The folder: ``benchmark.json`` (the protocol, the code that made it, one row per task ×
-algorithm × seed), ``benchmark.md`` and ``benchmark.png`` (:mod:`~ballooncomp.benchmark.table`),
-and ``runs/<task>/<algorithm>-seed<k>/`` for what a learner keeps (ours: its run directory).
+condition × algorithm × seed), ``benchmark.md`` and ``benchmark.png``
+(:mod:`~ballooncomp.benchmark.table`), ``scenarios/<task>-<condition>.json`` (the scenario a
+task flies under a condition other than its reference, as every algorithm learns and is tested
+on it) and ``runs/<task>[-<condition>]/<algorithm>-seed<k>/`` for what a learner keeps (ours:
+its run directory).
 """
 
 from __future__ import annotations
@@ -27,12 +30,12 @@ from ballooncomp.core.errors import UserError, explain
 from ballooncomp.core.files import atomic_write, link_out_of, read_text
 from ballooncomp.core.schema import StrictModel
 from ballooncomp.core.version import COMMIT_PATTERN, UNKNOWN, package_version, source_commit
+from ballooncomp.scenario import carry_wind_files, load_scenario
 from ballooncomp.task import registry
 
 FILE = "benchmark.json"
 FORMAT_VERSION = 1
-#: the one condition so far: the reference scenario as it is (the forecast issue adds others)
-CONDITION = "reference"
+SCENARIOS = "scenarios"
 #: bounds on what a shared benchmark.json may hold
 MAX_ROWS = 100_000
 
@@ -78,19 +81,26 @@ class Benchmark(StrictModel):
 @dataclass(frozen=True)
 class Job:
     task: str
+    condition: str
     algo: str
     seed: int
     budget: int
     episodes: int
     folder: str
+    source: str  # the scenario learned and tested: task:<id>, or its condition's file
 
     @property
-    def key(self) -> tuple[str, str, int]:
-        return (self.task, self.algo, self.seed)
+    def key(self) -> tuple[str, str, str, int]:
+        return (self.task, self.condition, self.algo, self.seed)
 
     @property
     def label(self) -> str:
-        return f"{self.task} · {self.algo} · seed {self.seed}"
+        where = "" if self.condition == protocol.REFERENCE else f" · {self.condition}"
+        return f"{self.task}{where} · {self.algo} · seed {self.seed}"
+
+
+def row_key(row: dict[str, Any]) -> tuple[str, str, str, int]:
+    return (row["task"], row["condition"], row["algo"], row["seed"])
 
 
 def run_job(job: Job) -> dict[str, Any]:
@@ -99,14 +109,13 @@ def run_job(job: Job) -> dict[str, Any]:
     from ballooncomp.train.runner import derive_seed
 
     started = time.perf_counter()
-    source = f"task:{job.task}"
     folder = Path(job.folder)
     try:
-        trained = algorithm(job.algo).train(source, job.budget, job.seed, folder)
+        trained = algorithm(job.algo).train(job.source, job.budget, job.seed, folder)
     except CannotFly as error:  # e.g. the planner on a task that draws its episodes
         return Row(
             task=job.task,
-            condition=CONDITION,
+            condition=job.condition,
             algo=job.algo,
             seed=job.seed,
             training_steps=0,
@@ -118,7 +127,7 @@ def run_job(job: Job) -> dict[str, Any]:
             skipped=str(error)[:1000],
             commit=source_commit(),
         ).model_dump()
-    scenario = protocol.reference_scenario(job.task)
+    scenario = load_scenario(job.source)
     flights = test_flights(
         trained.pilot,
         scenario,
@@ -130,7 +139,7 @@ def run_job(job: Job) -> dict[str, Any]:
     results = [flight.result for flight in flights if flight.result is not None]
     return Row(
         task=job.task,
-        condition=CONDITION,
+        condition=job.condition,
         algo=job.algo,
         seed=job.seed,
         training_steps=trained.training_steps,
@@ -144,24 +153,61 @@ def run_job(job: Job) -> dict[str, Any]:
 
 
 def plan(
-    out: Path, tasks: Sequence[str], algos: Sequence[str], seeds: int, budget: int, episodes: int
+    out: Path,
+    tasks: Sequence[str],
+    algos: Sequence[str],
+    seeds: int,
+    budget: int,
+    episodes: int,
+    conditions: Sequence[str] = (protocol.REFERENCE,),
 ) -> list[Job]:
-    """Every row, the references (random, the planner) included, cheap ones first per task."""
+    """Every row, the score's references (random, the condition's ceiling) included, cheap ones
+    first per task and condition."""
     known = registry.task_ids()
     for task in tasks:
         if task not in known:
             raise UserError(f"--tasks: unknown task {task!r}; `ballooncomp tasks` lists them")
-    names = list(dict.fromkeys([protocol.ZERO, protocol.ONE, *algos]))
-    for name in names:
+    for condition in conditions:
+        if condition not in protocol.CONDITIONS:
+            raise UserError(
+                f"--conditions: unknown condition {condition!r}; use "
+                f"{', '.join(protocol.CONDITIONS)}"
+            )
+    for name in dict.fromkeys([protocol.ZERO, *protocol.CEILING.values(), *algos]):
         algorithm(name)  # an unknown name is refused before anything runs
     jobs = []
     for task in tasks:
-        for name in names:
-            count = 1 if algorithm(name).seedless else seeds
-            for seed in range(count):
-                folder = out / "runs" / task / f"{name}-seed{seed}"
-                jobs.append(Job(task, name, seed, budget, episodes, str(folder)))
+        for condition in conditions:
+            ceiling = protocol.CEILING[condition]
+            names = list(dict.fromkeys([protocol.ZERO, ceiling, *algos]))
+            reference = condition == protocol.REFERENCE
+            place = task if reference else f"{task}-{condition}"
+            source = f"task:{task}" if reference else str(_scenario_path(out, task, condition))
+            for name in names:
+                count = 1 if algorithm(name).seedless else seeds
+                for seed in range(count):
+                    folder = out / "runs" / place / f"{name}-seed{seed}"
+                    jobs.append(
+                        Job(task, condition, name, seed, budget, episodes, str(folder), source)
+                    )
     return jobs
+
+
+def _scenario_path(out: Path, task: str, condition: str) -> Path:
+    return out / SCENARIOS / f"{task}-{condition}.json"
+
+
+def write_condition_scenarios(out: Path, jobs: Sequence[Job]) -> None:
+    """Write the scenario of every task under a condition other than its reference, with the
+    wind files it reads carried beside it: what its rows learn and are tested on."""
+    folder = out / SCENARIOS
+    for task, condition in dict.fromkeys((job.task, job.condition) for job in jobs):
+        if condition == protocol.REFERENCE:
+            continue
+        folder.mkdir(parents=True, exist_ok=True)
+        data = carry_wind_files(protocol.condition_scenario(task, condition).to_dict(), folder)
+        text = json.dumps(data, indent=1) + "\n"
+        atomic_write(_scenario_path(out, task, condition), text.encode())
 
 
 def read_benchmark(path: Path) -> Benchmark:
@@ -177,20 +223,22 @@ def read_benchmark(path: Path) -> Benchmark:
 
 
 def with_normalised(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """The rows with their normalised scores, from each task's random and planner rows (the
-    mean of random's seeds; the planner flies one)."""
+    """The rows with their normalised scores, from each task's random and ceiling rows under
+    the same condition (the mean of random's seeds; the ceiling is scripted: one)."""
 
-    def mean_of(task: str, algo: str) -> float | None:
+    def mean_of(row: dict[str, Any], algo: str) -> float | None:
         scores = [
             r["score"]
             for r in rows
-            if r["task"] == task and r["algo"] == algo and r.get("skipped") is None
+            if (r["task"], r["condition"], r["algo"]) == (row["task"], row["condition"], algo)
+            and r.get("skipped") is None
         ]
         return float(np.mean(scores)) if scores else None
 
     out = []
     for row in rows:
-        zero, one = mean_of(row["task"], protocol.ZERO), mean_of(row["task"], protocol.ONE)
+        ceiling = protocol.CEILING.get(row["condition"], protocol.ONE)
+        zero, one = mean_of(row, protocol.ZERO), mean_of(row, ceiling)
         score = None if row.get("skipped") else protocol.normalised(row["score"], zero, one)
         out.append({**row, "normalised": score})
     return out
@@ -209,6 +257,7 @@ def run_benchmark(
     jobs: int = 1,
     resume: bool = False,
     progress: Progress | None = None,
+    conditions: Sequence[str] = (protocol.REFERENCE,),
 ) -> dict[str, Any]:
     """Run (or continue) a benchmark in ``out``; its benchmark.json as a dict."""
     say = progress or (lambda done, total, label: None)
@@ -232,8 +281,8 @@ def run_benchmark(
                 "and --episodes"
             )
         rows = [row.model_dump() for row in stored.rows]
-    planned = plan(out, tasks or registry.task_ids(), algos, seeds, budget, episodes)
-    done = {(r["task"], r["algo"], r["seed"]) for r in rows}
+    planned = plan(out, tasks or registry.task_ids(), algos, seeds, budget, episodes, conditions)
+    done = {row_key(row) for row in rows}
     pending = [job for job in planned if job.key not in done]
     made_by = {"version": package_version(), "commit": source_commit()}
     header = {"made_by": made_by, "protocol": {"budget": budget, "episodes": episodes}}
@@ -244,6 +293,7 @@ def run_benchmark(
         return data
 
     out.mkdir(parents=True, exist_ok=True)
+    write_condition_scenarios(out, planned)
     data = save()
     total, finished = len(planned), len(planned) - len(pending)
     say(finished, total, pending[0].label if pending else "done")

@@ -14,6 +14,12 @@ from ballooncomp.core.files import atomic_write
 TABLE, FIGURE = "benchmark.md", "benchmark.png"
 
 
+def entry(row: dict[str, Any]) -> str:
+    """A row's line of the table: its task, under a condition other than the reference."""
+    condition = row.get("condition", protocol.REFERENCE)
+    return row["task"] if condition == protocol.REFERENCE else f"{row['task']} · {condition}"
+
+
 def _algos(rows: Sequence[dict[str, Any]]) -> list[str]:
     return list(dict.fromkeys(row["algo"] for row in rows))
 
@@ -22,12 +28,12 @@ def _cells(rows: Sequence[dict[str, Any]], task: str, algo: str, key: str) -> li
     return [
         row[key]
         for row in rows
-        if row["task"] == task and row["algo"] == algo and row[key] is not None
+        if entry(row) == task and row["algo"] == algo and row[key] is not None
     ]
 
 
 def _skipped(rows: Sequence[dict[str, Any]], task: str, algo: str) -> bool:
-    mine = [row for row in rows if row["task"] == task and row["algo"] == algo]
+    mine = [row for row in rows if entry(row) == task and row["algo"] == algo]
     return bool(mine) and all(row.get("skipped") for row in mine)
 
 
@@ -51,7 +57,7 @@ def _spread(values: list[float]) -> str:
 
 
 def _skip_notes(rows: Sequence[dict[str, Any]]) -> list[str]:
-    notes = {(row["task"], row["algo"]): row["skipped"] for row in rows if row.get("skipped")}
+    notes = {(entry(row), row["algo"]): row["skipped"] for row in rows if row.get("skipped")}
     if not notes:
         return []
     lines = ["Skipped (the algorithm cannot fly the task):", ""]
@@ -62,7 +68,7 @@ def _skip_notes(rows: Sequence[dict[str, Any]]) -> list[str]:
 def table_markdown(data: dict[str, Any]) -> str:
     rows = data["rows"]
     algos = _algos(rows)
-    tasks = list(dict.fromkeys(row["task"] for row in rows))
+    tasks = list(dict.fromkeys(entry(row) for row in rows))
     made = data["made_by"]
     commits = sorted({row.get("commit", "unknown") for row in rows} or {made["commit"]})
     budget, episodes = data["protocol"]["budget"], data["protocol"]["episodes"]
@@ -70,10 +76,11 @@ def table_markdown(data: dict[str, Any]) -> str:
         "# Benchmark",
         "",
         f"Made by commit {', '.join(commits)} (ballooncomp {made['version']}). Each task's "
-        f"reference scenario; a budget of {budget:,} training steps per task and seed; "
-        f"{episodes} test episodes per row. Normalised score: 0 is the random pilot, 1 the "
-        "planner (docs/benchmark.md); the median over seeds (min–max); — where undefined "
-        "(the planner no better than random, or not run).",
+        "reference scenario (`task · condition`: under that condition); a budget of "
+        f"{budget:,} training steps per task and seed; {episodes} test episodes per row. "
+        "Normalised score: 0 is the random pilot, 1 the ceiling — the planner, the oracle "
+        "under `forecast` (docs/benchmark.md); the median over seeds (min–max); — where "
+        "undefined (the ceiling no better than random, or not run).",
         "",
         "| task | " + " | ".join(algos) + " |",
         "| --- |" + " --- |" * len(algos),
@@ -124,8 +131,10 @@ def write_figure(path: Path, data: dict[str, Any]) -> None:
     import matplotlib.pyplot as plt
 
     rows = data["rows"]
-    algos = [a for a in _algos(rows) if a not in (protocol.ZERO, protocol.ONE)]
-    tasks = list(dict.fromkeys(row["task"] for row in rows))
+    # the ceiling's bars are 1 where it is the ceiling; the planner flies open loop under
+    # forecast, where it is a pilot like the others
+    algos = [a for a in _algos(rows) if a != protocol.ZERO]
+    tasks = list(dict.fromkeys(entry(row) for row in rows))
     height_in = max(2.5, 1.0 + 0.35 * len(tasks) * max(len(algos), 1) ** 0.5)
     figure, axes = plt.subplots(figsize=(8, height_in))
     height = 0.8 / max(len(algos), 1)
@@ -136,7 +145,7 @@ def write_figure(path: Path, data: dict[str, Any]) -> None:
         axes.barh(positions, bars, height=height, label=algo)
     axes.set_yticks([t + 0.4 - height / 2 for t in range(len(tasks))], tasks)
     axes.invert_yaxis()
-    for x, label in ((0.0, "random"), (1.0, "planner")):
+    for x, label in ((0.0, "random"), (1.0, "ceiling")):
         axes.axvline(x, color="grey", linewidth=0.8, linestyle="--")
         axes.text(x, -0.7, label, ha="center", fontsize=8, color="grey")
     axes.set_xlabel("normalised score (median over seeds)")

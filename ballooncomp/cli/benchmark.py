@@ -31,8 +31,9 @@ def benchmark_command(
         str,
         typer.Option(
             help="Comma-separated algorithms: ours, sb3 (the \\[peers] extra), random, hover, "
-            "climb-then-descend, planner, or one registered; random and the planner always "
-            "run (they define the normalised score)."
+            "climb-then-descend, planner, mpc, oracle, or one registered; random and the "
+            "condition's ceiling (the planner; the oracle under forecast) always run (they "
+            "define the normalised score)."
         ),
     ] = "ours",
     seeds: Annotated[int, typer.Option(min=1, max=1000, help="Seeds per learner.")] = 5,
@@ -43,15 +44,23 @@ def benchmark_command(
     episodes: Annotated[
         int, typer.Option(min=1, max=100_000, help="Test episodes per task, algorithm and seed.")
     ] = 100,
+    conditions: Annotated[
+        str,
+        typer.Option(
+            help="Comma-separated conditions: reference (the task's reference scenario as it "
+            "is), forecast (the briefing observed, each episode's truth drawn with errors; the "
+            "oracle is the score's 1), thermal (a hot-air balloon that answers late)."
+        ),
+    ] = "reference",
     jobs: Annotated[int, typer.Option(min=1, max=256, help="Rows side by side.")] = 1,
     resume: Annotated[
         bool, typer.Option("--resume", help="Continue an interrupted benchmark in --out.")
     ] = False,
     quiet: Annotated[bool, typer.Option("--quiet", help="No progress bar.")] = False,
 ) -> None:
-    """Benchmark the catalogue: each task's reference scenario learned by each algorithm within
-    the step budget, then flown on test episodes; the normalised score puts the random pilot at
-    0 and the planner at 1 (docs/benchmark.md). Writes benchmark.json, benchmark.md and
+    """Benchmark the catalogue: each task's reference scenario (under each condition) learned by
+    each algorithm within the step budget, then flown on test episodes; the normalised score
+    puts the random pilot at 0 and the ceiling at 1 (docs/benchmark.md). Writes benchmark.json, benchmark.md and
     benchmark.png in --out, row by row, so --resume continues where it stopped."""
     from ballooncomp.benchmark.suite import run_benchmark
     from ballooncomp.benchmark.table import TABLE
@@ -71,6 +80,7 @@ def benchmark_command(
             jobs=jobs,
             resume=resume,
             progress=None if quiet else show,
+            conditions=_names(conditions, "--conditions"),
         )
     console.print(
         f"{len(data['rows'])} rows in {out / 'benchmark.json'}; the table: {out / TABLE}",

@@ -16,6 +16,7 @@ from ballooncomp.benchmark.algorithms import Trained, register_algorithm
 from ballooncomp.cli import app
 from ballooncomp.core.errors import UserError
 from ballooncomp.envs.rollout import Flight
+from ballooncomp.scenario import load_scenario
 
 
 def flight(result: float | None) -> Flight:
@@ -72,7 +73,7 @@ def test_a_benchmark_runs_end_to_end_and_resumes(tmp_path, monkeypatch):
     data = suite.run_benchmark(
         out, tasks=["jdg"], algos=["hover"], seeds=3, budget=10, episodes=4, resume=True
     )
-    assert ran == [("jdg", "random", 2)]  # only the row not run yet
+    assert ran == [("jdg", "reference", "random", 2)]  # only the row not run yet
     assert len(data["rows"]) == 5
 
 
@@ -117,6 +118,7 @@ def test_a_third_party_algorithm_joins_the_table(tmp_path, monkeypatch):
         (["--algos", "nope"], "unknown algorithm 'nope'"),
         (["--tasks", "nope"], "unknown task 'nope'"),
         (["--tasks", " , "], "--tasks: give one or more names"),
+        (["--conditions", "windy"], "--conditions: unknown condition 'windy'"),
     ],
 )
 def test_bad_options_are_one_message_and_leave_nothing(tmp_path, arguments, message):
@@ -172,3 +174,40 @@ def test_the_mpc_pilot_and_the_oracle_fly_the_reference_as_the_planner_or_say_wh
         assert rows[task, "oracle"]["normalised"] == rows[task, "planner"]["normalised"] == 1.0
     assert rows["jdg", "mpc"]["normalised"] == 1.0
     assert "task 'mdt' carries a flight state" in rows["mdt", "mpc"]["skipped"]
+
+
+def test_each_condition_flies_its_own_scenario_scored_against_its_ceiling(tmp_path):
+    """Under forecast the pilot is shown the briefing while each test episode's truth is drawn
+    and the oracle is the score's 1; under thermal a hot-air balloon flies and the planner is;
+    each condition's scenario is written into the benchmark folder, as its rows flew it."""
+    out = tmp_path / "b"
+    data = suite.run_benchmark(
+        out,
+        tasks=["jdg"],
+        algos=["mpc"],
+        seeds=1,
+        budget=1,
+        episodes=4,
+        conditions=["forecast", "thermal"],
+    )
+    rows = {(row["condition"], row["algo"]): row for row in data["rows"]}
+    assert set(rows) == {
+        ("forecast", "random"),
+        ("forecast", "oracle"),
+        ("forecast", "mpc"),
+        ("thermal", "random"),
+        ("thermal", "planner"),
+        ("thermal", "mpc"),
+    }
+    forecast = load_scenario(str(out / "scenarios" / "jdg-forecast.json"))
+    assert forecast.wind_observation == "forecast" and forecast.wind_randomization is not None
+    thermal = load_scenario(str(out / "scenarios" / "jdg-thermal.json"))
+    assert thermal.balloon.kind == "thermal" and thermal.site is not None
+    zero, one = rows["forecast", "random"]["score"], rows["forecast", "oracle"]["score"]
+    assert rows["forecast", "oracle"]["normalised"] == 1.0
+    mpc = rows["forecast", "mpc"]
+    assert mpc["normalised"] == pytest.approx((mpc["score"] - zero) / (one - zero))
+    assert rows["thermal", "planner"]["normalised"] == 1.0
+    assert rows["thermal", "planner"]["success"] == 1.0  # the planner lands the hot-air balloon
+    table = (out / "benchmark.md").read_text()
+    assert "| jdg · forecast |" in table and "| jdg · thermal |" in table
