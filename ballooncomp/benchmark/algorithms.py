@@ -124,6 +124,7 @@ ALGORITHMS: dict[str, Algorithm] = {
     "climb-then-descend": Scripted("climb-then-descend", "climbs, then descends"),
     "planner": Scripted("planner", "the planned flight on the known wind (the score's 1)"),
     "mpc": Scripted("mpc", "replans on the briefing corrected by the wind felt"),
+    "mpc-every-step": Scripted("mpc-every-step", "the MPC pilot, replanning at every step"),
     "oracle": Scripted("oracle", "plans on the wind each episode really flies"),
     "ours": Ours(),
     "sb3": SB3PPO(),

@@ -145,7 +145,8 @@ def fly_command(
             help="planner: a planned flight (the shortest successful one where exhaustive search "
             "applies, else the best a search finds; on the briefing where the wind flown is "
             "drawn); random: seeded random actions; hover; climb-then-descend; mpc: replans on "
-            "the briefing corrected by the wind felt; oracle: plans on the wind flown.",
+            "the briefing corrected by the wind felt (at most every 10 steps; mpc-every-step: "
+            "at every step it felt news); oracle: plans on the wind flown.",
         ),
     ] = "planner",
     seed: Annotated[int, seed_option("Seed for the environment and the random pilot.")] = 0,
@@ -311,7 +312,7 @@ def eval_command(
         str | None,
         typer.Option(
             help="Instead of an agent, fly this pilot over --episodes episodes of --scenario: "
-            "planner (open loop on the briefing), mpc, oracle, random, hover, "
+            "planner (open loop on the briefing), mpc, mpc-every-step, oracle, random, hover, "
             "climb-then-descend."
         ),
     ] = None,
@@ -351,6 +352,15 @@ def eval_command(
     held_out_seed: Annotated[
         int, seed_option("The first seed held-out episodes are drawn with.")
     ] = 1000,
+    as_pilots: Annotated[
+        bool,
+        typer.Option(
+            "--as-pilots",
+            help="Fly the agent greedily as --pilot flies a pilot: --episodes episodes of "
+            "--scenario (default 100 of the run's), episode i in its own environment seeded "
+            "--seed + i, so it meets the very episodes (the same drawn truths) the pilots do.",
+        ),
+    ] = False,
 ) -> None:
     """Test an agent of a run, stochastically and greedily: the paper's test (5000 steps), or a
     number of episodes; for a multi-balloon run also the rank and points distribution of its
@@ -358,6 +368,23 @@ def eval_command(
 
     from ballooncomp.train.evaluate import evaluate_run
 
+    if as_pilots:
+        if run is None or pilot is not None:
+            fail("--as-pilots flies a run's agent: give a run directory, not --pilot")
+        ignored = [
+            flag
+            for flag, value in (
+                ("--vertical-speed", vertical_speed),
+                ("--greedy", greedy or None),
+                ("--balloons", balloons),
+                ("--held-out", held_out),
+            )
+            if value is not None
+        ]
+        if ignored:
+            fail(f"--as-pilots flies one balloon greedily; drop {', '.join(ignored)}")
+        print_agent_as_pilot(run, version, scenario, episodes, seed)
+        return
     if pilot is not None:
         if run is not None:
             fail("give a run directory or --pilot, not both")
@@ -448,6 +475,38 @@ def print_pilot(pilot: str, scenario: str | None, episodes: int | None, seed: in
         f"pilot {pilot} on {target.name}: success rate {report.success:.3f} ({report.successes} of "
         f"{report.episodes} episodes, seeds {seed} to {seed + count - 1}); episode length mean "
         f"{report.mean_length:.1f}; median result {target.result_text(report.median_result)}",
+        highlight=False,
+    )
+
+
+def print_agent_as_pilot(
+    run: Path, version: int | None, scenario: str | None, episodes: int | None, seed: int
+) -> None:
+    """``eval RUN --as-pilots``: the agent, greedy, over the episodes ``eval --pilot`` flies."""
+    from ballooncomp.pilots.episodes import fly_pilot
+    from ballooncomp.scenario import load_scenario
+    from ballooncomp.train.acting import AgentPilot
+    from ballooncomp.train.config import run_config
+    from ballooncomp.train.evaluate import load_policy
+
+    policy, checkpoint = load_policy(run, version)
+    target = load_scenario(scenario if scenario is not None else run_config(run).scenario)
+    count = 100 if episodes is None else episodes
+    name = f"agent version {checkpoint['task']} of {run}"
+    with progress_line("flying the agent", count, counted=True) as update:
+        report = fly_pilot(
+            target,
+            lambda _: AgentPilot(policy, greedy=True),
+            count,
+            seed,
+            lambda n: update(advance=n),
+            name=name,
+        )
+    console.print(
+        f"{name} (greedy) on {target.name}: success rate {report.success:.3f} "
+        f"({report.successes} of {report.episodes} episodes, seeds {seed} to "
+        f"{seed + count - 1}); episode length mean {report.mean_length:.1f}; median result "
+        f"{target.result_text(report.median_result)}",
         highlight=False,
     )
 

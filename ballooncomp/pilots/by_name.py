@@ -23,6 +23,7 @@ PILOTS: dict[str, Callable[[Scenario], Pilot]] = {
     "hover": hover_pilot,
     "climb-then-descend": climb_then_descend_pilot,
     "mpc": MPCPilot,  # replans on the briefing corrected by the wind felt
+    "mpc-every-step": lambda scenario: MPCPilot(scenario, every=1),  # at every step with news
     "oracle": OraclePilot,  # plans on the wind each episode really flies
 }
 

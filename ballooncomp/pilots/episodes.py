@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ballooncomp.envs.rollout import Flight, Rollout
+from ballooncomp.envs.rollout import Flight, Pilot, Rollout
 from ballooncomp.envs.simulator import Simulator
 from ballooncomp.pilots.by_name import make_pilot
 from ballooncomp.scenario import Scenario
@@ -53,20 +53,23 @@ class PilotReport:
 
 def fly_pilot(
     scenario: Scenario,
-    pilot: str,
+    pilot: str | Callable[[Scenario], Pilot],
     episodes: int,
     seed: int = 0,
     progress: Callable[[int], None] | None = None,
+    name: str | None = None,
 ) -> PilotReport:
-    """Fly the pilot called ``pilot`` over ``episodes`` episodes of ``scenario``, episode i in
-    an environment seeded with ``seed + i``; ``progress(n)`` hears each batch's n episodes."""
+    """Fly the pilot called ``pilot`` (or the one ``pilot(scenario)`` makes, e.g. an agent,
+    called ``name``) over ``episodes`` episodes of ``scenario``, episode i in an environment
+    seeded with ``seed + i``; ``progress(n)`` hears each batch's n episodes."""
+    make = (lambda scene: make_pilot(pilot, scene)) if isinstance(pilot, str) else pilot
     flights: list[Flight] = []
     for first in range(0, episodes, BATCH):
         count = min(BATCH, episodes - first)
         sim = Simulator(scenario, count, 1)
-        rollout = Rollout(sim, make_pilot(pilot, scenario), seed=seed + first, restart=False)
+        rollout = Rollout(sim, make(scenario), seed=seed + first, restart=False)
         batch = sorted(rollout.run(count), key=lambda flight: flight.env)
         flights += batch
         if progress is not None:
             progress(len(batch))
-    return PilotReport(pilot, flights)
+    return PilotReport(name or str(pilot), flights)

@@ -72,6 +72,34 @@ def test_eval_reports_the_test_reward(trained):
     assert "agent version 1 on paper (greedy): success rate" in result.output
 
 
+def test_eval_as_pilots_flies_the_agent_on_the_pilots_episodes(trained, tmp_path, monkeypatch):
+    """Episode i in its own environment seeded --seed + i, greedy: the episodes --pilot flies."""
+    from ballooncomp.pilots import episodes as pilot_episodes
+
+    out, _ = trained
+    flown = []
+    real = pilot_episodes.Rollout
+
+    def spy(sim, pilot, seed, **kwargs):
+        flown.append((sim.num_envs, seed, type(pilot).__name__))
+        return real(sim, pilot, seed=seed, **kwargs)
+
+    monkeypatch.setattr(pilot_episodes, "Rollout", spy)
+    result = run("eval", out, "--as-pilots", "--episodes", "30", "--seed", "7", "--version", "1")
+    assert result.exit_code == 0, result.output
+    assert f"agent version 1 of {out} (greedy) on paper: success rate" in " ".join(
+        result.output.split()
+    )
+    assert "of 30 episodes, seeds 7 to 36" in " ".join(result.output.split())
+    assert flown == [(25, 7, "AgentPilot"), (5, 32, "AgentPilot")]
+    for bad, message in (
+        (["--balloons", "2"], "drop --balloons"),
+        (["--pilot", "mpc"], "not --pilot"),
+    ):
+        result = run("eval", out, "--as-pilots", *bad)
+        assert result.exit_code == 2 and message in result.output, result.output
+
+
 def test_render_draws_flights(trained, tmp_path):
     out, _ = trained
     result = run("render", out, "--out", tmp_path / "flights.png", "--attempts", "5")

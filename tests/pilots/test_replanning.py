@@ -150,3 +150,23 @@ def test_the_mpc_pilot_plans_the_launch_once(monkeypatch):
     Rollout(Simulator(scenario, 4, 1), pilot, seed=0, restart=False).run(4)
     assert calls.count(0) == 1  # four launches, one plan of the briefing
     assert len(calls) > 1  # and replans from where the balloons were
+
+
+@pytest.mark.parametrize(("name", "gap"), [("mpc", 10), ("mpc-every-step", 1)])
+def test_the_mpc_pilots_replan_at_most_every_their_interval(monkeypatch, name, gap):
+    import ballooncomp.pilots.replanning as replanning
+
+    scenario = perturbed(wind_observation="forecast")
+    steps = []
+    original = replanning.plan_in
+
+    def counted(*args, **kwargs):
+        steps.append(kwargs.get("first_step", 0))
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(replanning, "plan_in", counted)
+    Rollout(Simulator(scenario, 1, 1), make_pilot(name, scenario), seed=0, restart=False).run(1)
+    replans = [step for step in steps if step > 0]
+    assert replans and min(np.diff([0, *replans])) >= gap
+    if gap == 1:  # news at some step after the last replan: it replans at once, not 10 later
+        assert any(b - a < 10 for a, b in zip([0, *replans], replans, strict=False))
