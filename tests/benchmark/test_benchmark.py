@@ -152,13 +152,14 @@ def test_a_task_the_planner_cannot_fly_has_no_normalised_score(tmp_path):
     assert "| mixture | — | skipped | — |" in table and "- mixture · planner: planning" in table
 
 
-def test_the_committed_results_are_the_committed_benchmarks_table():
-    """docs/benchmark.md's results are the table ``benchmark`` wrote from docs/benchmark.json
-    (a number edited in either one alone fails here)."""
+@pytest.mark.parametrize("name", ["benchmark.json", "benchmark-conditions.json"])
+def test_the_committed_results_are_the_committed_benchmarks_table(name):
+    """docs/benchmark.md's results are the tables ``benchmark`` wrote from docs/benchmark.json
+    and docs/benchmark-conditions.json (a number edited in either one alone fails here)."""
     from ballooncomp.benchmark.table import table_markdown
 
     docs = Path(__file__).parents[2] / "docs"
-    data = suite.read_benchmark(docs / "benchmark.json").model_dump()
+    data = suite.read_benchmark(docs / name).model_dump()
     table = table_markdown(data).split("\n", 2)[2]  # without its title
     assert table.strip() in (docs / "benchmark.md").read_text()
 
