@@ -26,11 +26,11 @@ from pydantic import Field, ValidationError
 from ballooncomp.benchmark import protocol
 from ballooncomp.benchmark.algorithms import CannotFly, algorithm
 from ballooncomp.benchmark.table import write_table
-from ballooncomp.core.errors import UserError, explain
+from ballooncomp.core.errors import ConfigError, UserError, explain
 from ballooncomp.core.files import atomic_write, link_out_of, read_text
 from ballooncomp.core.schema import StrictModel
 from ballooncomp.core.version import COMMIT_PATTERN, UNKNOWN, package_version, source_commit
-from ballooncomp.scenario import carry_wind_files, load_scenario
+from ballooncomp.scenario import Scenario, carry_wind_files, load_scenario
 from ballooncomp.task import registry
 
 FILE = "benchmark.json"
@@ -58,7 +58,7 @@ class Row(StrictModel):
         ge=0, allow_inf_nan=False, description="the mean worth of the test episodes (protocol)"
     )
     normalised: float | None = Field(
-        None, allow_inf_nan=False, description="0: random, 1: the planner"
+        None, allow_inf_nan=False, description="0: random, 1: the condition's ceiling"
     )
     skipped: str | None = Field(
         None, max_length=1000, description="why the algorithm cannot fly the task (no test)"
@@ -197,15 +197,29 @@ def _scenario_path(out: Path, task: str, condition: str) -> Path:
     return out / SCENARIOS / f"{task}-{condition}.json"
 
 
-def write_condition_scenarios(out: Path, jobs: Sequence[Job]) -> None:
-    """Write the scenario of every task under a condition other than its reference, with the
-    wind files it reads carried beside it: what its rows learn and are tested on."""
-    folder = out / SCENARIOS
+def condition_scenarios(jobs: Sequence[Job]) -> dict[tuple[str, str], Scenario]:
+    """The scenario of every task under each condition other than its reference that ``jobs``
+    fly; a task whose reference cannot fly a condition is a UserError naming both."""
+    scenarios = {}
     for task, condition in dict.fromkeys((job.task, job.condition) for job in jobs):
         if condition == protocol.REFERENCE:
             continue
+        try:
+            scenarios[task, condition] = protocol.condition_scenario(task, condition)
+        except ConfigError as error:
+            raise UserError(
+                f"--conditions: task {task!r} cannot fly {condition!r}: {'; '.join(error.problems)}"
+            ) from None
+    return scenarios
+
+
+def write_condition_scenarios(out: Path, scenarios: dict[tuple[str, str], Scenario]) -> None:
+    """Write each task's scenario under a condition, with the wind files it reads carried
+    beside it: what its rows learn and are tested on."""
+    folder = out / SCENARIOS
+    for (task, condition), scenario in scenarios.items():
         folder.mkdir(parents=True, exist_ok=True)
-        data = carry_wind_files(protocol.condition_scenario(task, condition).to_dict(), folder)
+        data = carry_wind_files(scenario.to_dict(), folder)
         text = json.dumps(data, indent=1) + "\n"
         atomic_write(_scenario_path(out, task, condition), text.encode())
 
@@ -292,8 +306,9 @@ def run_benchmark(
         atomic_write(path, (json.dumps(data, indent=1) + "\n").encode())
         return data
 
+    scenarios = condition_scenarios(planned)  # a task that cannot fly one: refused, nothing made
     out.mkdir(parents=True, exist_ok=True)
-    write_condition_scenarios(out, planned)
+    write_condition_scenarios(out, scenarios)
     data = save()
     total, finished = len(planned), len(planned) - len(pending)
     say(finished, total, pending[0].label if pending else "done")

@@ -487,10 +487,11 @@ def print_agent_as_pilot(
     from ballooncomp.scenario import load_scenario
     from ballooncomp.train.acting import AgentPilot
     from ballooncomp.train.config import run_config
-    from ballooncomp.train.evaluate import load_policy
+    from ballooncomp.train.evaluate import check_fits, load_policy
 
     policy, checkpoint = load_policy(run, version)
     target = load_scenario(scenario if scenario is not None else run_config(run).scenario)
+    check_fits(target, checkpoint)
     count = 100 if episodes is None else episodes
     name = f"agent version {checkpoint['task']} of {run}"
     with progress_line("flying the agent", count, counted=True) as update:

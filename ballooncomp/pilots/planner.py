@@ -179,6 +179,7 @@ def shortest_flight(
         raise PlanNotFound(
             f"no successful flight found within {max_depth} steps, searching at most "
             f"{max_states:,} states per step (the states of this scenario rarely coincide, so "
-            "the search was not exhaustive); try a faster vertical speed or the nearest lookup"
+            "the search was not exhaustive); try a faster vertical speed (a kinematic balloon), "
+            "the nearest lookup, or a goal nearer the winds"
         )
     return None

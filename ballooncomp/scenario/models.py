@@ -28,6 +28,7 @@ from ballooncomp.task.rules import RulesConfig
 from ballooncomp.weather import WindConfig, WindRandomizationConfig
 from ballooncomp.world import (
     MAX_FELT_STEPS,
+    MAX_SPEED_MS,
     Ambient,
     Envelope,
     Forecast,
@@ -39,6 +40,8 @@ from ballooncomp.world import (
 
 #: the steps the felt_wind entry remembers by default in the forecast wind observation
 FORECAST_FELT_STEPS = 4
+#: the longest step a thermal balloon flies (its physics is integrated second by second)
+MAX_THERMAL_STEP_S = 600.0
 
 ClimbSpeed = Annotated[float, Field(gt=0.0, le=1.0)]
 
@@ -71,7 +74,7 @@ class EnvelopeConfig(StrictModel):
     )
     fuel_kg: float = Field(57.0, ge=0.0, le=1_000.0, description="propane at the launch, kg")
     heating_w: float = Field(
-        1.26e6, gt=0.0, le=1e8, description="heat the envelope's air absorbs while burning, W"
+        1.26e6, gt=0.0, le=1e7, description="heat the envelope's air absorbs while burning, W"
     )
     fuel_use_kg_s: float = Field(
         0.039, ge=0.0, le=10.0, description="propane burnt while burning, kg/s"
@@ -307,11 +310,33 @@ class Scenario(StrictModel):
                     "is read only by the thermal balloon: set balloon.kind: thermal, or remove it",
                 )
             return self
-        if self.site is None:
+        site = self.site
+        if site is None:
             raise FieldProblem.at(
                 ("site",),
                 "is required by balloon.kind 'thermal' (its physics is in metres and seconds): "
                 "give size_m, ceiling_m and step_s at least",
+            )
+        for name in ("vertical_speed_ms", "descent_speed_ms"):
+            if getattr(site, name) is not None:
+                raise FieldProblem.at(
+                    ("site", name),
+                    "sets the kinematic balloon's speed; a thermal balloon's follows its "
+                    "envelope: remove it",
+                )
+        if site.step_s > MAX_THERMAL_STEP_S:
+            raise FieldProblem.at(
+                ("site", "step_s"),
+                f"{site.step_s:g} s is longer than a thermal balloon's steps may be "
+                f"({MAX_THERMAL_STEP_S:g} s: a pilot burns every minute or so); shorten it",
+            )
+        depth = site.ceiling_m - site.floor_m
+        if MAX_SPEED_MS * site.step_s > depth:
+            raise FieldProblem.at(
+                ("site", "step_s"),
+                f"{site.step_s:g} s: at its fastest ({MAX_SPEED_MS:g} m/s) a thermal balloon "
+                f"would cross the site's {depth:g} m height in one step; shorten the step to "
+                f"at most {depth / MAX_SPEED_MS:g} s, or raise ceiling_m",
             )
         kinematic = {"vertical_speed_range": None, "descent_ratio": 1.0}
         for name, default in kinematic.items():

@@ -271,6 +271,11 @@ def evaluate_run(
     config = run_config(run)
     target = load_scenario(config.scenario if scenario is None else scenario)
     if vertical_speed is not None:
+        if target.balloon.kind == "thermal":
+            raise UserError(
+                f"--vertical-speed {vertical_speed} changes nothing: {target.name} flies a "
+                "thermal balloon, whose speed follows its envelope; give a --scenario instead"
+            )
         if target.balloon.vertical_speed_range is not None:
             raise UserError(
                 f"--vertical-speed {vertical_speed} changes nothing: {target.name} draws its "

@@ -3,7 +3,7 @@
 from ballooncomp.world.forecast import Forecast
 from ballooncomp.world.schedule import WindRandomization, WindSchedule
 from ballooncomp.world.site import Site
-from ballooncomp.world.thermal import Ambient, Envelope, ThermalBalloon
+from ballooncomp.world.thermal import MAX_SPEED_MS, Ambient, Envelope, ThermalBalloon
 from ballooncomp.world.wind import (
     GridWind,
     LayerWind,
@@ -29,6 +29,7 @@ from ballooncomp.world.world import (
 __all__ = [
     "CLIMB",
     "MAX_FELT_STEPS",
+    "MAX_SPEED_MS",
     "NOT_FELT",
     "Ambient",
     "Envelope",

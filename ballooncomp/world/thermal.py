@@ -8,7 +8,9 @@ and fuel that is burnt (docs/uncertainty.md, "The thermal balloon", gives the eq
 sources of every parameter). Per balloon the state is its vertical speed (m/s), the mean
 temperature of the air in the envelope (K) and the propane left (kg); the world keeps them beside
 the positions. A step of ``step_s`` seconds is integrated in substeps of at most
-:data:`MAX_SUBSTEP_S` (semi-implicit Euler: the speed's time constant is about 20 s).
+:data:`MAX_SUBSTEP_S` (semi-implicit Euler: the speed's time constant is about 20 s; the
+envelope's cooling exactly over each substep, so that no time constant makes it unstable),
+the speed held within ±:data:`MAX_SPEED_MS`.
 
 Actions: with two, 0 idle and 1 burn; with three, 0 vent (the parachute valve open), 1 idle,
 2 burn. A burn runs the burner for ``burn_s`` seconds of the step (the whole step by default);
@@ -30,6 +32,9 @@ CP_AIR = 1005.0  # J/(kg·K)
 KELVIN = 273.15
 #: the longest integration substep, seconds
 MAX_SUBSTEP_S = 1.0
+#: the fastest a thermal balloon moves, m/s: a cold envelope falls without limit in the model,
+#: where a real one becomes a parachute (and no pilot lets it get cold)
+MAX_SPEED_MS = 20.0
 #: the ISA's sea-level pressure (Pa), temperature (K) and tropospheric lapse rate (K/m)
 ISA_PRESSURE, ISA_TEMPERATURE, ISA_LAPSE = 101_325.0, 288.15, 0.0065
 #: the altitude levels the ambient air is tabulated at over the site
@@ -142,9 +147,10 @@ class ThermalBalloon:
             lift = GRAVITY * (density * env.volume_m3 - mass)
             drag = 0.5 * density * env.drag_area_m2 * speed * np.abs(speed)
             speed += dt * (lift - drag) / mass
+            np.clip(speed, -MAX_SPEED_MS, MAX_SPEED_MS, out=speed)
             height += dt * speed
-            excess = temperature - ambient
-            cooling = excess / env.loss_time_s + vent * excess / env.vent_time_s
-            temperature += dt * (on * env.heating_w / (air * CP_AIR) - cooling)
+            rate = 1.0 / env.loss_time_s + vent / env.vent_time_s  # the excess decays at it
+            heated = dt * on * env.heating_w / (air * CP_AIR)
+            temperature[...] = ambient + (temperature - ambient) * np.exp(-dt * rate) + heated
             np.maximum(fuel - dt * on * env.fuel_use_kg_s, 0.0, out=fuel)
         return height / depth

@@ -212,3 +212,16 @@ def test_each_condition_flies_its_own_scenario_scored_against_its_ceiling(tmp_pa
     assert rows["thermal", "planner"]["success"] == 1.0  # the planner lands the hot-air balloon
     table = (out / "benchmark.md").read_text()
     assert "| jdg · forecast |" in table and "| jdg · thermal |" in table
+
+
+def test_a_task_that_cannot_fly_a_condition_is_refused_and_leaves_nothing(tmp_path, monkeypatch):
+    from ballooncomp.core.errors import ConfigError
+
+    def refused(task, condition):
+        raise ConfigError(["balloon.vertical_speed_range: applies to the kinematic balloon only"])
+
+    monkeypatch.setattr(protocol, "condition_scenario", refused)
+    out = tmp_path / "b"
+    with pytest.raises(UserError, match="task 'jdg' cannot fly 'thermal': balloon.vertical"):
+        suite.run_benchmark(out, tasks=["jdg"], algos=["hover"], conditions=["thermal"])
+    assert not out.exists()

@@ -95,6 +95,7 @@ def test_eval_as_pilots_flies_the_agent_on_the_pilots_episodes(trained, tmp_path
     for bad, message in (
         (["--balloons", "2"], "drop --balloons"),
         (["--pilot", "mpc"], "not --pilot"),
+        (["--scenario", "examples/scenarios/thermal.yaml"], "test it on a scenario like its own"),
     ):
         result = run("eval", out, "--as-pilots", *bad)
         assert result.exit_code == 2 and message in result.output, result.output

@@ -47,6 +47,10 @@ def thermal(**fields) -> dict:
         ({"balloon.vertical_speed_range": [0.1, 0.2]}, "balloon.vertical_speed_range", "remove"),
         ({"balloon.envelope.mass_kg": 3000.0}, "balloon.envelope", "cannot float"),
         ({"balloon.kind": "kinematic"}, "balloon.envelope", "set balloon.kind: thermal"),
+        ({"site.vertical_speed_ms": 2.0}, "site.vertical_speed_ms", "kinematic balloon's"),
+        ({"site.step_s": 900.0, "site.ceiling_m": 30_000.0}, "site.step_s", "shorten it"),
+        ({"site.step_s": 90.0}, "site.step_s", "at most 75 s, or raise ceiling_m"),
+        ({"balloon.envelope.heating_w": 1e9}, "balloon.envelope.heating_w", "at most 10000000"),
     ],
 )
 def test_a_thermal_balloon_that_cannot_fly_is_refused_naming_the_field(change, field, hint):
@@ -158,3 +162,31 @@ def test_the_mpc_pilot_replans_from_the_balloon_s_whole_state(monkeypatch):
     assert starts and all(start.shape == (6,) for start in starts)
     speeds, temperatures = np.array([s[3] for s in starts]), np.array([s[4] for s in starts])
     assert np.any(speeds != 0.0) and np.all(temperatures > 300.0)
+
+
+def test_eval_refuses_a_vertical_speed_for_a_thermal_balloon(tmp_path):
+    from typer.testing import CliRunner
+
+    from ballooncomp.cli import app
+
+    scenario = tmp_path / "thermal.json"
+    scenario.write_text(__import__("json").dumps(thermal()))
+    tiny = ["--set", "ppo.steps_per_iteration=64", "--set", "curriculum.max_iterations=1"]
+    trained = CliRunner().invoke(
+        app,
+        [
+            "train",
+            "--scenario",
+            str(scenario),
+            "--curriculum",
+            "from_scratch",
+            "--out",
+            str(tmp_path / "run"),
+            "--quiet",
+            "--no-figure",
+            *tiny,
+        ],
+    )
+    assert trained.exit_code == 0, trained.output
+    result = CliRunner().invoke(app, ["eval", str(tmp_path / "run"), "--vertical-speed", "0.1"])
+    assert result.exit_code == 2 and "flies a thermal balloon" in result.output, result.output

@@ -135,3 +135,19 @@ def test_a_burn_step_burns_for_burn_s_of_it():
     temperature = thermal.hover_temperature(z, fuel).copy()
     thermal.fly(z, speed, temperature, fuel, np.array([1]))  # of two actions: 1 burns
     assert 57.0 - fuel[0] == pytest.approx(6.0 * 0.039)
+
+
+def test_any_cooling_time_constant_is_stable_and_the_speed_is_bounded():
+    """The envelope's cooling is integrated exactly: a vent of 0.01 s cools it to the ambient
+    air, never below nor to a blow-up; a cold envelope falls at most MAX_SPEED_MS."""
+    from ballooncomp.world.thermal import MAX_SPEED_MS
+
+    thermal = balloon(vent_time_s=0.01, loss_time_s=0.01)
+    track = fly(thermal, lambda t: 0, 600, z0=1.0)  # vent, from the top
+    ambient = thermal.ambient.at(SITE.altitude_to_cube(track["height"]))[0] - 273.15
+    assert np.all(np.isfinite(track["temperature"]))
+    np.testing.assert_allclose(track["temperature"], ambient, atol=0.5)
+    assert track["speed"].min() > -MAX_SPEED_MS  # drag holds this one at about 18 m/s
+    heavy = balloon(mass_kg=1500.0, vent_time_s=0.01, loss_time_s=0.01)  # would fall at 26 m/s
+    heavy = fly(heavy, lambda t: 0, 300, z0=1.0)
+    assert heavy["speed"].min() == -MAX_SPEED_MS
