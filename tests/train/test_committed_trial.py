@@ -20,6 +20,7 @@ from pathlib import Path
 import pytest
 import torch
 import yaml
+from pydantic import BaseModel
 
 from ballooncomp.scenario import Scenario
 from ballooncomp.train.runner import Trial
@@ -61,22 +62,33 @@ def rerun(tmp_path_factory) -> Path:
     return out
 
 
-def is_off(key: str, value: object) -> bool:
-    """Whether a configuration value is an option left off: None, or a scenario field at its
-    default (``wind_observation: truth``)."""
-    field = Scenario.model_fields.get(key)
+def is_off(key: str, value: object, model: type[BaseModel] | None) -> bool:
+    """Whether a configuration value is an option left off: None, or a field of the scenario
+    (or of its parts) at its default (``wind_observation: truth``, ``balloon.kind:
+    kinematic``)."""
+    field = None if model is None else model.model_fields.get(key)
     return value is None or (field is not None and value == field.default)
 
 
-def without_new_options(config: dict, committed: dict) -> dict:
+def part(model: type[BaseModel] | None, key: str) -> type[BaseModel] | None:
+    """The model of ``model``'s field ``key`` where it is one (the scenario's ``balloon``)."""
+    field = None if model is None else model.model_fields.get(key)
+    kind = None if field is None else field.annotation
+    return kind if isinstance(kind, type) and issubclass(kind, BaseModel) else None
+
+
+def without_new_options(
+    config: dict, committed: dict, model: type[BaseModel] | None = None
+) -> dict:
     """``config`` less the options added since ``committed`` was made that are off (None, or
     a scenario field's default): a new option's default changes no number."""
     kept = {}
     for key, value in config.items():
-        if key not in committed and is_off(key, value):
+        if key not in committed and is_off(key, value, model):
             continue
         if isinstance(value, dict) and isinstance(committed.get(key), dict):
-            value = without_new_options(value, committed[key])
+            inner = Scenario if key == "scenario" and model is None else part(model, key)
+            value = without_new_options(value, committed[key], inner)
         kept[key] = value
     return kept
 
