@@ -371,16 +371,12 @@ def eval_command(
     if as_pilots:
         if run is None or pilot is not None:
             fail("--as-pilots flies a run's agent: give a run directory, not --pilot")
-        ignored = [
-            flag
-            for flag, value in (
-                ("--vertical-speed", vertical_speed),
-                ("--greedy", greedy or None),
-                ("--balloons", balloons),
-                ("--held-out", held_out),
-            )
-            if value is not None
-        ]
+        ignored = given(
+            ("--vertical-speed", vertical_speed),
+            ("--greedy", greedy or None),
+            ("--balloons", balloons),
+            ("--held-out", held_out),
+        )
         if ignored:
             fail(f"--as-pilots flies one balloon greedily; drop {', '.join(ignored)}")
         print_agent_as_pilot(run, version, scenario, episodes, seed)
@@ -388,17 +384,13 @@ def eval_command(
     if pilot is not None:
         if run is not None:
             fail("give a run directory or --pilot, not both")
-        ignored = [
-            flag
-            for flag, value in (
-                ("--vertical-speed", vertical_speed),
-                ("--version", version),
-                ("--greedy", greedy or None),
-                ("--balloons", balloons),
-                ("--held-out", held_out),
-            )
-            if value is not None
-        ]
+        ignored = given(
+            ("--vertical-speed", vertical_speed),
+            ("--version", version),
+            ("--greedy", greedy or None),
+            ("--balloons", balloons),
+            ("--held-out", held_out),
+        )
         if ignored:
             fail(
                 f"--pilot flies the scenario as it is, an agent's options aside; drop {', '.join(ignored)}"
@@ -410,16 +402,12 @@ def eval_command(
     if vertical_speed is not None and scenario is not None:
         fail("give --vertical-speed or --scenario, not both")
     if held_out is not None:
-        ignored = [
-            flag
-            for flag, value in (
-                ("--vertical-speed", vertical_speed),
-                ("--episodes", episodes),
-                ("--balloons", balloons),
-                ("--greedy", greedy or None),
-            )
-            if value is not None
-        ]
+        ignored = given(
+            ("--vertical-speed", vertical_speed),
+            ("--episodes", episodes),
+            ("--balloons", balloons),
+            ("--greedy", greedy or None),
+        )
         if ignored:
             fail(f"--held-out flies each held-out episode its own way; drop {', '.join(ignored)}")
         print_held_out(run, version, scenario, held_out, held_out_seed, seed)
@@ -471,12 +459,7 @@ def print_pilot(pilot: str, scenario: str | None, episodes: int | None, seed: in
     target = load_scenario(scenario)
     with progress_line(f"flying {pilot}", count, counted=True) as update:
         report = fly_pilot(target, pilot, count, seed, lambda n: update(advance=n))
-    console.print(
-        f"pilot {pilot} on {target.name}: success rate {report.success:.3f} ({report.successes} of "
-        f"{report.episodes} episodes, seeds {seed} to {seed + count - 1}); episode length mean "
-        f"{report.mean_length:.1f}; median result {target.result_text(report.median_result)}",
-        highlight=False,
-    )
+    print_report(f"pilot {pilot}", target, report, seed)
 
 
 def print_agent_as_pilot(
@@ -503,10 +486,20 @@ def print_agent_as_pilot(
             lambda n: update(advance=n),
             name=name,
         )
+    print_report(f"{name} (greedy)", target, report, seed)
+
+
+def given(*options: tuple[str, object]) -> list[str]:
+    """The flags of ``(flag, value)`` pairs whose value was given (not None)."""
+    return [flag for flag, value in options if value is not None]
+
+
+def print_report(who: str, target: Any, report: Any, seed: int) -> None:
+    """One line of a pilot's (or an agent's) flights: episode i seeded ``seed + i``."""
     console.print(
-        f"{name} (greedy) on {target.name}: success rate {report.success:.3f} "
-        f"({report.successes} of {report.episodes} episodes, seeds {seed} to "
-        f"{seed + count - 1}); episode length mean {report.mean_length:.1f}; median result "
+        f"{who} on {target.name}: success rate {report.success:.3f} ({report.successes} of "
+        f"{report.episodes} episodes, seeds {seed} to {seed + report.episodes - 1}); episode "
+        f"length mean {report.mean_length:.1f}; median result "
         f"{target.result_text(report.median_result)}",
         highlight=False,
     )
