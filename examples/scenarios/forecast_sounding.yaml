@@ -20,6 +20,7 @@ wind:
   file: winds/OUN_2011-05-22_12Z.txt
   levels: 15
 wind_observation: forecast
+felt_steps: 8                  # the agent remembers the winds felt in its last 8 steps
 wind_randomization:
   rotation_deg: 10
   speed_scale: [0.85, 1.15]

@@ -170,3 +170,21 @@ def test_the_mpc_pilots_replan_at_most_every_their_interval(monkeypatch, name, g
     assert replans and min(np.diff([0, *replans])) >= gap
     if gap == 1:  # news at some step after the last replan: it replans at once, not 10 later
         assert any(b - a < 10 for a, b in zip([0, *replans], replans, strict=False))
+
+
+def test_the_hesitation_waltz_example_is_flown_by_every_pilot_on_the_forecast():
+    """examples/scenarios/forecast_hwz.yaml, the second task of docs/uncertainty.md's trained
+    agents: the MPC pilot replans it (its flight state is the balloon's), and on the first
+    drawn days the oracle lands near a goal on each, the open-loop planner on none."""
+    from pathlib import Path
+
+    folder = Path(__file__).resolve().parents[2] / "examples" / "scenarios"
+    scenario = load_scenario(folder / "forecast_hwz.yaml")
+    assert scenario.task.id == "hwz" and scenario.felt_memory == 8
+    oracle = fly_pilot(scenario, "oracle", 4, seed=1000)
+    planner = fly_pilot(scenario, "planner", 4, seed=1000)
+    mpc = fly_pilot(scenario, "mpc", 4, seed=1000)
+    assert oracle.successes == 4 and planner.successes == 0
+    assert planner.successes <= mpc.successes <= oracle.successes
+    for name in ("forecast_sounding.yaml", "forecast_thermal.yaml"):  # the agents' memory
+        assert load_scenario(folder / name).felt_memory == 8
