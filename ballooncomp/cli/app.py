@@ -5,7 +5,7 @@ from __future__ import annotations
 import functools
 import json
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 from rich.markup import escape
@@ -32,6 +32,10 @@ from ballooncomp.cli.viewer import replay_command, serve_command
 from ballooncomp.cli.wind import wind_app
 from ballooncomp.task import registry
 from ballooncomp.train.schedules import CURRICULA, listed
+
+if TYPE_CHECKING:  # imported where used: the command line starts without them
+    from ballooncomp.pilots.episodes import PilotReport
+    from ballooncomp.scenario import Scenario
 
 app = typer.Typer(
     help="Hot-air-balloon competition tasks as reinforcement-learning problems.",
@@ -494,7 +498,7 @@ def given(*options: tuple[str, object]) -> list[str]:
     return [flag for flag, value in options if value is not None]
 
 
-def print_report(who: str, target: Any, report: Any, seed: int) -> None:
+def print_report(who: str, target: Scenario, report: PilotReport, seed: int) -> None:
     """One line of a pilot's (or an agent's) flights: episode i seeded ``seed + i``."""
     console.print(
         f"{who} on {target.name}: success rate {report.success:.3f} ({report.successes} of "
