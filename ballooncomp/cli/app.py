@@ -474,11 +474,12 @@ def print_agent_as_pilot(
     from ballooncomp.scenario import load_scenario
     from ballooncomp.train.acting import AgentPilot
     from ballooncomp.train.config import run_config
-    from ballooncomp.train.evaluate import check_fits, load_policy
+    from ballooncomp.train.evaluate import agent_fleet, check_fits, load_policy
 
     policy, checkpoint = load_policy(run, version)
     target = load_scenario(scenario if scenario is not None else run_config(run).scenario)
-    check_fits(target, checkpoint)
+    fleet = agent_fleet(checkpoint)  # one balloon, or the fleet it learned to observe
+    check_fits(target, checkpoint, fleet.balloons)
     count = 100 if episodes is None else episodes
     name = f"agent version {checkpoint['task']} of {run}"
     with progress_line("flying the agent", count, counted=True) as update:
@@ -489,6 +490,7 @@ def print_agent_as_pilot(
             seed,
             lambda n: update(advance=n),
             name=name,
+            fleet=fleet,
         )
     print_report(f"{name} (greedy)", target, report, seed)
 
@@ -500,9 +502,12 @@ def given(*options: tuple[str, object]) -> list[str]:
 
 def print_report(who: str, target: Scenario, report: PilotReport, seed: int) -> None:
     """One line of a pilot's (or an agent's) flights: episode i seeded ``seed + i``."""
+    flown = f"{report.episodes} episodes"
+    if report.balloons > 1:
+        flown = f"{report.episodes} flights: {report.worlds} episodes × {report.balloons} balloons"
     console.print(
         f"{who} on {target.name}: success rate {report.success:.3f} ({report.successes} of "
-        f"{report.episodes} episodes, seeds {seed} to {seed + report.episodes - 1}); episode "
+        f"{flown}, seeds {seed} to {seed + report.worlds - 1}); episode "
         f"length mean {report.mean_length:.1f}; median result "
         f"{target.result_text(report.median_result)}",
         highlight=False,
@@ -514,11 +519,12 @@ def print_held_out(
 ) -> None:
     from ballooncomp.scenario import load_scenario
     from ballooncomp.train.config import run_config
-    from ballooncomp.train.evaluate import load_policy
+    from ballooncomp.train.evaluate import check_fits, load_policy
     from ballooncomp.train.held_out import fly_held_out, held_out_episodes
 
     policy, checkpoint = load_policy(run, version)
     target = load_scenario(scenario if scenario is not None else run_config(run).scenario)
+    check_fits(target, checkpoint)
     with err.status(f"drawing {count} held-out episodes the planner can fly"):
         episodes = held_out_episodes(target, count, first)
     with err.status(f"flying {count} held-out episodes"):

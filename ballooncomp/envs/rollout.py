@@ -13,13 +13,14 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Protocol
+from typing import NamedTuple, Protocol
 
 import numpy as np
 
 from ballooncomp.envs.conventions import result_value
 from ballooncomp.envs.simulator import Outcome, Simulator
 from ballooncomp.envs.tracks import Tracks
+from ballooncomp.scenario import Scenario
 from ballooncomp.world import World, copy_into
 
 
@@ -72,6 +73,24 @@ class Flight:
     outcome: str  # finished, left_cube, landed or time_limit
     result: float | None  # the task's competition result; None: no result
     success: bool
+
+
+class Fleet(NamedTuple):
+    """The balloons a pilot is flown among in each world: ``balloons`` together, each
+    observing the others (the observation's ``others`` entries) or not. An agent trained
+    with ``observe_others`` reads the others of its training worlds, so it is flown in worlds
+    like them."""
+
+    balloons: int = 1
+    others: bool = False
+
+    def simulator(self, scenario: Scenario, envs: int) -> Simulator:
+        """``envs`` environments of ``scenario``, each flying this fleet."""
+        return Simulator(scenario, envs, self.balloons, others=self.others)
+
+
+#: one balloon alone in its world
+ALONE = Fleet()
 
 
 @dataclass(frozen=True)

@@ -12,8 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ballooncomp.envs.rollout import Flight, Pilot, Rollout
-from ballooncomp.envs.simulator import Simulator
+from ballooncomp.envs.rollout import ALONE, Fleet, Flight, Pilot, Rollout
 from ballooncomp.pilots.by_name import make_pilot
 from ballooncomp.scenario import Scenario
 
@@ -27,10 +26,18 @@ class PilotReport:
 
     pilot: str
     flights: list[Flight]
+    #: balloons per episode's world (each flight one balloon's)
+    balloons: int = 1
 
     @property
     def episodes(self) -> int:
+        """The flights flown (each balloon's episode)."""
         return len(self.flights)
+
+    @property
+    def worlds(self) -> int:
+        """The drawn episodes (worlds) they were flown in."""
+        return len(self.flights) // self.balloons
 
     @property
     def successes(self) -> int:
@@ -58,18 +65,23 @@ def fly_pilot(
     seed: int = 0,
     progress: Callable[[int], None] | None = None,
     name: str | None = None,
+    fleet: Fleet = ALONE,
 ) -> PilotReport:
     """Fly the pilot called ``pilot`` (or the one ``pilot(scenario)`` makes, e.g. an agent,
     called ``name``) over ``episodes`` episodes of ``scenario``, episode i in an environment
-    seeded with ``seed + i``; ``progress(n)`` hears each batch's n episodes."""
+    seeded with ``seed + i``; ``progress(n)`` hears each batch's n episodes. ``fleet``: the
+    balloons of each episode's world, every one flown by the pilot and reported (an agent
+    trained with ``observe_others`` flies in a fleet like its training's)."""
     make = (lambda scene: make_pilot(pilot, scene)) if isinstance(pilot, str) else pilot
     flights: list[Flight] = []
     for first in range(0, episodes, BATCH):
         count = min(BATCH, episodes - first)
-        sim = Simulator(scenario, count, 1)
+        sim = fleet.simulator(scenario, count)
         rollout = Rollout(sim, make(scenario), seed=seed + first, restart=False)
-        batch = sorted(rollout.run(count), key=lambda flight: flight.env)
+        batch = sorted(
+            rollout.run(count * fleet.balloons), key=lambda flight: (flight.env, flight.balloon)
+        )
         flights += batch
         if progress is not None:
-            progress(len(batch))
-    return PilotReport(name or str(pilot), flights)
+            progress(count)
+    return PilotReport(name or str(pilot), flights, fleet.balloons)

@@ -15,7 +15,7 @@ import numpy as np
 
 from ballooncomp.core.errors import UserError
 from ballooncomp.core.files import output_path
-from ballooncomp.envs.rollout import Flight, Pilot, Rollout
+from ballooncomp.envs.rollout import ALONE, Fleet, Flight, Pilot, Rollout
 from ballooncomp.envs.simulator import Simulator
 from ballooncomp.scenario import Scenario
 
@@ -23,10 +23,11 @@ if TYPE_CHECKING:
     from ballooncomp.train.runner import Trial
 
 
-def fly_one(scenario: Scenario, pilot: Pilot, seed: int = 0) -> Flight:
-    """One recorded episode of ``scenario`` flown by ``pilot``."""
-    rollout = Rollout(Simulator(scenario), pilot, seed=seed, restart=False)
-    return rollout.run(1)[0]
+def fly_one(scenario: Scenario, pilot: Pilot, seed: int = 0, fleet: Fleet = ALONE) -> Flight:
+    """One recorded episode of ``scenario`` flown by ``pilot`` (the first balloon's, in a
+    world of ``fleet``, all flown by the pilot)."""
+    rollout = Rollout(fleet.simulator(scenario, 1), pilot, seed=seed, restart=False)
+    return next(flight for flight in rollout.run(fleet.balloons) if flight.balloon == 0)
 
 
 def fly_until_success(
@@ -201,7 +202,9 @@ def learned_and_planned(trial: Trial, path: str | Path) -> Path:
     drawn = Simulator(trial.final_scenario, 1, 1)
     drawn.reset(seed=seed)
     scenario = drawn.episode_scenario(0)
-    learned = fly_one(scenario, pilot_of(trial.final_policy(), True, scenario), seed)
+    learned = fly_one(
+        scenario, pilot_of(trial.final_policy(), True, scenario), seed, trial.test_fleet
+    )
     flights = [("learned (greedy)", learned, scenario)]
     title = f"{Path(trial.out).name}: the final agent on the final task"
     try:

@@ -296,6 +296,12 @@ class TrainConfig(StrictModel):
         le=100_000,
         description="balloons per environment; >1 trains one shared policy for all",
     )
+    observe_others: bool = Field(
+        False,
+        description="each balloon observes the other balloons of its world (their positions "
+        "and, with felt steps, the winds they felt); needs balloons > 1, and the agent flies "
+        "in worlds of that many balloons",
+    )
 
     @model_validator(mode="before")
     @classmethod
@@ -397,6 +403,12 @@ class TrainConfig(StrictModel):
             raise FieldProblem(
                 [(("ppo", *path), message) for path, message in problems(error, PPOConfig)]
             ) from None
+        if self.observe_others and self.balloons < 2:
+            raise FieldProblem.at(
+                ("observe_others",),
+                f"observes the other balloons, but balloons is {self.balloons}: "
+                "set balloons to 2 or more (or observe_others to false)",
+            )
         slots = ppo.num_envs * self.balloons
         if ppo.steps_per_iteration % slots:
             raise FieldProblem.at(

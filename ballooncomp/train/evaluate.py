@@ -19,7 +19,7 @@ import numpy as np
 
 from ballooncomp.core.errors import ConfigError, UserError
 from ballooncomp.core.files import confined
-from ballooncomp.envs.rollout import Flight, Pilot, Rollout
+from ballooncomp.envs.rollout import ALONE, Fleet, Flight, Pilot, Rollout
 from ballooncomp.envs.simulator import Simulator
 from ballooncomp.pilots.scripted import RandomPilot
 from ballooncomp.scenario import Scenario
@@ -65,6 +65,25 @@ class TestResult:
         )
 
 
+def agent_fleet(checkpoint: dict[str, Any]) -> Fleet:
+    """The fleet an agent version flies in: alone, or with the other balloons it observes
+    (an agent trained with ``observe_others`` observes those of its training worlds)."""
+    others = int(checkpoint.get("others", 0))
+    return Fleet(others + 1, True) if others else ALONE
+
+
+def check_fleet(checkpoint: dict[str, Any], balloons: int = 1) -> None:
+    """An agent that observes ``k`` other balloons flies only in worlds of ``k + 1``."""
+    fleet = agent_fleet(checkpoint)
+    if fleet.others and balloons != fleet.balloons:
+        raise UserError(
+            f"agent version {checkpoint['task']} observes {fleet.balloons - 1} other balloons "
+            f"(trained with observe_others), so it flies in worlds of {fleet.balloons} "
+            f"balloons, not {balloons}; fly it with `ballooncomp eval RUN` (or --as-pilots), "
+            "which gives it such worlds"
+        )
+
+
 def pilot_of(policy: Policy | None, greedy: bool, scenario: Scenario) -> Pilot:
     """A test pilot: the policy (sampled or greedy), or uniform random for ``None`` (version 0)."""
     return RandomPilot.of(scenario) if policy is None else AgentPilot(policy, greedy)
@@ -77,17 +96,19 @@ class Simulators:
 
     def __init__(self, most: int = 3) -> None:
         self.most = most
-        # (id of the scenario, environments) → (the scenario, held so that its id stays its
+        # (id of the scenario, environments, fleet) → (the scenario, held so that its id stays its
         # own, and its simulator)
-        self._recent: dict[tuple[int, int], tuple[Scenario, Simulator]] = {}
-        self._kept: dict[tuple[int, int], tuple[Scenario, Simulator]] = {}
+        self._recent: dict[tuple[int, int, Fleet], tuple[Scenario, Simulator]] = {}
+        self._kept: dict[tuple[int, int, Fleet], tuple[Scenario, Simulator]] = {}
 
-    def __call__(self, scenario: Scenario, envs: int, keep: bool = False) -> Simulator:
-        """A simulator of ``envs`` environments × 1 balloon of ``scenario``."""
-        key = (id(scenario), envs)
+    def __call__(
+        self, scenario: Scenario, envs: int, keep: bool = False, fleet: Fleet = ALONE
+    ) -> Simulator:
+        """A simulator of ``envs`` environments of ``scenario``, each flying ``fleet``."""
+        key = (id(scenario), envs, fleet)
         if key in self._kept:
             return self._kept[key][1]
-        entry = self._recent.pop(key, None) or (scenario, Simulator(scenario, envs, 1))
+        entry = self._recent.pop(key, None) or (scenario, fleet.simulator(scenario, envs))
         if keep:
             self._kept[key] = entry
             return entry[1]
@@ -112,6 +133,7 @@ def run_test(
     seed: int = 0,
     episodes: int | None = None,
     simulators: Simulators | None = None,
+    fleet: Fleet = ALONE,
 ) -> TestResult:
     """Test ``pilot`` on ``scenario``: ``steps`` steps in all, or until ``episodes`` episodes end
     (:func:`test_flights`'s flights, summed up)."""
@@ -123,6 +145,7 @@ def run_test(
         seed=seed,
         episodes=episodes,
         simulators=simulators,
+        fleet=fleet,
     )
     return TestResult.of(flights)
 
@@ -136,44 +159,50 @@ def test_flights(
     seed: int = 0,
     episodes: int | None = None,
     simulators: Simulators | None = None,
+    fleet: Fleet = ALONE,
 ) -> list[Flight]:
     """The flights of a test of ``pilot`` on ``scenario``: ``steps`` steps in all, or until
     ``episodes`` episodes end.
 
-    Episodes from the ``envs`` side-by-side environments are put in round-robin order (episode
-    ``j`` of environment ``i`` at position ``j * envs + i``), an order that does not depend on how
-    long they are, and read like one environment's run: the episodes that end within ``steps``
-    steps count. With ``episodes``, the first that many count, however many steps that takes.
+    Each balloon of the ``envs`` side-by-side environments (one each, or ``fleet.balloons``)
+    is a slot; episodes are put in round-robin order over the slots (episode ``j`` of slot
+    ``i`` at position ``j * slots + i``), an order that does not depend on how long they are,
+    and read like one environment's run: the episodes that end within ``steps`` steps count.
+    With ``episodes``, the first that many count, however many steps that takes.
     ``simulators``: where to take the simulator from (default: a new one).
     """
-    envs = side_by_side(envs, steps, episodes)
+    balloons = fleet.balloons
+    envs = side_by_side(envs, steps, None if episodes is None else -(-episodes // balloons))
     rollout = Rollout(
-        (simulators or Simulators(0))(scenario, envs),
+        (simulators or Simulators(0))(scenario, envs, fleet=fleet),
         pilot,
         seed=seed,
         rng=np.random.default_rng([seed, 1]),
         record=False,
     )
-    ended: list[list[Flight]] = [[] for _ in range(envs)]
+    slots = envs * balloons
+    ended: list[list[Flight]] = [[] for _ in range(slots)]
     counted: list[Flight] = []
     steps_used = 0  # steps of the counted episodes, in round-robin order
     while True:
         for flight in rollout.step().flights:
-            ended[flight.env].append(flight)
+            ended[flight.env * balloons + flight.balloon].append(flight)
         # advance through the round-robin order as far as episodes have ended
         while True:
-            env, index = len(counted) % envs, len(counted) // envs
+            slot, index = len(counted) % slots, len(counted) // slots
             if episodes is not None and len(counted) == episodes:
                 return counted
-            if index >= len(ended[env]):
+            if index >= len(ended[slot]):
                 break
-            flight = ended[env][index]
+            flight = ended[slot][index]
             if episodes is None and steps_used + flight.steps > steps:
                 return counted
             counted.append(flight)
             steps_used += flight.steps
         # the next episode in order is still running: stop once it can no longer end in time
-        if episodes is None and steps_used + rollout.length[env, 0] > steps:
+        # (a slot whose world waits for its other balloons has not started its next one)
+        running = rollout.length.flat[slot] if rollout.flying.flat[slot] else 0
+        if episodes is None and steps_used + running > steps:
             return counted
 
 
@@ -230,12 +259,16 @@ def load_policy(run: Path, version: int | None = None) -> tuple[Policy, dict[str
     return load_agent(checkpoint, path).policy(), checkpoint
 
 
-def checkpoint_scenario(run: Path, version: int, checkpoint: dict[str, Any]) -> Scenario:
+def checkpoint_scenario(
+    run: Path, version: int, checkpoint: dict[str, Any], balloons: int = 1
+) -> Scenario:
     """The task agent version ``version`` was trained on, as its checkpoint holds it: its wind
-    files are read inside the run only (the run carries them, in winds/)."""
+    files are read inside the run only (the run carries them, in winds/). ``balloons``: how
+    many the caller flies together (:func:`check_fleet`)."""
     from ballooncomp.scenario import load_shared_scenario
     from ballooncomp.train import rundir
 
+    check_fleet(checkpoint, balloons)
     where = rundir.checkpoint_path(run, version)
     data = checkpoint["scenario"]
     if not isinstance(data, dict):
@@ -283,8 +316,11 @@ def evaluate_run(
                 "a --scenario with a fixed speed"
             )
         target = load_scenario(target, vertical_speed=vertical_speed)
-    check_fits(target, checkpoint)
-    test = {"steps": steps, "envs": envs, "seed": seed, "episodes": episodes}
+    fleet = agent_fleet(checkpoint)
+    flying = balloons or (fleet.balloons if fleet.others else config.balloons)
+    check_fits(target, checkpoint, fleet.balloons)
+    check_fleet(checkpoint, flying)
+    test = {"steps": steps, "envs": envs, "seed": seed, "episodes": episodes, "fleet": fleet}
     report: dict[str, Any] = {
         "version": checkpoint["task"],
         "scenario": target.name,
@@ -293,27 +329,32 @@ def evaluate_run(
     }
     if not greedy:
         report["stochastic"] = run_test(AgentPilot(policy, False), target, **test)
-    flying = balloons or config.balloons
     if flying > 1:  # a multi-balloon run: score its balloons as a competition too
         report["competition"] = compete(
-            AgentPilot(policy, greedy), target, flying, episodes=episodes or 20, seed=seed
+            AgentPilot(policy, greedy),
+            target,
+            flying,
+            episodes=episodes or 20,
+            seed=seed,
+            others=fleet.others,
         )
     return report
 
 
-def check_fits(scenario: Scenario, checkpoint: dict[str, Any]) -> None:
-    """The agent's observation and actions must be the scenario's, else a clear error."""
-    from ballooncomp.core.errors import UserError
-
+def check_fits(scenario: Scenario, checkpoint: dict[str, Any], balloons: int = 1) -> None:
+    """The agent's observation and actions must be the scenario's, and it must fly in a world
+    of ``balloons`` (:func:`check_fleet`), else a clear error."""
+    check_fleet(checkpoint, balloons)
     problem = misfit(scenario, checkpoint)
     if problem:
         raise UserError(f"{problem}; test it on a scenario like its own")
 
 
 def misfit(scenario: Scenario, checkpoint: dict[str, Any]) -> str | None:
-    """How a checkpoint's agent does not fit ``scenario`` (its observation, its actions), or
-    None when it fits."""
-    sim = Simulator(scenario)
+    """How a checkpoint's agent does not fit ``scenario`` (its observation, its actions) in
+    its own world (:func:`agent_fleet`), or None when it fits."""
+    fleet = agent_fleet(checkpoint)
+    sim = fleet.simulator(scenario, 1)
     size, spec = sim.observation_size, checkpoint["agent"]
     if spec["observation_size"] == size and tuple(spec["action_nvec"]) == sim.actions.nvec:
         return None
@@ -338,11 +379,18 @@ class CompetitionResult:
 
 
 def compete(
-    pilot: Pilot, scenario: Scenario, balloons: int, *, episodes: int = 20, seed: int = 0
+    pilot: Pilot,
+    scenario: Scenario,
+    balloons: int,
+    *,
+    episodes: int = 20,
+    seed: int = 0,
+    others: bool = False,
 ) -> CompetitionResult:
     """Fly ``balloons`` balloons with one pilot in one world, ``episodes`` times (side by side),
-    and score each episode as a competition (see :mod:`ballooncomp.task.scoring`)."""
-    sim = Simulator(scenario, episodes, balloons)
+    and score each episode as a competition (see :mod:`ballooncomp.task.scoring`); ``others``:
+    each balloon observes the others."""
+    sim = Simulator(scenario, episodes, balloons, others=others)
     rollout = Rollout(
         sim, pilot, seed=seed, rng=np.random.default_rng([seed, 3]), restart=False, record=False
     )

@@ -434,6 +434,9 @@ class CheckpointInfo(StrictModel):
     value: float | int | str | list | dict | None = Field(
         description="the task's curriculum value (plain data)"
     )
+    others: int = Field(
+        0, ge=0, le=100_000, description="the other balloons it observes (observe_others)"
+    )
 
 
 def load_checkpoint(path: Path) -> dict[str, Any]:
@@ -452,7 +455,9 @@ def load_checkpoint(path: Path) -> dict[str, Any]:
     ):
         raise RunDirectoryError(f"{path}: its weights are not a state dict of tensors{_FIX}")
     try:
-        CheckpointInfo.model_validate({key: checkpoint[key] for key in CheckpointInfo.model_fields})
+        CheckpointInfo.model_validate(
+            {key: checkpoint[key] for key in CheckpointInfo.model_fields if key in checkpoint}
+        )
     except ValidationError as error:
         found = "; ".join(
             f"{format_path(where)}: {what}" for where, what in problems(error, CheckpointInfo)

@@ -27,6 +27,7 @@ from ballooncomp.core.files import MIN_FREE_BYTES, writable_folder
 from ballooncomp.core.schema import StrictModel
 from ballooncomp.core.version import package_version, source_commit
 from ballooncomp.envs.conventions import generator_from
+from ballooncomp.envs.rollout import ALONE, Fleet
 from ballooncomp.envs.simulator import Simulator
 from ballooncomp.scenario import Scenario, carry_wind_files, load_shared_scenario
 from ballooncomp.scenario.overrides import changed_fields
@@ -198,6 +199,8 @@ class Trial:
         self.final_scenario: Scenario = config.final_scenario
         self.scenario_for: TaskScenarios = config.task_scenarios
         self.simulators = Simulators()
+        #: the fleet the agent is tested in: alone, or (observe_others) one like its training's
+        self.test_fleet = Fleet(config.balloons, True) if config.observe_others else ALONE
         self.ppo_config = config.resolved_ppo()
         self.curriculum = config.curriculum
         self.adaptive = self.curriculum.schedule == "adaptive"
@@ -388,6 +391,7 @@ class Trial:
             self.scenario_for(self.goal_value),
             side_by_side(protocol.envs, protocol.steps, protocol.episodes),
             keep=True,
+            fleet=self.test_fleet,
         )
         torch.manual_seed(self.config.seed)
         self.agent = make_agent(
@@ -590,6 +594,7 @@ class Trial:
             seed=seed,
             episodes=test.episodes,
             simulators=self.simulators,
+            fleet=self.test_fleet,
         )
         task = self.state.tasks[-1]
         self.test_log.append(
@@ -687,7 +692,10 @@ class Trial:
     def _collector(self, task: TaskRecord) -> Collector:
         """The collector of ``task``: ``num_envs`` environments × ``balloons`` balloons."""
         simulator = Simulator(
-            self.scenario_for(task.value), self.ppo_config.num_envs, self.config.balloons
+            self.scenario_for(task.value),
+            self.ppo_config.num_envs,
+            self.config.balloons,
+            others=self.config.observe_others,
         )
         return Collector(
             simulator,
@@ -707,6 +715,8 @@ class Trial:
                 "iteration": task.iterations,
                 "test_success": result.success,
                 "scenario": carry_wind_files(self.scenario_for(task.value).to_dict(), self.out),
+                # the other balloons it observes: it flies in worlds of that many more
+                "others": self.test_fleet.balloons - 1 if self.test_fleet.others else 0,
             },
         )
 

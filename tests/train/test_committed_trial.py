@@ -23,6 +23,7 @@ import yaml
 from pydantic import BaseModel
 
 from ballooncomp.scenario import Scenario
+from ballooncomp.train.config import TrainConfig
 from ballooncomp.train.runner import Trial
 from ballooncomp.train.summary import RunSummary
 from ballooncomp.train.sweep import TrialJob
@@ -63,9 +64,9 @@ def rerun(tmp_path_factory) -> Path:
 
 
 def is_off(key: str, value: object, model: type[BaseModel] | None) -> bool:
-    """Whether a configuration value is an option left off: None, or a field of the scenario
-    (or of its parts) at its default (``wind_observation: truth``, ``balloon.kind:
-    kinematic``)."""
+    """Whether a configuration value is an option left off: None, or a field of the trial's
+    configuration or of its scenario (or of their parts) at its default (``observe_others:
+    false``, ``wind_observation: truth``, ``balloon.kind: kinematic``)."""
     field = None if model is None else model.model_fields.get(key)
     return value is None or (field is not None and value == field.default)
 
@@ -87,7 +88,7 @@ def without_new_options(
         if key not in committed and is_off(key, value, model):
             continue
         if isinstance(value, dict) and isinstance(committed.get(key), dict):
-            inner = Scenario if key == "scenario" and model is None else part(model, key)
+            inner = Scenario if key == "scenario" and model is TrainConfig else part(model, key)
             value = without_new_options(value, committed[key], inner)
         kept[key] = value
     return kept
@@ -96,7 +97,7 @@ def without_new_options(
 def test_the_committed_trial_is_todays_configuration(rerun):
     committed = yaml.safe_load((COMMITTED / "config.yaml").read_text())
     config = yaml.safe_load((rerun / "config.yaml").read_text())
-    assert without_new_options(config, committed) == committed, (
+    assert without_new_options(config, committed, TrainConfig) == committed, (
         "the fast preset's trial configuration changed since the committed reproduction: "
         "rerun it (docs/reproduction.md) and commit its report"
     )

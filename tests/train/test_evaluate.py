@@ -21,6 +21,7 @@ class FixedLengthRollout:
     def __init__(self, lengths: list[int], winners: set[int]):
         self.lengths, self.winners = np.array(lengths), winners
         self.length = np.zeros((len(lengths), 1), dtype=np.int64)
+        self.flying = np.ones_like(self.length, dtype=bool)
 
     def step(self) -> SimpleNamespace:
         self.length += 1
@@ -44,7 +45,7 @@ class FixedLengthRollout:
 
 
 def fake_rollout(monkeypatch, lengths: list[int], winners: set[int]) -> None:
-    monkeypatch.setattr(evaluate, "Simulator", lambda scenario, envs, balloons: None)
+    monkeypatch.setattr(evaluate.Fleet, "simulator", lambda fleet, scenario, envs: None)
     monkeypatch.setattr(
         evaluate, "Rollout", lambda *args, **kwargs: FixedLengthRollout(lengths, winners)
     )
