@@ -31,13 +31,16 @@ def fly_one(scenario: Scenario, pilot: Pilot, seed: int = 0, fleet: Fleet = ALON
 
 
 def fly_until_success(
-    pilot: Pilot, scenario: Scenario, attempts: int = 50, seed: int = 0
+    pilot: Pilot, scenario: Scenario, attempts: int = 50, seed: int = 0, fleet: Fleet = ALONE
 ) -> tuple[Flight, int]:
-    """Fly ``attempts`` episodes side by side; the first successful one (by environment), or the
-    one with the most reward, and how many of the attempts succeeded."""
-    sim = Simulator(scenario, attempts, 1)
+    """Fly ``attempts`` episodes side by side (each in a world of ``fleet``, every balloon's
+    flight an attempt); the first successful one (by environment, then balloon), or the one
+    with the most reward, and how many of the attempts succeeded."""
+    sim = fleet.simulator(scenario, attempts)
     rollout = Rollout(sim, pilot, seed=seed, rng=np.random.default_rng([seed, 2]), restart=False)
-    flights = sorted(rollout.run(attempts), key=lambda flight: flight.env)
+    flights = sorted(
+        rollout.run(attempts * fleet.balloons), key=lambda flight: (flight.env, flight.balloon)
+    )
     successful = [flight for flight in flights if flight.success]
     best = successful[0] if successful else max(flights, key=lambda flight: flight.reward)
     return best, len(successful)
@@ -142,7 +145,7 @@ def agent_flights(
     found within ``attempts``): (label, flight, scenario); by default up to four across the
     curriculum, as the paper's Figure 4 (tasks 1, 2, 6, 10 of ten)."""
     from ballooncomp.train import rundir
-    from ballooncomp.train.evaluate import checkpoint_scenario, load_policy, pilot_of
+    from ballooncomp.train.evaluate import agent_fleet, checkpoint_scenario, load_policy, pilot_of
 
     run = rundir.require_run(run)
     available = rundir.versions(run)
@@ -154,8 +157,10 @@ def agent_flights(
     flights = []
     for version in versions:
         policy, checkpoint = load_policy(run, version)
-        scenario = checkpoint_scenario(run, version, checkpoint)
-        flight, _ = fly_until_success(pilot_of(policy, False, scenario), scenario, attempts, seed)
+        fleet = agent_fleet(checkpoint)  # alone, or the fleet it learned to observe
+        scenario = checkpoint_scenario(run, version, checkpoint, fleet.balloons)
+        pilot = pilot_of(policy, False, scenario)
+        flight, _ = fly_until_success(pilot, scenario, attempts, seed, fleet)
         value = checkpoint["value"]
         label = (
             f"version {version}: {value:.4g}"

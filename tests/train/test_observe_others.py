@@ -13,6 +13,7 @@ from ballooncomp.cli import app
 from ballooncomp.core.errors import ConfigError, UserError
 from ballooncomp.envs.rollout import ALONE, Fleet
 from ballooncomp.pilots.scripted import RandomPilot
+from ballooncomp.report.flights import learned_and_planned
 from ballooncomp.train import rundir
 from ballooncomp.train.config import load_train_config
 from ballooncomp.train.evaluate import (
@@ -85,7 +86,10 @@ def observing_run(tmp_path_factory) -> Path:
         },
     )
     torch.set_num_threads(1)
-    Trial(config, out).run()
+    trial = Trial(config, out)
+    trial.run()
+    # the figure `train` ends with flies the agent in its fleet
+    assert learned_and_planned(trial, out / "flight.png").stat().st_size > 10_000
     return out
 
 
@@ -128,6 +132,11 @@ def test_eval_as_pilots_flies_an_observing_agent_in_its_fleet(observing_run: Pat
     )
     assert result.exit_code == 0, result.output
     assert "of 6 flights: 3 episodes × 2 balloons, seeds 5 to 7" in result.output
+    drawn = runner.invoke(
+        app, ["render", str(observing_run), "--attempts", "2", "--out", str(observing_run / "f.png")]
+    )
+    assert drawn.exit_code == 0, drawn.output
+    assert (observing_run / "f.png").stat().st_size > 10_000
     # a command that flies one balloon says why it cannot, without a traceback
     held = runner.invoke(app, ["eval", str(observing_run), "--held-out", "2"])
     assert held.exit_code == 2 and "observe_others" in held.output
