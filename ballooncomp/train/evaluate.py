@@ -76,8 +76,10 @@ def check_fleet(checkpoint: dict[str, Any], balloons: int = 1) -> None:
     """An agent that observes ``k`` other balloons flies only in worlds of ``k + 1``."""
     fleet = agent_fleet(checkpoint)
     if fleet.others and balloons != fleet.balloons:
+        others = fleet.balloons - 1
         raise UserError(
-            f"agent version {checkpoint['task']} observes {fleet.balloons - 1} other balloons "
+            f"agent version {checkpoint['task']} observes {others} other "
+            f"balloon{'s' if others > 1 else ''} "
             f"(trained with observe_others), so it flies in worlds of {fleet.balloons} "
             f"balloons, not {balloons}; fly it with `ballooncomp eval RUN` (or --as-pilots), "
             "which gives it such worlds"

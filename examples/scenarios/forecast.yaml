@@ -2,7 +2,7 @@
 # briefed with another May sounding of the same station (the evening of 3 May 1999). Both have
 # the southerly low-level jet of an Oklahoma spring morning, at other speeds and heights: the
 # forecast of a pilot who briefs from an analogue day. The observation shows the briefing and
-# the wind the balloon felt in its last four steps; the balloon flies the 2011 sounding.
+# the wind the balloon felt in its last eight steps; the balloon flies the 2011 sounding.
 # docs/uncertainty.md flies the planner (open loop), the MPC pilot and the oracle here.
 name: forecast
 max_steps: 60                  # 60 one-minute steps: an hour
@@ -24,6 +24,7 @@ forecast:
   kind: sounding
   file: winds/OUN_1999-05-04_00Z.csv
   levels: 15
+felt_steps: 8                  # the winds felt in the last 8 steps (as forecast_1999.yaml)
 balloon:
   start: [0.5, 0.1, 0.0]       # 20 km east, 4 km north, on the ground
 task:

@@ -114,7 +114,7 @@ def test_an_observing_agent_refuses_to_fly_alone(observing_run: Path):
     scenario = ballooncomp.load_scenario(SCENARIO)
     check_fits(scenario, checkpoint, 2)  # its own fleet fits
     with pytest.raises(
-        UserError, match=r"observes 1 other balloons .* worlds of 2 balloons, not 1"
+        UserError, match=r"observes 1 other balloon \(.* worlds of 2 balloons, not 1"
     ):
         check_fits(scenario, checkpoint)
     with pytest.raises(UserError, match=r"worlds of 2 balloons, not 3"):
@@ -133,7 +133,8 @@ def test_eval_as_pilots_flies_an_observing_agent_in_its_fleet(observing_run: Pat
     assert result.exit_code == 0, result.output
     assert "of 6 flights: 3 episodes × 2 balloons, seeds 5 to 7" in result.output
     drawn = runner.invoke(
-        app, ["render", str(observing_run), "--attempts", "2", "--out", str(observing_run / "f.png")]
+        app,
+        ["render", str(observing_run), "--attempts", "2", "--out", str(observing_run / "f.png")],
     )
     assert drawn.exit_code == 0, drawn.output
     assert (observing_run / "f.png").stat().st_size > 10_000
