@@ -255,6 +255,11 @@ class Rollout:
             self.tracks.launch(slice(None))
         self.observation = self._flat()
 
+    def run_each(self) -> list[Flight]:
+        """Without restarts: every balloon's one flight, by environment, then balloon."""
+        flights = self.run(self.sim.num_envs * self.sim.num_balloons)
+        return sorted(flights, key=lambda flight: (flight.env, flight.balloon))
+
     def run(self, episodes: int) -> list[Flight]:
         """Fly until ``episodes`` flights have ended (or, without restarts, every flight has);
         the flights in the order they ended (ties: environment, then balloon)."""

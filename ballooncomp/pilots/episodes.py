@@ -78,9 +78,7 @@ def fly_pilot(
         count = min(BATCH, episodes - first)
         sim = fleet.simulator(scenario, count)
         rollout = Rollout(sim, make(scenario), seed=seed + first, restart=False)
-        batch = sorted(
-            rollout.run(count * fleet.balloons), key=lambda flight: (flight.env, flight.balloon)
-        )
+        batch = rollout.run_each()
         flights += batch
         if progress is not None:
             progress(count)

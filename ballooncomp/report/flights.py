@@ -27,7 +27,7 @@ def fly_one(scenario: Scenario, pilot: Pilot, seed: int = 0, fleet: Fleet = ALON
     """One recorded episode of ``scenario`` flown by ``pilot`` (the first balloon's, in a
     world of ``fleet``, all flown by the pilot)."""
     rollout = Rollout(fleet.simulator(scenario, 1), pilot, seed=seed, restart=False)
-    return next(flight for flight in rollout.run(fleet.balloons) if flight.balloon == 0)
+    return rollout.run_each()[0]
 
 
 def fly_until_success(
@@ -38,9 +38,7 @@ def fly_until_success(
     with the most reward, and how many of the attempts succeeded."""
     sim = fleet.simulator(scenario, attempts)
     rollout = Rollout(sim, pilot, seed=seed, rng=np.random.default_rng([seed, 2]), restart=False)
-    flights = sorted(
-        rollout.run(attempts * fleet.balloons), key=lambda flight: (flight.env, flight.balloon)
-    )
+    flights = rollout.run_each()
     successful = [flight for flight in flights if flight.success]
     best = successful[0] if successful else max(flights, key=lambda flight: flight.reward)
     return best, len(successful)
