@@ -27,7 +27,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from ballooncomp.envs.rollout import Rollout
+from ballooncomp.envs.rollout import Rollout, RolloutStep
 from ballooncomp.envs.simulator import Simulator
 from ballooncomp.train.acting import AgentPilot, Policy
 from ballooncomp.train.config import PPOConfig
@@ -81,11 +81,30 @@ class Samples:
     episodes: list[tuple[float, int, int, bool]] = field(default_factory=list)
     """(reward, steps, row, success) of each training episode that ended, in order."""
 
+    def first(self, rows: int) -> Samples:
+        """The samples of the first ``rows`` rows (views)."""
+        cut = {
+            name: None if array is None else array[:rows]
+            for name, array in vars(self).items()
+            if name != "episodes"
+        }
+        return Samples(**cut, episodes=self.episodes)
+
 
 class Collector:
     """Collects PPO's samples from a rollout of E environments × N balloons (one policy flies
     every balloon), carrying episodes across iterations; a recurrent network's memory of each
-    slot is carried with them (``memory_size`` floats)."""
+    slot is carried with them (``memory_size`` floats).
+
+    An iteration holds ``steps`` real transitions, not ``steps`` slot-steps: a balloon whose
+    flight ended waits, frozen, for the last of its world, and its waiting steps are no
+    transitions. Counting slot-steps, an iteration of eight balloons in one world could hold a
+    few dozen transitions of the one balloon still flying, and PPO's epochs over so small a
+    batch tear the policy apart (docs/multi-agent.md measures it). So the rollout runs whole
+    ``block``s of steps (a recurrent network's sequence length, which must divide the rows)
+    until it holds at least ``steps``; with one balloon per world every slot-step is real, and
+    an iteration is exactly ``steps / E`` steps of every environment, as before.
+    """
 
     def __init__(
         self,
@@ -93,12 +112,14 @@ class Collector:
         seed: int,
         bonus: CountBonus | None = None,
         memory_size: int = 0,
+        block: int = 1,
     ) -> None:
         self.pilot = AgentPilot(None)  # its policy is set at each collection
         self.rollout = Rollout(sim, self.pilot, seed=seed, record=False)
         #: an exploration bonus added to the rewards learned from (not to episode rewards)
         self.bonus = bonus
         self.memory_size = memory_size
+        self.block = block
         if memory_size:
             slots = sim.num_envs * sim.num_balloons
             self.pilot.memory = np.zeros((slots, memory_size), np.float32)
@@ -121,11 +142,15 @@ class Collector:
         self.rollout.restore(arrays, rngs)
 
     def collect(self, policy: Policy, steps: int, rng: np.random.Generator) -> Samples:
+        """At least ``steps`` real transitions, in whole blocks of rows (see the class)."""
         rollout = self.rollout
         self.pilot.policy, rollout.rng = policy, rng
         count = rollout.sim.num_envs * rollout.sim.num_balloons
-        rows, size = steps // count, rollout.observation.shape[1]
-        parts = len(rollout.sim.actions.nvec)
+        size, parts = rollout.observation.shape[1], len(rollout.sim.actions.nvec)
+        # Every world has a balloon flying at each step (it restarts when its last ends), so
+        # a row holds at least E real transitions: this many rows always suffice.
+        blocks = -(-steps // (rollout.sim.num_envs * self.block))
+        rows = blocks * self.block
         samples = Samples(
             observations=np.empty((rows, count, size), dtype=np.float32),
             actions=np.empty((rows, count, parts), dtype=np.int64),
@@ -138,24 +163,31 @@ class Collector:
         if self.memory_size:
             samples.memory = np.empty((rows, count, self.memory_size), dtype=np.float32)
             samples.starts = np.empty((rows, count), dtype=bool)
-        for row in range(rows):
-            step = rollout.step()
-            if self.memory_size:
-                samples.memory[row], samples.starts[row] = self.pilot.started
-            outcome = step.outcome
-            samples.observations[row] = step.observation
-            samples.actions[row] = step.actions.reshape(count, parts)
-            samples.rewards[row] = outcome.reward.reshape(-1)
-            if self.bonus is not None:
-                samples.rewards[row] += self.bonus(step.next_positions, step.active)
-            samples.next_observations[row] = step.next_observation
-            samples.terminated[row] = outcome.terminated.reshape(-1)
-            # Slots that were not flying (a finished balloon waiting for the others of its
-            # world) are no transitions: ended, so that GAE does not run through them.
-            samples.ended[row] = (outcome.terminated | outcome.truncated).reshape(-1) | ~step.active
-            samples.valid[row] = step.active
-            samples.episodes += [(f.reward, f.steps, row, f.success) for f in step.flights]
-        return samples
+        real = filled = 0
+        while real < steps:
+            for row in range(filled, filled + self.block):
+                real += self._record(samples, row, rollout.step(), count, parts)
+            filled += self.block
+        return samples.first(filled)
+
+    def _record(self, samples: Samples, row: int, step: RolloutStep, count: int, parts: int) -> int:
+        """Store one step of every slot in ``row``; how many were real transitions."""
+        if self.memory_size:
+            samples.memory[row], samples.starts[row] = self.pilot.started
+        outcome = step.outcome
+        samples.observations[row] = step.observation
+        samples.actions[row] = step.actions.reshape(count, parts)
+        samples.rewards[row] = outcome.reward.reshape(-1)
+        if self.bonus is not None:
+            samples.rewards[row] += self.bonus(step.next_positions, step.active)
+        samples.next_observations[row] = step.next_observation
+        samples.terminated[row] = outcome.terminated.reshape(-1)
+        # Slots that were not flying (a finished balloon waiting for the others of its
+        # world) are no transitions: ended, so that GAE does not run through them.
+        samples.ended[row] = (outcome.terminated | outcome.truncated).reshape(-1) | ~step.active
+        samples.valid[row] = step.active
+        samples.episodes += [(f.reward, f.steps, row, f.success) for f in step.flights]
+        return int(step.active.sum())
 
 
 # ---------------------------------------------------------------------------- update
@@ -374,6 +406,22 @@ class PPO:
             everything = sequences.select(tensor(np.arange(sequences.count)))
             logits, _ = everything.unroll(agent)
         return self._report(logits, everything.actions, everything.old_log_probs, losses)
+
+
+def collection_block(config: PPOConfig, balloons: int, recurrent: bool) -> int:
+    """The rows an iteration's collection comes in (see :class:`Collector`): for a recurrent
+    network the sequence length of an iteration of ``steps_per_iteration / (num_envs ×
+    balloons)`` rows, so that sequences cut any iteration evenly; else 1."""
+    if not recurrent:
+        return 1
+    rows = config.steps_per_iteration // (config.num_envs * balloons)
+    return sequence_length(rows, config.minibatch_size)
+
+
+def most_iteration_steps(config: PPOConfig, balloons: int, block: int) -> int:
+    """The most real transitions one iteration collects: fewer than ``steps_per_iteration``
+    before its last block, which adds at most a block of every slot."""
+    return config.steps_per_iteration - 1 + block * config.num_envs * balloons
 
 
 def sequence_length(rows: int, minibatch_size: int) -> int:

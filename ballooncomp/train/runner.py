@@ -45,7 +45,7 @@ from ballooncomp.train.evaluate import (
 )
 from ballooncomp.train.explore import make_bonus
 from ballooncomp.train.networks import load_agent, make_agent
-from ballooncomp.train.ppo import PPO, Collector
+from ballooncomp.train.ppo import PPO, Collector, collection_block, most_iteration_steps
 from ballooncomp.train.summary import GoalTest, RunSummary, TaskSummary
 
 Progress = Callable[[dict[str, Any]], None]
@@ -485,7 +485,9 @@ class Trial:
                 return (
                     f"task {task.number} has {task.iterations} iterations, more than max_iterations"
                 )
-            if task.steps > task.iterations * self.ppo_config.steps_per_iteration:
+            if task.steps > task.iterations * most_iteration_steps(
+                self.ppo_config, self.config.balloons, self._block
+            ):
                 return f"task {task.number} has more steps than its iterations collect"
             if task.best_iteration > task.iterations:
                 return f"task {task.number} has its best iteration after its last"
@@ -702,7 +704,13 @@ class Trial:
             derive_seed(self.config.seed, "train", task.number),
             self.bonus,
             self.agent.memory_size,
+            self._block,
         )
+
+    @property
+    def _block(self) -> int:
+        """The rows each iteration's collection comes in (:func:`collection_block`)."""
+        return collection_block(self.ppo_config, self.config.balloons, self.agent.memory_size > 0)
 
     def _checkpoint(self, task: TaskRecord, result: TestResult) -> None:
         rundir.save_checkpoint(

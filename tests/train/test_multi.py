@@ -17,9 +17,9 @@ from ballooncomp.envs.conventions import InvalidActionError
 from ballooncomp.envs.rollout import Rollout
 from ballooncomp.envs.simulator import Simulator
 from ballooncomp.train import rundir
-from ballooncomp.train.config import TrainConfig
-from ballooncomp.train.networks import MLPAgent
-from ballooncomp.train.ppo import Collector
+from ballooncomp.train.config import PPOConfig, TrainConfig
+from ballooncomp.train.networks import GRUAgent, MLPAgent
+from ballooncomp.train.ppo import PPO, Collector, collection_block, most_iteration_steps
 from ballooncomp.train.runner import Trial
 
 
@@ -90,6 +90,44 @@ def test_episode_lengths_count_only_flying_steps():
     assert samples.valid.sum() == lengths + running
 
 
+def test_an_iteration_holds_its_steps_in_real_transitions():
+    # Balloons that wait for their world's last flight are no transitions: the collection
+    # runs on until it holds the steps asked for, whatever the balloons per world.
+    torch.manual_seed(0)
+    sim = Simulator(ballooncomp.load_scenario("paper", vertical_speed=0.25), 1, 6)
+    collector = Collector(sim, seed=0)
+    policy = MLPAgent(sim.observation_size, sim.actions.nvec, (8,)).policy()
+    rng = np.random.default_rng(0)
+    for _ in range(3):
+        samples = collector.collect(policy, 60, rng)
+        assert not samples.valid.all()  # balloons waited: ten rows of six would not do
+        assert 60 <= samples.valid.sum() < 60 + 6  # the last row adds at most one per slot
+        assert samples.valid[:-1].sum() < 60  # and no row more than needed
+        assert len(samples.rewards) == len(samples.observations) == len(samples.ended)
+
+
+def test_one_balloon_per_world_collects_exactly_its_steps():
+    sim = Simulator(ballooncomp.load_scenario("paper", vertical_speed=0.25), 3, 1)
+    policy = MLPAgent(sim.observation_size, sim.actions.nvec, (8,)).policy()
+    samples = Collector(sim, seed=0).collect(policy, 60, np.random.default_rng(0))
+    assert samples.valid.shape == (20, 3) and samples.valid.all()
+
+
+def test_a_recurrent_collection_comes_in_whole_sequences():
+    config = PPOConfig(num_envs=1, steps_per_iteration=24, minibatch_size=4)
+    block = collection_block(config, 6, recurrent=True)  # 4 rows of six slots: sequences of 4
+    assert block == 4 and collection_block(config, 6, recurrent=False) == 1
+    sim = Simulator(ballooncomp.load_scenario("paper", vertical_speed=0.25), 1, 6)
+    agent = GRUAgent(sim.observation_size, sim.actions.nvec, hidden=(8, 8))
+    collector = Collector(sim, seed=0, memory_size=agent.memory_size, block=block)
+    learner, rng = PPO(agent, config.model_copy(update={"epochs": 1})), np.random.default_rng(0)
+    for _ in range(3):
+        samples = collector.collect(agent.policy(), 24, rng)
+        assert len(samples.observations) % block == 0 and samples.valid.sum() >= 24
+        assert samples.valid.sum() <= most_iteration_steps(config, 6, block)
+        assert np.isfinite(learner.update(samples, rng)["policy_loss"])
+
+
 def test_a_short_multi_balloon_training_run(tmp_path: Path):
     config = TrainConfig(
         preset="fast",
@@ -105,8 +143,10 @@ def test_a_short_multi_balloon_training_run(tmp_path: Path):
     )
     summary = Trial(config, tmp_path / "run").run()
     assert summary.training_steps > 0
-    # Waiting balloons' steps are not counted: at most 400 per iteration.
-    assert summary.training_steps <= 400 * summary.task_list[0].iterations
+    # Each iteration holds 400 real transitions or a few more (its last row's, 2 × 4 slots);
+    # waiting balloons' steps are not counted.
+    iterations = summary.task_list[0].iterations
+    assert 400 * iterations <= summary.training_steps <= (400 + 7) * iterations
     episodes = rundir.read_jsonl(tmp_path / "run" / rundir.TRAIN)
     assert any(e["success"] for e in episodes)  # some balloon found the goal
     result = CliRunner().invoke(
