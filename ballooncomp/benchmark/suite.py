@@ -15,7 +15,6 @@ from __future__ import annotations
 import json
 import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -28,6 +27,7 @@ from ballooncomp.benchmark.algorithms import CannotFly, algorithm
 from ballooncomp.benchmark.table import write_table
 from ballooncomp.core.errors import ConfigError, UserError, explain
 from ballooncomp.core.files import atomic_write, link_out_of, read_text
+from ballooncomp.core.parallel import as_finished, check_backend
 from ballooncomp.core.schema import StrictModel
 from ballooncomp.core.version import COMMIT_PATTERN, UNKNOWN, package_version, source_commit
 from ballooncomp.scenario import Scenario, carry_wind_files, load_scenario
@@ -272,8 +272,15 @@ def run_benchmark(
     resume: bool = False,
     progress: Progress | None = None,
     conditions: Sequence[str] = (protocol.REFERENCE,),
+    backend: str = "local",
+    address: str | None = None,
 ) -> dict[str, Any]:
-    """Run (or continue) a benchmark in ``out``; its benchmark.json as a dict."""
+    """Run (or continue) a benchmark in ``out``; its benchmark.json as a dict.
+
+    ``jobs`` rows run side by side: in a local process pool, or with ``backend="ray"`` as Ray
+    tasks (on the cluster at ``address``, or a local Ray); the rows do not depend on where
+    they ran."""
+    check_backend(backend)
     say = progress or (lambda done, total, label: None)
     out = Path(out)
     if out.is_symlink():
@@ -312,31 +319,23 @@ def run_benchmark(
     data = save()
     total, finished = len(planned), len(planned) - len(pending)
     say(finished, total, pending[0].label if pending else "done")
-    if jobs <= 1:
+    if jobs <= 1 and backend == "local":  # in this process: nothing to start
         for job in pending:
             say(finished, total, job.label)
             rows.append(run_job(job))
             finished += 1
             data = save()
     else:
-        from ballooncomp.train.sweep import exit_with_parent
-
-        with ProcessPoolExecutor(max_workers=jobs, initializer=exit_with_parent) as pool:
-            running = {pool.submit(run_job, job): job for job in pending}
-            while running:
-                ended, _ = wait(running, return_when=FIRST_COMPLETED)
-                for future in ended:
-                    job = running.pop(future)
-                    try:
-                        rows.append(future.result())
-                    except BaseException:  # keep what ended; --resume runs the rest
-                        for other in running:
-                            other.cancel()
-                        save()
-                        raise
-                    finished += 1
-                    say(finished, total, job.label)
+        results = as_finished(run_job, pending, jobs, backend, address)
+        try:
+            for index, row in results:
+                rows.append(row)
+                finished += 1
+                say(finished, total, pending[index].label)
                 data = save()
+        except BaseException:  # keep what ended; --resume runs the rest
+            save()
+            raise
     say(total, total, "done")
     write_table(out, data)
     return data

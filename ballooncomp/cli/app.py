@@ -14,6 +14,8 @@ from ballooncomp.cli.bench import bench_app
 from ballooncomp.cli.benchmark import benchmark_command
 from ballooncomp.cli.common import (
     MARKUP,
+    Address,
+    Backend,
     Settings,
     comma_names,
     console,
@@ -606,13 +608,8 @@ def reproduce_command(
     jobs: Annotated[
         int | None, typer.Option(min=1, help="Trials side by side (default: the number of cores).")
     ] = None,
-    backend: Annotated[
-        str, typer.Option(help="local (a process pool) or ray (the \\[ray] extra).")
-    ] = "local",
-    address: Annotated[
-        str | None,
-        typer.Option(help="A Ray cluster's address (--backend ray); default: a local Ray."),
-    ] = None,
+    backend: Backend = "local",
+    address: Address = None,
     resume: Annotated[
         bool, typer.Option("--resume", help="Continue an interrupted reproduction in --out.")
     ] = False,

@@ -7,7 +7,14 @@ from typing import Annotated
 
 import typer
 
-from ballooncomp.cli.common import comma_names, console, progress_line, user_errors
+from ballooncomp.cli.common import (
+    Address,
+    Backend,
+    comma_names,
+    console,
+    progress_line,
+    user_errors,
+)
 from ballooncomp.core.errors import UserError
 
 
@@ -53,6 +60,8 @@ def benchmark_command(
         ),
     ] = "reference",
     jobs: Annotated[int, typer.Option(min=1, max=256, help="Rows side by side.")] = 1,
+    backend: Backend = "local",
+    address: Address = None,
     resume: Annotated[
         bool, typer.Option("--resume", help="Continue an interrupted benchmark in --out.")
     ] = False,
@@ -78,6 +87,8 @@ def benchmark_command(
             budget=steps,
             episodes=episodes,
             jobs=jobs,
+            backend=backend,
+            address=address,
             resume=resume,
             progress=None if quiet else show,
             conditions=_names(conditions, "--conditions"),

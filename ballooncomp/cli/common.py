@@ -131,3 +131,16 @@ Settings = Annotated[
         "--set vertical_speed=0.25 --set task.radius=0.05. Repeatable.",
     ),
 ]
+
+#: where independent jobs run (``ballooncomp.core.parallel``), for the commands that run many
+Backend = Annotated[
+    str,
+    typer.Option(
+        help="local (a process pool) or ray (the \\[ray] extra: Ray tasks, on --address's "
+        "cluster or a local Ray)."
+    ),
+]
+Address = Annotated[
+    str | None,
+    typer.Option(help="A Ray cluster's address (--backend ray); default: a local Ray."),
+]

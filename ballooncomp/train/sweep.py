@@ -14,12 +14,8 @@ ones continue from their last saved state, and none is lost.
 from __future__ import annotations
 
 import copy
-import multiprocessing
-import multiprocessing.connection
 import os
-import threading
 from collections.abc import Callable, Sequence
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -28,6 +24,7 @@ from pydantic import Field, ValidationError
 
 from ballooncomp.core.errors import UserError, explain
 from ballooncomp.core.files import writable_folder
+from ballooncomp.core.parallel import as_finished, check_backend
 from ballooncomp.core.schema import SEED_LIMIT, Seed, StrictModel
 from ballooncomp.core.version import (
     COMMIT_PATTERN,
@@ -53,7 +50,6 @@ EXPERIMENTS: dict[str, dict[str, Any]] = {
     },
 }
 MANIFEST = "reproduction.json"
-BACKENDS = ("local", "ray")
 # What a new reproduction runs where nothing else is asked (the manifest's fields).
 DEFAULTS = {
     "presets": ["paper"],
@@ -197,8 +193,7 @@ def reproduce(
         "seed": seed,
         "overrides": overrides,
     }
-    if backend not in BACKENDS:
-        raise UserError(f"unknown backend {backend!r}; use {' or '.join(BACKENDS)}")
+    check_backend(backend)
     if root.exists() and not root.is_dir():
         raise UserError(f"--out {root} is a file; give a folder for the reproduction")
     if (root / MANIFEST).exists() and not resume:
@@ -239,10 +234,17 @@ def reproduce(
     counts = {"done": len(results), "running": 0, "left": len(pending), "total": len(jobs_list)}
     report(dict(counts))
     workers = jobs or os.cpu_count() or 1
-    if backend == "local":
-        _run_local(jobs_list, pending, workers, results, counts, report)
-    else:
-        _run_ray(jobs_list, pending, workers, address, results, counts, report)
+
+    def running(now: int, left: int) -> None:
+        counts.update(running=now, left=left)
+        report(dict(counts))
+
+    trials = [jobs_list[index] for index in pending]
+    for position, summary in as_finished(run_trial, trials, workers, backend, address, running):
+        results[pending[position]] = summary
+        counts["done"] += 1
+    counts.update(running=0, left=0)
+    report(dict(counts))
     return [results[index] for index in range(len(jobs_list))]
 
 
@@ -277,79 +279,3 @@ def _manifest(asked: dict[str, Any], stored: dict[str, Any] | None, root: Path) 
             "--resume continues it as it was made: drop what differs or choose another --out"
         )
     return stored
-
-
-def exit_with_parent() -> None:
-    """Pool initializer: a worker ends when the reproduction's own process dies, even by SIGKILL,
-    rather than finish its trial unseen and linger (its trial resumes from its saved state)."""
-    parent = multiprocessing.parent_process()
-    if parent is None:
-        return
-
-    def watch() -> None:
-        multiprocessing.connection.wait([parent.sentinel])
-        os._exit(1)
-
-    threading.Thread(target=watch, daemon=True, name="exit-with-parent").start()
-
-
-def _run_local(
-    jobs: list[TrialJob],
-    pending: list[int],
-    workers: int,
-    results: dict,
-    counts: dict,
-    report: Progress,
-) -> None:
-    with ProcessPoolExecutor(max_workers=workers, initializer=exit_with_parent) as pool:
-        queue = list(pending)
-        running: dict = {}
-        while queue or running:
-            while queue and len(running) < workers:
-                index = queue.pop(0)
-                running[pool.submit(run_trial, jobs[index])] = index
-            counts.update(running=len(running), left=len(queue))
-            report(dict(counts))
-            finished, _ = wait(running, return_when=FIRST_COMPLETED)
-            for future in finished:
-                results[running.pop(future)] = future.result()
-                counts["done"] += 1
-        counts.update(running=0, left=0)
-        report(dict(counts))
-
-
-def _run_ray(
-    jobs: list[TrialJob],
-    pending: list[int],
-    workers: int,
-    address: str | None,
-    results: dict,
-    counts: dict,
-    report: Progress,
-) -> None:
-    try:
-        import ray
-    except ImportError:
-        raise UserError("--backend ray needs the [ray] extra: pip install -e '.[ray]'") from None
-    started = not ray.is_initialized()
-    if started:
-        if address:
-            ray.init(address=address, log_to_driver=False)
-        else:
-            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
-    try:
-        remote = ray.remote(num_cpus=1)(run_trial)
-        running = {remote.remote(jobs[index]): index for index in pending}
-        while running:
-            # Ray queues what it cannot start yet: at most `workers` run at a time here.
-            counts.update(running=min(len(running), workers), left=max(len(running) - workers, 0))
-            report(dict(counts))
-            finished, _ = ray.wait(list(running), num_returns=1)
-            for reference in finished:
-                results[running.pop(reference)] = ray.get(reference)
-                counts["done"] += 1
-        counts.update(running=0, left=0)
-        report(dict(counts))
-    finally:
-        if started:
-            ray.shutdown()

@@ -77,6 +77,27 @@ def test_a_benchmark_runs_end_to_end_and_resumes(tmp_path, monkeypatch):
     assert len(data["rows"]) == 5
 
 
+def comparable_rows(data: dict) -> list[dict]:
+    rows = [{k: v for k, v in row.items() if k != "wall_seconds"} for row in data["rows"]]
+    return sorted(rows, key=lambda row: (row["algo"], row["seed"]))
+
+
+def test_rows_side_by_side_in_a_pool_or_on_ray_are_the_rows_run_one_by_one(tmp_path):
+    pytest.importorskip("ray")
+    asked = {"tasks": ["jdg"], "algos": ["ours"], "seeds": 2, "budget": 100, "episodes": 2}
+    alone = suite.run_benchmark(tmp_path / "alone", **asked)
+    pool = suite.run_benchmark(tmp_path / "pool", jobs=2, **asked)
+    command = ["benchmark", "--out", str(tmp_path / "ray"), "--tasks", "jdg", "--algos", "ours"]
+    command += ["--seeds", "2", "--steps", "100", "--episodes", "2", "--jobs", "2", "--quiet"]
+    result = CliRunner().invoke(app, [*command, "--backend", "ray"])
+    assert result.exit_code == 0, result.output
+    ray = json.loads((tmp_path / "ray" / "benchmark.json").read_text())
+    assert len(alone["rows"]) == 5  # ours and random at two seeds, the planner
+    assert comparable_rows(pool) == comparable_rows(alone) == comparable_rows(ray)
+    table = (tmp_path / "alone" / "benchmark.md").read_text()
+    assert (tmp_path / "ray" / "benchmark.md").read_text() == table
+
+
 def test_ours_trains_within_the_budget_into_a_run_directory(tmp_path):
     out = tmp_path / "bench"
     data = suite.run_benchmark(out, tasks=["jdg"], algos=["ours"], seeds=1, budget=100, episodes=2)
@@ -119,6 +140,7 @@ def test_a_third_party_algorithm_joins_the_table(tmp_path, monkeypatch):
         (["--tasks", "nope"], "unknown task 'nope'"),
         (["--tasks", " , "], "--tasks: give one or more names"),
         (["--conditions", "windy"], "--conditions: unknown condition 'windy'"),
+        (["--backend", "slurm"], "unknown backend 'slurm'; use local or ray"),
     ],
 )
 def test_bad_options_are_one_message_and_leave_nothing(tmp_path, arguments, message):
