@@ -2,12 +2,14 @@
 who replans on the forecast corrected by the wind it felt (model predictive control).
 
 Beside them, the ``planner`` (:func:`~ballooncomp.pilots.scripted.planned_pilot`) plans once on
-the briefing and flies it open loop. All three plan an episode whose launch and task are fixed;
-only the wind may be drawn (randomised, an ensemble's member, another wind than the briefing).
+the briefing and flies it open loop. All three plan an episode whose task is fixed; only the
+wind may be drawn (randomised, an ensemble's member, another wind than the briefing), and over a
+launch area each balloon's flight is planned from the point it launched at.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,7 +18,12 @@ from ballooncomp.core.errors import UserError
 from ballooncomp.envs.rollout import View
 from ballooncomp.envs.simulator import Simulator
 from ballooncomp.pilots.planner import require_fixed_episode
-from ballooncomp.pilots.scripted import plan_in, searchable_by_states
+from ballooncomp.pilots.scripted import (
+    launch_point,
+    launch_scenario,
+    plan_in,
+    searchable_by_states,
+)
 from ballooncomp.scenario import Scenario
 from ballooncomp.world import WindField, WindSchedule
 
@@ -36,24 +43,29 @@ class OraclePilot:
     search finds): the ceiling the other pilots are measured against."""
 
     def __init__(self, scenario: Scenario) -> None:
-        if scenario.balloon.launch_area is not None:
-            raise UserError("the oracle needs one launch point: remove balloon.launch_area")
         self.scenario = scenario
+        #: over a launch area, each balloon's flight is planned from where it launched
+        self.each_launch = scenario.balloon.launch_area is not None
         self._nothing = no_plan(scenario)
         self._plans: dict[int, np.ndarray] = {}  # row → the plan of its episode
-        self._known: dict[bytes, np.ndarray] = {}  # a wind's tables → its plan
+        self._known: dict[bytes, np.ndarray] = {}  # a wind's tables (and launch) → its plan
 
-    def _plan(self, wind: WindField | WindSchedule) -> np.ndarray:
+    def _plan(self, wind: WindField | WindSchedule, point: np.ndarray) -> np.ndarray:
         key = (wind.tables if isinstance(wind, WindSchedule) else wind.table).tobytes()
+        scenario = self.scenario
+        if self.each_launch:
+            key += point.tobytes()
+            scenario = launch_scenario(scenario, point)
         if key not in self._known:
             self._known[key] = plan_in(
-                self.scenario, wind, max_states=REPLAN_MAX_STATES, best_attempt=True
+                scenario, wind, max_states=REPLAN_MAX_STATES, best_attempt=True
             )
         return self._known[key]
 
     def act(self, view: View, rng: np.random.Generator) -> np.ndarray:
         for row in np.flatnonzero(view.starts):
-            self._plans[int(row)] = self._plan(view.world.episode_wind(int(view.envs[row])))
+            wind = view.world.episode_wind(int(view.envs[row]))
+            self._plans[int(row)] = self._plan(wind, launch_point(view, row))
         plans = [self._plans[row] for row in range(len(view.steps))]
         return np.stack(
             [_planned(plan, int(step)) for plan, step in zip(plans, view.steps, strict=True)]
@@ -66,6 +78,7 @@ class _Flight:
 
     correction: np.ndarray  # (S,) complex: felt minus briefed, where it flew
     plan: np.ndarray  # the actions planned, from the step planned_at on
+    scenario: Scenario  # what it plans: the scenario, launched where this balloon launched
     planned_at: int = 0
     tried_at: int = 0  # the last step it planned (or tried to)
     news: bool = False  # it felt a wind the corrected briefing did not predict since then
@@ -89,19 +102,24 @@ class MPCPilot:
             raise UserError(
                 f"the MPC pilot replans at most every `every` steps: give at least 1, got {every}"
             )
-        if scenario.balloon.launch_area is not None:
-            raise UserError("the MPC pilot needs one launch point: remove balloon.launch_area")
         if not searchable_by_states(scenario):
             raise UserError(
                 f"the MPC pilot replans from the balloon's position, but task {scenario.task.id!r} "
                 "carries a flight state its verdicts read: use the planner or the oracle"
             )
         self.scenario, self.every = scenario, int(every)
+        #: over a launch area, each balloon's flight is planned from where it launched
+        self.each_launch = scenario.balloon.launch_area is not None
         self.forecast = scenario.build_forecast()
-        require_fixed_episode(scenario, self.forecast.wind)
+        require_fixed_episode(self._launched(scenario.balloon.start), self.forecast.wind)
         self._nothing = no_plan(scenario)
         self._flights: dict[int, _Flight] = {}
-        self._launch_plan: np.ndarray | None = None  # every episode's first: the briefing's
+        #: each launch's first plan (the briefing's): one launch point, or one per point
+        self._launch_plans: dict[bytes, np.ndarray] = {}
+
+    def _launched(self, point: Sequence[float] | np.ndarray) -> Scenario:
+        """The scenario planned for a balloon launched at ``point``."""
+        return launch_scenario(self.scenario, point) if self.each_launch else self.scenario
 
     def _learn(self, flight: _Flight, position: np.ndarray, step: int) -> None:
         """Correct the briefing by the wind felt in the step from ``flight.previous``."""
@@ -126,7 +144,8 @@ class MPCPilot:
             if step == 0 or flight is None:
                 stations = self.forecast.geometry.num_stations
                 correction = np.zeros(stations, dtype=np.complex128)
-                flight = self._flights[row] = _Flight(correction, self._nothing)
+                launched = self._launched(launch_point(view, row))
+                flight = self._flights[row] = _Flight(correction, self._nothing, launched)
             elif view.flying[row] and flight.previous is not None:
                 self._learn(flight, position, step)
             due = flight.news and step - flight.tried_at >= self.every
@@ -140,13 +159,15 @@ class MPCPilot:
     def _replan(self, flight: _Flight, state: np.ndarray, step: int) -> None:
         """Plan again from the balloon's ``state`` (its position; a thermal balloon's own too)."""
         flight.tried_at, flight.news = step, False
-        if step == 0 and self._launch_plan is not None:  # nothing felt yet: the same plan
-            flight.plan, flight.planned_at = self._launch_plan, 0
+        launch = flight.scenario.balloon.start
+        key = np.asarray(launch, dtype=np.float64).tobytes()
+        if step == 0 and key in self._launch_plans:  # nothing felt yet: the same plan
+            flight.plan, flight.planned_at = self._launch_plans[key], 0
             return
         wind = self.forecast.corrected(flight.correction)
         try:
             plan = plan_in(
-                self.scenario,
+                flight.scenario,
                 wind,
                 start=state,
                 first_step=step,
@@ -157,7 +178,7 @@ class MPCPilot:
             return
         flight.plan, flight.planned_at = plan, step
         if step == 0:
-            self._launch_plan = plan
+            self._launch_plans[key] = plan
 
 
 def no_plan(scenario: Scenario) -> np.ndarray:

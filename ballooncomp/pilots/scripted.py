@@ -28,7 +28,7 @@ from ballooncomp.pilots.planner import (
     shortest_flight,
 )
 from ballooncomp.pilots.search import search_flight
-from ballooncomp.scenario import Scenario
+from ballooncomp.scenario import Scenario, load_scenario
 from ballooncomp.task.marks import DROP
 from ballooncomp.world import WindField, WindSchedule
 
@@ -127,9 +127,52 @@ def planned_pilot(scenario: Scenario) -> PlanPilot:
     (:meth:`~ballooncomp.scenario.Scenario.build_forecast`) and flown open loop: the pilot who
     never looks out; where nothing succeeds in the briefing, it flies the best attempt the
     cross-entropy search finds (it is flown in another wind, which may be kinder)."""
+    if scenario.balloon.launch_area is not None:  # where nothing succeeds: the best attempt
+        return EachLaunchPilot(lambda point: _planned_launch(launch_scenario(scenario, point)))
     if not draws_its_wind(scenario):
         return PlanPilot(plan_in(scenario))
     return PlanPilot(plan_in(scenario, scenario.build_forecast().wind, best_attempt=True))
+
+
+def _planned_launch(scenario: Scenario) -> PlanPilot:
+    wind = scenario.build_forecast().wind if draws_its_wind(scenario) else None
+    return PlanPilot(plan_in(scenario, wind, best_attempt=True))
+
+
+def launch_scenario(scenario: Scenario, point: Sequence[float] | np.ndarray) -> Scenario:
+    """``scenario`` launched from ``point`` only (its units): one launch of its launch area, as
+    a scenario the planners plan."""
+    fields = {"balloon.start": [float(x) for x in point], "balloon.launch_area": None}
+    return load_scenario(scenario, **fields)
+
+
+def launch_point(view: View, row: int) -> np.ndarray:
+    """Where row ``row``'s balloon launched (the scenario's units), (3,)."""
+    return view.world.start_coords[:, int(view.envs[row]), int(view.balloons[row])]
+
+
+class EachLaunchPilot:
+    """Over a launch area: each balloon flies the plan ``plan_for(point)`` makes for the point it
+    launched at (made when its episode starts; one per point)."""
+
+    def __init__(self, plan_for: Callable[[np.ndarray], PlanPilot]) -> None:
+        self.plan_for = plan_for
+        self._known: dict[bytes, PlanPilot] = {}
+        self._rows: dict[int, PlanPilot] = {}  # row → its episode's plan
+
+    def act(self, view: View, rng: np.random.Generator) -> np.ndarray:
+        for row in np.flatnonzero(view.starts):
+            point = launch_point(view, row)
+            key = point.tobytes()
+            if key not in self._known:
+                self._known[key] = self.plan_for(point.copy())
+            self._rows[int(row)] = self._known[key]
+        return np.stack(
+            [
+                self._rows[row].plan[min(int(step), self._rows[row].steps)]
+                for row, step in enumerate(view.steps)
+            ]
+        )
 
 
 def plan_in(

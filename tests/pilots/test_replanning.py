@@ -188,3 +188,25 @@ def test_the_hesitation_waltz_example_is_flown_by_every_pilot_on_the_forecast():
     assert mpc.episodes == 4  # flown, not refused: HWZ's flight state is the balloon's
     for name in ("forecast_sounding.yaml", "forecast_thermal.yaml"):  # the agents' memory
         assert load_scenario(folder / name).felt_memory == 8
+
+
+def test_over_a_launch_area_each_balloon_flies_the_plan_of_its_own_launch():
+    # Each of four balloons (two worlds of two) launches at its own drawn point; every planning
+    # pilot flies it as it flies the scenario launched from that point alone (in this known
+    # wind, the planner's flight, which succeeds).
+    scenario = load_scenario(
+        "paper", **{"balloon.launch_area": {"low": [0.49, 0.49, 0.0], "high": [0.51, 0.51, 0.0]}}
+    )
+    for name in ("planner", "oracle", "mpc"):
+        sim = Simulator(scenario, 2, 2)
+        flown = Rollout(sim, make_pilot(name, scenario), seed=5, restart=False).run_each()
+        assert len({tuple(flight.positions[0]) for flight in flown}) == 4  # four launch points
+        assert len({flight.actions.tobytes() for flight in flown}) > 1  # which need other plans
+        for flight in flown:
+            alone = load_scenario(
+                scenario,
+                **{"balloon.start": flight.positions[0].tolist(), "balloon.launch_area": None},
+            )
+            own = flights(alone, "planner", count=1)[0]
+            assert flight.success and own.success, name
+            np.testing.assert_array_equal(flight.actions, own.actions)
