@@ -12,6 +12,7 @@ its run directory).
 
 from __future__ import annotations
 
+import contextlib
 import json
 import time
 from collections.abc import Callable, Sequence
@@ -328,11 +329,12 @@ def run_benchmark(
     else:
         results = as_finished(run_job, pending, jobs, backend, address)
         try:
-            for index, row in results:
-                rows.append(row)
-                finished += 1
-                say(finished, total, pending[index].label)
-                data = save()
+            with contextlib.closing(results):  # an error here cancels the rows not started
+                for index, row in results:
+                    rows.append(row)
+                    finished += 1
+                    say(finished, total, pending[index].label)
+                    data = save()
         except BaseException:  # keep what ended; --resume runs the rest
             save()
             raise

@@ -27,9 +27,20 @@ Running = Callable[[int, int], None]
 
 
 def check_backend(backend: str) -> None:
-    """A UserError naming the backends unless ``backend`` is one."""
+    """A UserError naming the backends unless ``backend`` is one this installation has (Ray
+    needs its extra): checked before anything is written."""
     if backend not in BACKENDS:
         raise UserError(f"unknown backend {backend!r}; use {' or '.join(BACKENDS)}")
+    if backend == "ray":
+        _import_ray()
+
+
+def _import_ray() -> Any:
+    try:
+        import ray
+    except ImportError:
+        raise UserError("--backend ray needs the [ray] extra: pip install -e '.[ray]'") from None
+    return ray
 
 
 def as_finished(
@@ -44,8 +55,9 @@ def as_finished(
 
     ``function`` must be importable by name (a worker process, or a Ray worker on another
     machine, imports it). A job's error is raised once the jobs not yet started are cancelled;
-    what ended before it was yielded. ``address``: a Ray cluster's (``ray`` only); without one a
-    local Ray of ``workers`` CPUs is started, and shut down at the end.
+    what ended before it, or with it, was yielded. ``address``: a Ray cluster's (``ray`` only);
+    without one a local Ray of ``workers`` CPUs is started, and shut down at the end. Close the
+    generator (``contextlib.closing``) where the caller may stop early: that cancels the rest.
     """
     check_backend(backend)
     told = running or (lambda _running, _left: None)
@@ -82,9 +94,13 @@ def _local(
                     started[pool.submit(function, items[index])] = index
                 told(len(started), len(queue))
                 ended, _ = wait(started, return_when=FIRST_COMPLETED)
-                for future in ended:
+                failed = [future for future in ended if future.exception() is not None]
+                for future in ended:  # what ended well first, then the first error
                     index = started.pop(future)
-                    yield index, future.result()
+                    if future not in failed:
+                        yield index, future.result()
+                if failed:
+                    raise failed[0].exception()
         finally:  # an error, or the caller stopped: start nothing more
             for future in started:
                 future.cancel()
@@ -97,14 +113,17 @@ def _ray(
     address: str | None,
     told: Running,
 ) -> Iterator[tuple[int, Any]]:
-    try:
-        import ray
-    except ImportError:
-        raise UserError("--backend ray needs the [ray] extra: pip install -e '.[ray]'") from None
+    ray = _import_ray()
     fresh = not ray.is_initialized()
     if fresh:
         if address:
-            ray.init(address=address, log_to_driver=False)
+            try:
+                ray.init(address=address, log_to_driver=False)
+            except ConnectionError:
+                raise UserError(
+                    f"--address {address!r}: no Ray cluster answers there; give a running "
+                    "cluster's address (ray status shows it), or none for a local Ray"
+                ) from None
         else:
             ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
     try:

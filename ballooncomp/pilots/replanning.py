@@ -19,6 +19,7 @@ from ballooncomp.envs.rollout import View
 from ballooncomp.envs.simulator import Simulator
 from ballooncomp.pilots.planner import require_fixed_episode
 from ballooncomp.pilots.scripted import (
+    a_launch,
     launch_point,
     launch_scenario,
     plan_in,
@@ -46,6 +47,8 @@ class OraclePilot:
         self.scenario = scenario
         #: over a launch area, each balloon's flight is planned from where it launched
         self.each_launch = scenario.balloon.launch_area is not None
+        if self.each_launch:  # refused now, not at the first flight
+            require_fixed_episode(a_launch(scenario), scenario.build_forecast().wind)
         self._nothing = no_plan(scenario)
         self._plans: dict[int, np.ndarray] = {}  # row → the plan of its episode
         self._known: dict[bytes, np.ndarray] = {}  # a wind's tables (and launch) → its plan
@@ -111,7 +114,7 @@ class MPCPilot:
         #: over a launch area, each balloon's flight is planned from where it launched
         self.each_launch = scenario.balloon.launch_area is not None
         self.forecast = scenario.build_forecast()
-        require_fixed_episode(self._launched(scenario.balloon.start), self.forecast.wind)
+        require_fixed_episode(a_launch(scenario), self.forecast.wind)
         self._nothing = no_plan(scenario)
         self._flights: dict[int, _Flight] = {}
         #: each launch's first plan (the briefing's): one launch point, or one per point

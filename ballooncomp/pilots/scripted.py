@@ -128,6 +128,8 @@ def planned_pilot(scenario: Scenario) -> PlanPilot:
     never looks out; where nothing succeeds in the briefing, it flies the best attempt the
     cross-entropy search finds (it is flown in another wind, which may be kinder)."""
     if scenario.balloon.launch_area is not None:  # where nothing succeeds: the best attempt
+        wind = scenario.build_forecast().wind if draws_its_wind(scenario) else None
+        require_fixed_episode(a_launch(scenario), wind)  # refused now, not at the first flight
         return EachLaunchPilot(lambda point: _planned_launch(launch_scenario(scenario, point)))
     if not draws_its_wind(scenario):
         return PlanPilot(plan_in(scenario))
@@ -144,6 +146,13 @@ def launch_scenario(scenario: Scenario, point: Sequence[float] | np.ndarray) -> 
     a scenario the planners plan."""
     fields = {"balloon.start": [float(x) for x in point], "balloon.launch_area": None}
     return load_scenario(scenario, **fields)
+
+
+def a_launch(scenario: Scenario) -> Scenario:
+    """``scenario`` launched from one point of its launch area (its low corner), or itself: what
+    the planners check that one launch fixes the rest of an episode in."""
+    area = scenario.balloon.launch_area
+    return scenario if area is None else launch_scenario(scenario, area.low)
 
 
 def launch_point(view: View, row: int) -> np.ndarray:

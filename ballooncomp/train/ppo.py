@@ -101,7 +101,8 @@ class Collector:
     transitions. Counting slot-steps, an iteration of eight balloons in one world could hold a
     few dozen transitions of the one balloon still flying, and PPO's epochs over so small a
     batch tear the policy apart (docs/multi-agent.md measures it). So the rollout runs whole
-    ``block``s of steps (a recurrent network's sequence length, which must divide the rows)
+    ``block``s of rows (:func:`collection_block`: for a recurrent network a length that
+    divides one balloon per world's iteration, so that its sequences cut the rows evenly)
     until it holds at least ``steps``; with one balloon per world every slot-step is real, and
     an iteration is exactly ``steps / E`` steps of every environment, as before.
     """

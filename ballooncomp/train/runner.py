@@ -628,7 +628,9 @@ class Trial:
         task.steps += steps
         state.total_steps += steps
         rows = []
-        start, width = state.total_steps - steps, samples.valid.shape[1]
+        start = state.total_steps - steps
+        # real transitions collected by the end of each row (a waiting balloon's are none)
+        so_far = np.cumsum(samples.valid.sum(axis=1))
         for reward, length, row, success in samples.episodes:
             state.episodes += 1
             rows.append(
@@ -641,7 +643,7 @@ class Trial:
                     "success": success,
                     "steps": length,
                     # Training steps when the episode ended (every environment's, so far).
-                    "total_steps": min(start + (row + 1) * width, state.total_steps),
+                    "total_steps": start + int(so_far[row]),
                 }
             )
         self.train_log.append(rows)

@@ -13,6 +13,7 @@ ones continue from their last saved state, and none is lost.
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import os
 from collections.abc import Callable, Sequence
@@ -240,9 +241,11 @@ def reproduce(
         report(dict(counts))
 
     trials = [jobs_list[index] for index in pending]
-    for position, summary in as_finished(run_trial, trials, workers, backend, address, running):
-        results[pending[position]] = summary
-        counts["done"] += 1
+    finished = as_finished(run_trial, trials, workers, backend, address, running)
+    with contextlib.closing(finished):
+        for position, summary in finished:
+            results[pending[position]] = summary
+            counts["done"] += 1
     counts.update(running=0, left=0)
     report(dict(counts))
     return [results[index] for index in range(len(jobs_list))]

@@ -4,6 +4,8 @@ algorithm."""
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -82,18 +84,30 @@ def comparable_rows(data: dict) -> list[dict]:
     return sorted(rows, key=lambda row: (row["algo"], row["seed"]))
 
 
-def test_rows_side_by_side_in_a_pool_or_on_ray_are_the_rows_run_one_by_one(tmp_path):
-    pytest.importorskip("ray")
-    asked = {"tasks": ["jdg"], "algos": ["ours"], "seeds": 2, "budget": 100, "episodes": 2}
-    alone = suite.run_benchmark(tmp_path / "alone", **asked)
-    pool = suite.run_benchmark(tmp_path / "pool", jobs=2, **asked)
-    command = ["benchmark", "--out", str(tmp_path / "ray"), "--tasks", "jdg", "--algos", "ours"]
-    command += ["--seeds", "2", "--steps", "100", "--episodes", "2", "--jobs", "2", "--quiet"]
-    result = CliRunner().invoke(app, [*command, "--backend", "ray"])
-    assert result.exit_code == 0, result.output
-    ray = json.loads((tmp_path / "ray" / "benchmark.json").read_text())
+ASKED = {"tasks": ["jdg"], "algos": ["ours"], "seeds": 2, "budget": 100, "episodes": 2}
+
+
+def test_rows_side_by_side_in_a_pool_are_the_rows_run_one_by_one(tmp_path):
+    alone = suite.run_benchmark(tmp_path / "alone", **ASKED)
+    pool = suite.run_benchmark(tmp_path / "pool", jobs=2, **ASKED)
     assert len(alone["rows"]) == 5  # ours and random at two seeds, the planner
-    assert comparable_rows(pool) == comparable_rows(alone) == comparable_rows(ray)
+    assert comparable_rows(pool) == comparable_rows(alone)
+    table = (tmp_path / "alone" / "benchmark.md").read_text()
+    assert (tmp_path / "pool" / "benchmark.md").read_text() == table
+
+
+def test_rows_on_ray_are_the_rows_run_one_by_one(tmp_path):
+    pytest.importorskip("ray")
+    alone = suite.run_benchmark(tmp_path / "alone", **ASKED)
+    # The command in a process of its own, so that the local Ray it starts (and whatever Ray
+    # leaves in a process after its shutdown) stays out of this test session's process.
+    command = [sys.executable, "-m", "ballooncomp", "benchmark", "--out", str(tmp_path / "ray")]
+    command += ["--tasks", "jdg", "--algos", "ours", "--seeds", "2", "--steps", "100"]
+    command += ["--episodes", "2", "--jobs", "2", "--backend", "ray", "--quiet"]
+    result = subprocess.run(command, capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    ray = json.loads((tmp_path / "ray" / "benchmark.json").read_text())
+    assert comparable_rows(ray) == comparable_rows(alone)
     table = (tmp_path / "alone" / "benchmark.md").read_text()
     assert (tmp_path / "ray" / "benchmark.md").read_text() == table
 

@@ -210,3 +210,16 @@ def test_over_a_launch_area_each_balloon_flies_the_plan_of_its_own_launch():
             own = flights(alone, "planner", count=1)[0]
             assert flight.success and own.success, name
             np.testing.assert_array_equal(flight.actions, own.actions)
+
+
+@pytest.mark.parametrize("name", ["planner", "oracle", "mpc"])
+def test_a_launch_area_with_other_draws_is_refused_before_any_flight(name):
+    scenario = load_scenario(
+        "paper",
+        **{
+            "balloon.launch_area": {"low": [0.49, 0.49, 0.0], "high": [0.51, 0.51, 0.0]},
+            "balloon.vertical_speed_range": [0.02, 0.03],
+        },
+    )
+    with pytest.raises(UserError, match="planning needs one vertical speed"):
+        make_pilot(name, scenario)

@@ -17,6 +17,7 @@ from ballooncomp.envs.conventions import InvalidActionError
 from ballooncomp.envs.rollout import Rollout
 from ballooncomp.envs.simulator import Simulator
 from ballooncomp.train import rundir
+from ballooncomp.train.acting import AgentPilot
 from ballooncomp.train.config import PPOConfig, TrainConfig
 from ballooncomp.train.networks import GRUAgent, MLPAgent
 from ballooncomp.train.ppo import PPO, Collector, collection_block, most_iteration_steps
@@ -107,10 +108,19 @@ def test_an_iteration_holds_its_steps_in_real_transitions():
 
 
 def test_one_balloon_per_world_collects_exactly_its_steps():
-    sim = Simulator(ballooncomp.load_scenario("paper", vertical_speed=0.25), 3, 1)
+    # 60 steps of 3 worlds: 20 rows, the very observations and actions a rollout flies in them.
+    scenario = ballooncomp.load_scenario("paper", vertical_speed=0.25)
+    torch.manual_seed(0)
+    sim = Simulator(scenario, 3, 1)
     policy = MLPAgent(sim.observation_size, sim.actions.nvec, (8,)).policy()
     samples = Collector(sim, seed=0).collect(policy, 60, np.random.default_rng(0))
     assert samples.valid.shape == (20, 3) and samples.valid.all()
+    pilot = AgentPilot(policy)
+    rollout = Rollout(Simulator(scenario, 3, 1), pilot, seed=0, record=False)
+    rollout.rng = np.random.default_rng(0)
+    steps = [rollout.step() for _ in range(20)]
+    np.testing.assert_array_equal(samples.observations, [s.observation for s in steps])
+    np.testing.assert_array_equal(samples.actions[..., 0], [s.actions for s in steps])
 
 
 def test_a_recurrent_collection_comes_in_whole_sequences():
@@ -149,6 +159,11 @@ def test_a_short_multi_balloon_training_run(tmp_path: Path):
     assert 400 * iterations <= summary.training_steps <= (400 + 7) * iterations
     episodes = rundir.read_jsonl(tmp_path / "run" / rundir.TRAIN)
     assert any(e["success"] for e in episodes)  # some balloon found the goal
+    # An episode's total_steps are the real transitions when it ended: every row adds some, so
+    # the iteration's last value is shared only by episodes that ended in its last row (at most
+    # one per slot), not by every episode that ended after the first 400 slot-steps.
+    first = [e["total_steps"] for e in episodes if e["iteration"] == 1]
+    assert first == sorted(first) and first.count(max(first)) <= 8
     result = CliRunner().invoke(
         app, ["eval", str(tmp_path / "run"), "--episodes", "3"], env={"COLUMNS": "200"}
     )

@@ -43,9 +43,19 @@ def test_ray_gives_the_same_summaries_as_the_local_pool(tmp_path):
     local = reproduce(
         tmp_path / "local", experiments=["two_steps"], trials=2, jobs=2, overrides=TINY
     )
-    remote = reproduce(
-        tmp_path / "ray", experiments=["two_steps"], trials=2, jobs=2, backend="ray", overrides=TINY
-    )
+    # The command in a process of its own, so that the local Ray it starts (and whatever Ray
+    # leaves in a process after its shutdown) stays out of this test session's process.
+    out = tmp_path / "ray"
+    command = [sys.executable, "-m", "ballooncomp", "reproduce", "--out", str(out), "--quiet"]
+    command += ["--experiments", "two_steps", "--trials", "2", "--jobs", "2", "--backend", "ray"]
+    for key, value in TINY.items():
+        command += ["--set", f"{key}={value}"]
+    result = subprocess.run(command, capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    remote = [
+        RunSummary.read(out / "paper" / "two_steps" / f"trial-{n:02d}" / rundir.SUMMARY)
+        for n in range(2)
+    ]
     assert [comparable(s) for s in local] == [comparable(s) for s in remote]
 
 
