@@ -55,11 +55,10 @@ class OraclePilot:
 
     def _plan(self, wind: WindField | WindSchedule, point: np.ndarray) -> np.ndarray:
         key = (wind.tables if isinstance(wind, WindSchedule) else wind.table).tobytes()
-        scenario = self.scenario
         if self.each_launch:
             key += point.tobytes()
-            scenario = launch_scenario(scenario, point)
         if key not in self._known:
+            scenario = launch_scenario(self.scenario, point) if self.each_launch else self.scenario
             self._known[key] = plan_in(
                 scenario, wind, max_states=REPLAN_MAX_STATES, best_attempt=True
             )

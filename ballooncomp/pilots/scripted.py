@@ -127,17 +127,16 @@ def planned_pilot(scenario: Scenario) -> PlanPilot:
     (:meth:`~ballooncomp.scenario.Scenario.build_forecast`) and flown open loop: the pilot who
     never looks out; where nothing succeeds in the briefing, it flies the best attempt the
     cross-entropy search finds (it is flown in another wind, which may be kinder)."""
-    if scenario.balloon.launch_area is not None:  # where nothing succeeds: the best attempt
-        wind = scenario.build_forecast().wind if draws_its_wind(scenario) else None
-        require_fixed_episode(a_launch(scenario), wind)  # refused now, not at the first flight
-        return EachLaunchPilot(lambda point: _planned_launch(launch_scenario(scenario, point)))
-    if not draws_its_wind(scenario):
-        return PlanPilot(plan_in(scenario))
-    return PlanPilot(plan_in(scenario, scenario.build_forecast().wind, best_attempt=True))
-
-
-def _planned_launch(scenario: Scenario) -> PlanPilot:
     wind = scenario.build_forecast().wind if draws_its_wind(scenario) else None
+    if scenario.balloon.launch_area is not None:  # where nothing succeeds: the best attempt
+        require_fixed_episode(a_launch(scenario), wind)  # refused now, not at the first flight
+        return EachLaunchPilot(
+            lambda point: PlanPilot(
+                plan_in(launch_scenario(scenario, point), wind, best_attempt=True)
+            )
+        )
+    if wind is None:
+        return PlanPilot(plan_in(scenario))
     return PlanPilot(plan_in(scenario, wind, best_attempt=True))
 
 
