@@ -73,6 +73,8 @@ class Ours:
     seedless: bool = False
     #: PPO fields over the fast preset's
     ppo: tuple[tuple[str, Any], ...] = ()
+    #: curriculum fields over the default ones
+    curriculum: tuple[tuple[str, Any], ...] = ()
 
     def train(self, source: str, steps: int, seed: int, folder: Path) -> Trained:
         from ballooncomp.train import rundir
@@ -86,7 +88,7 @@ class Ours:
                 "preset": "fast",
                 "ppo": dict(self.ppo),
                 "seed": seed,
-                "curriculum": {"total_steps": steps},
+                "curriculum": {**dict(self.curriculum), "total_steps": steps},
             }
         )
         trial = Trial(config, folder)

@@ -33,7 +33,7 @@ from ballooncomp.cli.score import score_command
 from ballooncomp.cli.viewer import replay_command, serve_command
 from ballooncomp.cli.wind import wind_app
 from ballooncomp.task import registry
-from ballooncomp.train.schedules import CURRICULA, listed
+from ballooncomp.train.schedules import ALONG_PLAN, CURRICULA, listed
 
 if TYPE_CHECKING:  # imported where used: the command line starts without them
     from ballooncomp.pilots.episodes import PilotReport
@@ -194,7 +194,10 @@ def fly_command(
 
 Curriculum = Annotated[
     str | None,
-    typer.Option(help=f"{listed(list(CURRICULA))} (default: the config's, else fast)."),
+    typer.Option(
+        help=f"{listed([*CURRICULA, 'custom', ALONG_PLAN])}: {ALONG_PLAN} starts along the "
+        "planner's flight (default: the config's, else fast)."
+    ),
 ]
 
 

@@ -103,6 +103,7 @@ class RolloutStep:
     next_observation: np.ndarray  # (E·N, D) after the step, before any world started again
     next_positions: np.ndarray  # (E·N, 3) where the balloons were then
     active: np.ndarray  # (E·N,) the slot was flying at the step's start: a real transition
+    guided: np.ndarray  # (E·N,) of those, flown by the scenario's guide: not the pilot's
     flights: list[Flight]  # the flights that ended in this step
 
 
@@ -186,6 +187,14 @@ class Rollout:
         sim = self.sim
         observation, actions = self.observation, self._actions()
         active = self.flying.copy()
+        guided = np.zeros(sim.shape, dtype=bool)
+        if sim.guide_steps:  # what is flown there is the guide's: record it
+            guided[:] = sim.guided()[:, None]
+            guided &= active
+            plan = sim.guide_actions()[:, None]  # (E, 1, parts)
+            actions[guided] = np.broadcast_to(
+                plan[..., 0] if actions.ndim == 2 else plan, actions.shape
+            )[guided]
         outcome = sim.step(actions)
         ended = (outcome.terminated | outcome.truncated) & active
         self.length += active
@@ -214,6 +223,7 @@ class Rollout:
             next_observation,
             next_positions,
             active.reshape(-1),
+            guided.reshape(-1),
             flights,
         )
 

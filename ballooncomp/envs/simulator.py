@@ -158,6 +158,13 @@ class Simulator:
         # the batched ones by a test), since numpy's per-call cost is most of a single
         # balloon's step.
         self.advance = self._advance_one if self.world.one_balloon else self._advance_batch
+        #: the steps of each flight the scenario's guide flies, the pilots' actions ignored
+        self.guide_steps = 0 if scenario.guide is None else scenario.guide.steps
+        if self.guide_steps:
+            guide = scenario.guide.action_array(len(self.actions.nvec))  # type: ignore[union-attr]
+            self._guide = guide[: self.guide_steps]
+            self._unguided = self.advance
+            self.advance = self._advance_guided
         balloon = scenario.balloon
         self._launch_one = (
             self.world.one_balloon
@@ -338,6 +345,29 @@ class Simulator:
             outcome = self._pay(outcome, _FLAGS[out_of_time][0])
         self.episode_reward[0, 0] += outcome.reward.item()
         return outcome
+
+    def guided(self) -> np.ndarray:
+        """(E,) whether each environment's next step is flown by the scenario's guide."""
+        return self.world.steps < self.guide_steps
+
+    def guide_actions(self) -> np.ndarray:
+        """(E, parts): the guide's action at each environment's next step (needs a guide)."""
+        return self._guide[np.minimum(self.world.steps, self.guide_steps - 1)]
+
+    def _advance_guided(
+        self, vertical: np.ndarray, task_action: np.ndarray | None = None
+    ) -> Outcome:
+        """The step, the guide's actions flown where its share of the flight is not over."""
+        guided = self.guided()
+        if guided.any():
+            plan = self.guide_actions()[:, None]  # (E, 1, parts): every balloon of a world
+            where = guided[:, None]
+            vertical = np.where(where, plan[..., 0], vertical)
+            if plan.shape[-1] > 1:
+                task_action = np.where(
+                    where, plan[..., 1], 0 if task_action is None else task_action
+                )
+        return self._unguided(vertical, task_action)
 
     # -------------------------------------------------------------------------- reading
     def observe(self) -> dict[str, np.ndarray] | np.ndarray:

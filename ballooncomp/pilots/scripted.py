@@ -140,6 +140,16 @@ def planned_pilot(scenario: Scenario) -> PlanPilot:
     return PlanPilot(plan_in(scenario, wind, best_attempt=True))
 
 
+def guide_flight(scenario: Scenario) -> np.ndarray:
+    """The flight a reverse curriculum starts along (``curriculum.schedule: along_plan``): the
+    planner's, or where the wind flown is drawn, the planner's on the briefing (the best
+    attempt where nothing succeeds there). A UserError where there is none to start along."""
+    if scenario.balloon.launch_area is not None:
+        raise UserError("a guide is one flight, from one launch point: remove balloon.launch_area")
+    wind = scenario.build_forecast().wind if draws_its_wind(scenario) else None
+    return plan_in(scenario, wind, best_attempt=wind is not None)
+
+
 def launch_scenario(scenario: Scenario, point: Sequence[float] | np.ndarray) -> Scenario:
     """``scenario`` launched from ``point`` only (its units): one launch of its launch area, as
     a scenario the planners plan."""

@@ -23,7 +23,7 @@ from pydantic import (
 from ballooncomp.core.errors import ConfigError, FieldProblem, problems
 from ballooncomp.core.schema import LISTS, Point, StrictModel
 from ballooncomp.scenario.site import SiteConfig, derived_balloon
-from ballooncomp.task import TaskConfig, registry
+from ballooncomp.task import Batch, TaskConfig, registry
 from ballooncomp.task.rules import RulesConfig
 from ballooncomp.weather import WindConfig, WindRandomizationConfig
 from ballooncomp.world import (
@@ -145,6 +145,33 @@ class BalloonConfig(StrictModel):
         return self
 
 
+class GuideConfig(StrictModel):
+    """A handover: the first ``share`` of the flight ``actions`` describe is flown by them, the
+    pilot's actions at those steps ignored, and the pilot flies on from there. A reverse
+    curriculum along a known flight (``curriculum.schedule: along_plan``) starts the balloon
+    near the goal so: a large share first, then smaller ones, down to 0 (the task itself)."""
+
+    actions: list[int | Annotated[tuple[int, int], LISTS]] = Field(
+        max_length=1_000_000,
+        description="the flight's actions, one per step: the vertical index, or [vertical, "
+        "task] for a task with an action of its own",
+    )
+    share: float = Field(
+        0.0, ge=0.0, lt=1.0, description="the share of the flight flown by `actions` (0: none)"
+    )
+
+    @property
+    def steps(self) -> int:
+        """The steps of each flight the guide flies: ``share`` of its actions, rounded down."""
+        return int(self.share * len(self.actions))
+
+    def action_array(self, parts: int) -> np.ndarray:
+        """The actions as (T, ``parts``) integers, a task part of 0 ("nothing") where only the
+        vertical one is given."""
+        rows = [(a, 0) if isinstance(a, int) else tuple(a) for a in self.actions]
+        return np.array(rows, dtype=np.int64).reshape(-1, 2)[:, :parts]
+
+
 def _task_class(task_id: Any) -> type:
     """The registered task class, or a FieldProblem at ``id`` that says what exists."""
     try:
@@ -238,6 +265,11 @@ class Scenario(StrictModel):
     task: TaskSpec
     rules: RulesConfig | None = Field(
         None, description="prohibited zones, a scoring period, altitude limits (any task)"
+    )
+    guide: GuideConfig | None = Field(
+        None,
+        description="fly the first share of every flight along these actions, then hand over "
+        "(a reverse curriculum's start along a known flight)",
     )
 
     @model_validator(mode="before")
@@ -389,6 +421,38 @@ class Scenario(StrictModel):
         found = task_class.scenario_problems(self.task.params, self)
         if found:
             raise FieldProblem([(("task", *path), message) for path, message in found])
+        return self
+
+    @model_validator(mode="after")
+    def _guide_fits(self) -> Scenario:
+        """A guide's actions are actions of this scenario, at most one per step."""
+        guide = self.guide
+        if guide is None:
+            return self
+        if len(guide.actions) > self.max_steps:
+            raise FieldProblem.at(
+                ("guide", "actions"),
+                f"{len(guide.actions)} actions for a flight of at most {self.max_steps} steps: "
+                "give at most max_steps",
+            )
+        # the task's own choices may follow its parameters (a declaration among its points)
+        task = _task_class(self.task.id)(self.task.params, Batch(1, 1, self.max_steps))
+        counts = (self.actions, task.task_actions)
+        for step, action in enumerate(guide.actions):
+            parts = (action,) if isinstance(action, int) else action
+            if len(parts) == 2 and counts[1] == 1:
+                raise FieldProblem.at(
+                    ("guide", "actions", step),
+                    f"[vertical, task] for task {self.task.id!r}, which has no action of its "
+                    "own: give the vertical index alone",
+                )
+            for part, (value, count) in enumerate(zip(parts, counts, strict=False)):
+                if not 0 <= value < count:
+                    what = ("vertical", "task")[part]
+                    raise FieldProblem.at(
+                        ("guide", "actions", step),
+                        f"the {what} action {value} is not one of 0..{count - 1}",
+                    )
         return self
 
     @model_validator(mode="after")

@@ -20,7 +20,14 @@ from ballooncomp.scenario import Scenario, load_scenario
 from ballooncomp.scenario.overrides import changed_fields
 from ballooncomp.train.explore import ExplorationConfig
 from ballooncomp.train.networks import PPO_SETTINGS, Activation, HiddenSizes, network_settings
-from ballooncomp.train.schedules import CURRICULA, fixed_schedule, listed
+from ballooncomp.train.schedules import (
+    ALONG_PLAN,
+    ALONG_PLAN_SHARES,
+    CURRICULA,
+    GUIDE_PARAMETER,
+    fixed_schedule,
+    listed,
+)
 
 
 class PPOConfig(StrictModel):
@@ -190,12 +197,16 @@ NAMED_PARAMETER = "balloon.vertical_speed"
 class CurriculumConfig(StrictModel):
     """Which tasks to train on, in which order, how each is tested, and when to move on."""
 
-    schedule: Literal[(*CURRICULA, "custom")] = Field(  # type: ignore[valid-type]
+    schedule: Literal[(*CURRICULA, "custom", ALONG_PLAN)] = Field(  # type: ignore[valid-type]
         "fast",
-        description=f"a named curriculum ({listed(list(CURRICULA))}), or custom with `values`",
+        description=f"a named curriculum ({listed(list(CURRICULA))}), custom with `values`, "
+        f"or {ALONG_PLAN}: start along the planner's flight, a share of it flown for the pilot "
+        f"(`values`, default {ALONG_PLAN_SHARES}), the last share 0",
     )
     values: list[Any] | None = Field(
-        None, max_length=10_000, description="the parameter's value per task (schedule custom)"
+        None,
+        max_length=10_000,
+        description=f"the parameter's value per task (schedule custom; {ALONG_PLAN}: the shares)",
     )
     parameter: str = Field(
         NAMED_PARAMETER,
@@ -226,13 +237,46 @@ class CurriculumConfig(StrictModel):
         AdaptiveConfig(), description="settings of the adaptive curriculum"
     )
 
+    @model_validator(mode="before")
+    @classmethod
+    def _along_plan(cls, data: Any) -> Any:
+        """along_plan varies the guide's share: its parameter, and its shares by default."""
+        if not isinstance(data, Mapping) or data.get("schedule") != ALONG_PLAN:
+            return data
+        if data.get("parameter", GUIDE_PARAMETER) != GUIDE_PARAMETER:
+            raise FieldProblem.at(
+                ("parameter",),
+                f"schedule {ALONG_PLAN} varies {GUIDE_PARAMETER}, not {data['parameter']!r}: "
+                "remove parameter (or use schedule custom)",
+            )
+        return {"parameter": GUIDE_PARAMETER, "values": ALONG_PLAN_SHARES, **data}
+
+    @model_validator(mode="after")
+    def _shares(self) -> CurriculumConfig:
+        """along_plan's shares lie in [0, 1), the last 0: the final task is the whole flight."""
+        if self.schedule != ALONG_PLAN:
+            return self
+        for i, value in enumerate(self.values or []):
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value < 1:
+                raise FieldProblem.at(
+                    ("values", i),
+                    f"{value!r} is no share of the planner's flight: give a number in [0, 1)",
+                )
+        if not self.values or self.values[-1] != 0:
+            raise FieldProblem.at(
+                ("values",),
+                f"the last share is {self.values[-1] if self.values else None!r}: end with 0, "
+                "so that the final task is the whole flight",
+            )
+        return self
+
     @model_validator(mode="after")
     def _values(self) -> CurriculumConfig:
         if self.schedule == "custom" and not self.values:
             raise FieldProblem.at(
                 ("values",), "schedule custom needs a list of values, one per task"
             )
-        if self.schedule != "custom" and self.values is not None:
+        if self.schedule not in ("custom", ALONG_PLAN) and self.values is not None:
             raise FieldProblem.at(
                 ("values",), f"only schedule custom takes values (schedule is {self.schedule})"
             )
@@ -249,7 +293,7 @@ class CurriculumConfig(StrictModel):
                 "the adaptive schedule ends by its sampling iterations: remove total_steps "
                 "(or give max_steps per task)",
             )
-        named = self.schedule not in ("custom", "adaptive")
+        named = self.schedule not in ("custom", "adaptive", ALONG_PLAN)
         if named and self.parameter != NAMED_PARAMETER:
             raise FieldProblem.at(
                 ("parameter",),
@@ -356,12 +400,14 @@ class TrainConfig(StrictModel):
         except ConfigError as error:
             raise FieldProblem([(("scenario",), problem) for problem in error.problems]) from None
         curriculum = self.curriculum
+        if curriculum.schedule == ALONG_PLAN:
+            self._final = final = along_plan_final(final)
         if curriculum.schedule == "adaptive":
             named = {
                 ("adaptive", "start"): curriculum.adaptive.start,
                 ("adaptive", "goal"): curriculum.adaptive.goal,
             }
-        elif curriculum.schedule == "custom":
+        elif curriculum.schedule in ("custom", ALONG_PLAN):
             named = {("values", i): value for i, value in enumerate(curriculum.values or [])}
         else:
             named = {
@@ -444,6 +490,32 @@ class TrainConfig(StrictModel):
             ):
                 del data["ppo"][key]
         return data
+
+
+def along_plan_final(final: Scenario) -> Scenario:
+    """The final scenario of an along_plan curriculum: ``final`` with the planner's flight as
+    its guide, at a share of 0 (the task itself); a scenario that has it already is kept (a run
+    read back is not planned again)."""
+    from ballooncomp.core.errors import UserError
+    from ballooncomp.pilots.scripted import guide_flight
+
+    if final.guide is not None:
+        if final.guide.share != 0:
+            raise FieldProblem.at(
+                ("scenario", "guide", "share"),
+                f"is {final.guide.share}, but schedule {ALONG_PLAN} sets the guide's share per "
+                "task: set it to 0, or remove the guide",
+            )
+        return final
+    try:
+        plan = guide_flight(final)
+    except UserError as error:
+        raise FieldProblem.at(
+            ("curriculum", "schedule"),
+            f"{ALONG_PLAN} starts along the planner's flight, and there is none: {error}; use "
+            "another schedule",
+        ) from None
+    return load_scenario(final, guide={"actions": plan.tolist(), "share": 0.0})
 
 
 class TaskScenarios:

@@ -90,6 +90,19 @@ class Samples:
         }
         return Samples(**cut, episodes=self.episodes)
 
+    def grown(self, rows: int) -> Samples:
+        """These samples with room for ``rows`` rows, the rows filled so far kept."""
+
+        def grow(array: np.ndarray | None) -> np.ndarray | None:
+            if array is None:
+                return None
+            bigger = np.empty((rows, *array.shape[1:]), dtype=array.dtype)
+            bigger[: len(array)] = array
+            return bigger
+
+        arrays = {name: grow(array) for name, array in vars(self).items() if name != "episodes"}
+        return Samples(**arrays, episodes=self.episodes)
+
 
 class Collector:
     """Collects PPO's samples from a rollout of E environments × N balloons (one policy flies
@@ -104,7 +117,9 @@ class Collector:
     ``block``s of rows (:func:`collection_block`: for a recurrent network a length that
     divides one balloon per world's iteration, so that its sequences cut the rows evenly)
     until it holds at least ``steps``; with one balloon per world every slot-step is real, and
-    an iteration is exactly ``steps / E`` steps of every environment, as before.
+    an iteration is exactly ``steps / E`` steps of every environment, as before. The steps a
+    scenario's guide flies (:class:`~ballooncomp.scenario.models.GuideConfig`) are no
+    transitions of the pilot's either: they are flown, not learned from, nor counted.
     """
 
     def __init__(
@@ -149,7 +164,8 @@ class Collector:
         count = rollout.sim.num_envs * rollout.sim.num_balloons
         size, parts = rollout.observation.shape[1], len(rollout.sim.actions.nvec)
         # Every world has a balloon flying at each step (it restarts when its last ends), so
-        # a row holds at least E real transitions: this many rows always suffice.
+        # a row holds at least E real transitions: this many rows suffice, unless a guide
+        # flies some of them (then the rows grow as needed).
         blocks = -(-steps // (rollout.sim.num_envs * self.block))
         rows = blocks * self.block
         samples = Samples(
@@ -166,6 +182,8 @@ class Collector:
             samples.starts = np.empty((rows, count), dtype=bool)
         real = filled = 0
         while real < steps:
+            if filled + self.block > len(samples.valid):
+                samples = samples.grown(2 * len(samples.valid))
             for row in range(filled, filled + self.block):
                 real += self._record(samples, row, rollout.step(), count, parts)
             filled += self.block
@@ -179,16 +197,19 @@ class Collector:
         samples.observations[row] = step.observation
         samples.actions[row] = step.actions.reshape(count, parts)
         samples.rewards[row] = outcome.reward.reshape(-1)
+        # The pilot's own transitions: not a waiting balloon's, nor a step the guide flew.
+        own = step.active & ~step.guided
         if self.bonus is not None:
-            samples.rewards[row] += self.bonus(step.next_positions, step.active)
+            samples.rewards[row] += self.bonus(step.next_positions, own)
         samples.next_observations[row] = step.next_observation
         samples.terminated[row] = outcome.terminated.reshape(-1)
         # Slots that were not flying (a finished balloon waiting for the others of its
-        # world) are no transitions: ended, so that GAE does not run through them.
-        samples.ended[row] = (outcome.terminated | outcome.truncated).reshape(-1) | ~step.active
-        samples.valid[row] = step.active
+        # world) or were flown by the guide are no transitions of the pilot's: ended, so that
+        # GAE does not run through them.
+        samples.ended[row] = (outcome.terminated | outcome.truncated).reshape(-1) | ~own
+        samples.valid[row] = own
         samples.episodes += [(f.reward, f.steps, row, f.success) for f in step.flights]
-        return int(step.active.sum())
+        return int(own.sum())
 
 
 # ---------------------------------------------------------------------------- update

@@ -34,6 +34,14 @@ SCHEDULES: dict[str, Callable[[], list[float]]] = {
 }
 #: every named curriculum: the fixed ones, and the paper's adaptive curriculum (Algorithm 3)
 CURRICULA = (*SCHEDULES, "adaptive")
+#: the reverse curriculum along the planner's flight: each task starts the pilot a share of
+#: the way along it (the scenario's guide flies that share), from near the goal back to the
+#: launch (docs/training.md)
+ALONG_PLAN = "along_plan"
+#: along_plan's parameter: the share of the planner's flight the guide flies
+GUIDE_PARAMETER = "guide.share"
+#: along_plan's shares by default: most of the flight flown for the pilot, then less, then none
+ALONG_PLAN_SHARES = [0.8, 0.6, 0.4, 0.2, 0.0]
 
 
 def fixed_schedule(name: str) -> list[float]:

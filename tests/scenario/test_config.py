@@ -300,6 +300,7 @@ def test_every_documented_field_is_in_docs():
         weather.WindKeyframe,
         weather.WindRandomizationConfig,
         rules.RulesConfig,
+        config.GuideConfig,
         rules.ProhibitedCylinder,
         rules.ProhibitedBox,
         rules.ScoringPeriod,
