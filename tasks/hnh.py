@@ -8,7 +8,16 @@ from typing import Annotated, Any
 import numpy as np
 from pydantic import Field
 
-from ballooncomp.task import Batch, ObservationKey, Point, Task, TaskConfig, TaskStep, distance
+from ballooncomp.task import (
+    Batch,
+    Learning,
+    ObservationKey,
+    Point,
+    Task,
+    TaskConfig,
+    TaskStep,
+    distance,
+)
 from ballooncomp.task.entries import ShownState
 from ballooncomp.task.marks import MARK_SIZE, Marks, marker_step
 from ballooncomp.world import World, any_true
@@ -47,6 +56,9 @@ class HareAndHounds(Task):
     better = "smaller"
     task_actions = 2
     name = "Hare and Hounds"
+    #: learned from the flight's end back along the planner's flight, on its result: the
+    #: vertical speed's curriculum did not learn it at 300,000 steps (docs/benchmark.md)
+    learning = Learning("along_plan", "result")
     result_description = "distance marker–hare's target"
     aliases = {"hare_plan": "task.hare_plan", "radius": "task.radius"}
 

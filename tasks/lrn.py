@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 from pydantic import Field
 
-from ballooncomp.task import Batch, ObservationKey, Task, TaskConfig, TaskStep, constant
+from ballooncomp.task import Batch, Learning, ObservationKey, Task, TaskConfig, TaskStep, constant
 from ballooncomp.task.marks import DROP, MARK_SIZE, Marks, dropping
 from ballooncomp.world import World, any_true
 
@@ -44,6 +44,9 @@ class LandRun(Task):
     better = "larger"
     task_actions = 2
     name = "Land Run"
+    #: learned from the flight's end back along the planner's flight, on its result: the
+    #: vertical speed's curriculum did not learn it at 300,000 steps (docs/benchmark.md)
+    learning = Learning("along_plan", "result")
     result_description = "area of triangle ABC"
     result_unit = "area"
     aliases = {"leg_steps": "task.leg_steps"}

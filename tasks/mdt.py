@@ -11,6 +11,7 @@ from pydantic import Field
 from ballooncomp.task import (
     Batch,
     BestTrackPoint,
+    Learning,
     ObservationKey,
     Point,
     Task,
@@ -55,6 +56,9 @@ class MinimumDistance(Task):
     better = "smaller"
     task_actions = 2
     name = "Minimum Distance"
+    #: learned from the flight's end back along the planner's flight, on its result: the
+    #: vertical speed's curriculum did not learn it at 300,000 steps (docs/benchmark.md)
+    learning = Learning("along_plan", "result")
     result_description = "distance reference–marker or best track point after the minimum time"
     aliases = {"min_steps": "task.min_steps", "radius": "task.radius"}
 

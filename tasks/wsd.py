@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 from pydantic import Field
 
-from ballooncomp.task import Batch, ObservationKey, Point
+from ballooncomp.task import Batch, Learning, ObservationKey, Point
 from ballooncomp.task.declarations import DECLARED_SIZE, LaunchChoice, RingConfig
 from ballooncomp.task.entries import steps_left
 from ballooncomp.task.marks import FIRST_CHOICE
@@ -42,6 +42,9 @@ class WatershipDown(HareAndHounds):
 
     Config = WatershipDownConfig
     name = "Watership Down"
+    #: learned from the flight's end back along the planner's flight, on its result: the
+    #: vertical speed's curriculum did not learn it at 300,000 steps (docs/benchmark.md)
+    learning = Learning("along_plan", "result")
     aliases = {**HareAndHounds.aliases, "hare_takeoff": "task.hare_takeoff"}
 
     @classmethod

@@ -8,7 +8,16 @@ from typing import Any
 import numpy as np
 from pydantic import Field
 
-from ballooncomp.task import Batch, Drawing, ObservationKey, Task, TaskConfig, TaskStep, distance
+from ballooncomp.task import (
+    Batch,
+    Drawing,
+    Learning,
+    ObservationKey,
+    Task,
+    TaskConfig,
+    TaskStep,
+    distance,
+)
 from ballooncomp.task.areas import (
     AREA_SIZE,
     AreaConfig,
@@ -45,6 +54,9 @@ class MaximumDistanceDoubleDrop(Task):
     better = "larger"
     task_actions = 2
     name = "Maximum Distance Double Drop"
+    #: learned from the flight's end back along the planner's flight, on its result: the
+    #: vertical speed's curriculum did not learn it at 300,000 steps (docs/benchmark.md)
+    learning = Learning("along_plan", "result")
     result_description = "distance between the two markers, both inside an area"
     aliases = {"target": "task.target"}
     result_scale = 0.5

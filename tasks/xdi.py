@@ -8,7 +8,16 @@ from typing import Any
 import numpy as np
 from pydantic import Field
 
-from ballooncomp.task import Batch, Drawing, ObservationKey, Task, TaskConfig, TaskStep, distance
+from ballooncomp.task import (
+    Batch,
+    Drawing,
+    Learning,
+    ObservationKey,
+    Task,
+    TaskConfig,
+    TaskStep,
+    distance,
+)
 from ballooncomp.task.areas import AREA_SIZE, AreaConfig, CylinderConfig, areas_vector
 from ballooncomp.task.entries import LaunchPoints
 from ballooncomp.task.marks import MARK_SIZE, Marks, marker_step
@@ -37,6 +46,9 @@ class MaximumDistance(Task):
     better = "larger"
     task_actions = 2
     name = "Maximum Distance"
+    #: learned from the flight's end back along the planner's flight, on its result: the
+    #: vertical speed's curriculum did not learn it at 300,000 steps (docs/benchmark.md)
+    learning = Learning("along_plan", "result")
     result_description = "distance launch–marker, marker inside the area"
     aliases = {"target": "task.target"}
     result_scale = 0.5

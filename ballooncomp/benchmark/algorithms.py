@@ -19,6 +19,7 @@ from ballooncomp.core.errors import UserError
 from ballooncomp.envs.rollout import Pilot
 from ballooncomp.pilots.by_name import make_pilot
 from ballooncomp.scenario import load_scenario
+from ballooncomp.task import registry
 
 
 class CannotFly(UserError):
@@ -61,34 +62,61 @@ class Scripted:
 
 @dataclass(frozen=True)
 class Ours:
-    """ballooncomp's trainer: PPO with the ``fast`` preset on the default reverse curriculum
-    (the balloon's vertical speed from 0.25 to the task's) until the task's last stage is
+    """ballooncomp's trainer: PPO with the ``fast`` preset on the reverse curriculum the task
+    declares (:class:`~ballooncomp.task.Learning`: the vertical speed's, or along the
+    planner's flight), learning from the reward it declares, until the task's last stage is
     mastered or the budget is used (``curriculum.total_steps``); the final agent (the best of
-    the stage it reached) flies greedily. The trial is a run directory in ``folder``, so
-    an interrupted benchmark resumes it."""
+    the stage it reached) flies greedily. The trial is a run directory in ``folder``, so an
+    interrupted benchmark resumes it.
+
+    ``curriculum`` and ``ppo``: fields over those (the fast preset's PPO); ``scenario``:
+    fields over the scenario learned (not the one tested), e.g. ``task.reward``. Along the
+    planner's flight, a scenario the planner has no flight for (drawn episodes) is learned on
+    the vertical speed's curriculum instead."""
 
     description: str = (
-        "ballooncomp's PPO (fast preset) on the default reverse curriculum, greedy final agent"
+        "ballooncomp's PPO (fast preset) on the reverse curriculum the task declares, greedy "
+        "final agent"
     )
     seedless: bool = False
     #: PPO fields over the fast preset's
     ppo: tuple[tuple[str, Any], ...] = ()
     #: curriculum fields over the default ones
     curriculum: tuple[tuple[str, Any], ...] = ()
+    #: scenario fields (dotted) over the scenario learned
+    scenario: tuple[tuple[str, Any], ...] = ()
 
     def train(self, source: str, steps: int, seed: int, folder: Path) -> Trained:
+        from ballooncomp.core.errors import FieldProblem
         from ballooncomp.train import rundir
         from ballooncomp.train.acting import AgentPilot
-        from ballooncomp.train.config import load_train_config
+        from ballooncomp.train.config import along_plan_final, load_train_config
         from ballooncomp.train.runner import Trial
+        from ballooncomp.train.schedules import ALONG_PLAN
 
+        scenario = load_scenario(source)
+        learning = registry.get_task(scenario.task.id).learning
+        declared: dict[str, Any] = {}
+        if learning.reward is not None and scenario.task.params.reward is None:
+            declared["task.reward"] = learning.reward
+        scenario = load_scenario(scenario, **{**declared, **dict(self.scenario)})
+        curriculum = dict(self.curriculum)
+        if learning.curriculum == ALONG_PLAN:
+            curriculum = {"schedule": ALONG_PLAN, **curriculum}
+        if curriculum.get("schedule") == ALONG_PLAN:
+            try:
+                scenario = along_plan_final(scenario)  # planned here: the config keeps it
+            except FieldProblem:  # no flight to start along: the default curriculum
+                curriculum = {
+                    k: v for k, v in curriculum.items() if k not in ("schedule", "values")
+                }
         config = load_train_config(
             {
-                "scenario": source,
+                "scenario": scenario,
                 "preset": "fast",
                 "ppo": dict(self.ppo),
                 "seed": seed,
-                "curriculum": {**dict(self.curriculum), "total_steps": steps},
+                "curriculum": {**curriculum, "total_steps": steps},
             }
         )
         trial = Trial(config, folder)

@@ -21,6 +21,7 @@ from ballooncomp.task.areas import (
 from ballooncomp.task.contract import (
     Batch,
     Drawing,
+    Learning,
     Limit,
     ObservationKey,
     Part,
@@ -70,6 +71,7 @@ __all__ = [
     "Drawing",
     "LaunchChoice",
     "LaunchPoints",
+    "Learning",
     "Limit",
     "Marks",
     "ObservationKey",

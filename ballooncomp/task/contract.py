@@ -146,6 +146,23 @@ class Batch:
     max_steps: int
 
 
+@dataclass(frozen=True)
+class Learning:
+    """How a generic trainer learns a task (the benchmark's ``ours``, docs/benchmark.md).
+
+    ``curriculum``: its reverse curriculum — ``vertical_speed``, the balloon's vertical speed
+    lowered from fast to the task's (where what makes a flight hard is the balloon's slowness:
+    the goal far in steps), or ``along_plan``, the pilot handed the balloon further and further
+    back along the planner's flight (where the flight's ending is what must be learned first:
+    a marker dropped or a goal declared at the right place). ``reward``: the reward mode it
+    learns from where the scenario leaves ``task.reward`` unset (None: the task's default),
+    e.g. ``result`` where success alone is a needle a random flight never finds.
+    """
+
+    curriculum: Literal["vertical_speed", "along_plan"] = "vertical_speed"
+    reward: Literal["sparse", "result", "rank"] | None = None
+
+
 class Task(ABC):
     """A competition task, batched over E environments × N balloons.
 
@@ -164,7 +181,9 @@ class Task(ABC):
       * ``result_scale`` — the result that scores 0 (smaller is better) or 1 (larger) in the
         ``result`` reward mode, when the config leaves it unset;
       * ``result_description`` — what the result measures, for the catalogue and scoreboards,
-        e.g. "distance marker–goal".
+        e.g. "distance marker–goal";
+      * ``learning`` — how a generic trainer learns it (:class:`Learning`: its curriculum and
+        the reward it learns from).
 
     The call order in an episode: ``reset`` for the envs that start, then per step ``decide``
     (the pilots' decisions before the move), the world moves, and ``step`` judges it;
@@ -179,6 +198,7 @@ class Task(ABC):
     reward_default: ClassVar[Literal["sparse", "result", "rank"]] = "sparse"
     result_scale: ClassVar[float] = 1.0
     result_description: ClassVar[str] = ""
+    learning: ClassVar[Learning] = Learning()
     #: what the result measures, so that a site can state it in metres, minutes or km²:
     #: distance (cube units), area (cube units²), steps, degrees or count
     result_unit: ClassVar[ResultUnit] = "distance"

@@ -121,6 +121,39 @@ def test_ours_trains_within_the_budget_into_a_run_directory(tmp_path):
     assert (out / "runs" / "jdg" / "ours-seed0" / "summary.json").exists()
 
 
+def test_ours_learns_a_task_as_it_declares(tmp_path):
+    from ballooncomp.pilots.scripted import plan_in
+    from ballooncomp.train.config import run_config
+
+    # Hare and Hounds declares along_plan on its result: the trial starts along the planner's
+    # flight and learns from the result reward; the scenario tested stays the task's own.
+    hnh = load_scenario("task:hnh")
+    assert hnh.task.params.reward is None
+    algorithms.algorithm("ours").train("task:hnh", 100, 0, tmp_path / "hnh")
+    config = run_config(tmp_path / "hnh")
+    assert config.curriculum.schedule == "along_plan"
+    assert [list(a) for a in config.final_scenario.guide.actions] == plan_in(hnh).tolist()
+    assert config.final_scenario.task.params.reward == "result"
+    # JDG declares nothing: the vertical speed's curriculum on its sparse reward.
+    algorithms.algorithm("ours").train("task:jdg", 100, 0, tmp_path / "jdg")
+    config = run_config(tmp_path / "jdg")
+    assert config.curriculum.schedule == "fast" and config.final_scenario.guide is None
+    assert config.final_scenario.task.params.reward is None
+
+
+def test_ours_along_the_plan_without_one_falls_back_to_the_vertical_speed(tmp_path, monkeypatch):
+    # A task declaring along_plan whose scenario the planner cannot plan (drawn goals): the
+    # vertical speed's curriculum instead, not an error.
+    from ballooncomp.task import Learning, registry
+
+    mixture = registry.get_task("mixture")
+    monkeypatch.setattr(mixture, "learning", Learning("along_plan"))
+    algorithms.algorithm("ours").train("task:mixture", 100, 0, tmp_path / "mixture")
+    from ballooncomp.train.config import run_config
+
+    assert run_config(tmp_path / "mixture").curriculum.schedule == "fast"
+
+
 @dataclass(frozen=True)
 class AlwaysUp:
     description: str = "climbs every step"
