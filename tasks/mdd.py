@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 from pydantic import Field
 
-from ballooncomp.task import TaskStep, distance
+from ballooncomp.task import Learning, TaskStep, distance
 from ballooncomp.task.areas import AreaConfig, BoxConfig
 from ballooncomp.task.marks import marker_step
 from ballooncomp.tasks.xdd import MaximumDistanceDoubleDrop, MaximumDistanceDoubleDropConfig
@@ -44,6 +44,9 @@ class MinimumDistanceDoubleDrop(MaximumDistanceDoubleDrop):
     Config = MinimumDistanceDoubleDropConfig
     better = "smaller"
     name = "Minimum Distance Double Drop"
+    #: not its parent's: along the planner's flight on its result was no better here at
+    #: seed 0 (docs/benchmark.md), so the default curriculum
+    learning = Learning()
     result_description = "distance between the two markers, in two different areas"
 
     def step(self, world: World, left: np.ndarray, task_action: np.ndarray | None) -> TaskStep:
