@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from pydantic import Field
 
-from ballooncomp.task import Learning, TaskStep
+from ballooncomp.task import TaskStep
 from ballooncomp.task.areas import AreaConfig, CylinderConfig
 from ballooncomp.task.marks import marker_step
 from ballooncomp.tasks.xdi import MaximumDistance, MaximumDistanceConfig
@@ -40,9 +40,6 @@ class ShortestFlight(MaximumDistance):
     Config = ShortestFlightConfig
     better = "smaller"
     name = "Shortest Flight"
-    #: not its parent's: along the planner's flight on its result was no better here at
-    #: seed 0 (docs/benchmark.md), so the default curriculum
-    learning = Learning()
 
     def step(self, world: World, left: np.ndarray, task_action: np.ndarray | None) -> TaskStep:
         return marker_step(
