@@ -87,10 +87,9 @@ class Ours:
     scenario: tuple[tuple[str, Any], ...] = ()
 
     def train(self, source: str, steps: int, seed: int, folder: Path) -> Trained:
-        from ballooncomp.core.errors import FieldProblem
         from ballooncomp.train import rundir
         from ballooncomp.train.acting import AgentPilot
-        from ballooncomp.train.config import along_plan_final, load_train_config
+        from ballooncomp.train.config import NoPlannedFlight, along_plan_final, load_train_config
         from ballooncomp.train.runner import Trial
         from ballooncomp.train.schedules import ALONG_PLAN
 
@@ -106,7 +105,7 @@ class Ours:
         if curriculum.get("schedule") == ALONG_PLAN:
             try:
                 scenario = along_plan_final(scenario)  # planned here: the config keeps it
-            except FieldProblem:  # no flight to start along: the default curriculum
+            except NoPlannedFlight:  # no flight to start along: the default curriculum
                 curriculum = {
                     k: v for k, v in curriculum.items() if k not in ("schedule", "values")
                 }

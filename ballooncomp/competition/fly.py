@@ -95,12 +95,21 @@ def flight_scenario(spec: FlightSpec, base: Path, folder: Path | None = None) ->
     """A flight's scenario; a file name is read relative to the competition file. With
     ``folder`` (a competition file's), every file it reads must lie in that folder."""
     if folder is not None:
-        return load_shared_scenario(spec.scenario, folder, overrides=spec.set)
-    source: Any = spec.scenario
-    if isinstance(source, str) and not is_name(source):
-        relative = base / source
-        source = relative if relative.exists() else Path(source)
-    return load_scenario(source, **spec.set)
+        scenario = load_shared_scenario(spec.scenario, folder, overrides=spec.set)
+    else:
+        source: Any = spec.scenario
+        if isinstance(source, str) and not is_name(source):
+            relative = base / source
+            source = relative if relative.exists() else Path(source)
+        scenario = load_scenario(source, **spec.set)
+    if scenario.guide is not None:  # its pilots fly a competition's flights, no one else
+        raise ConfigError(
+            [
+                "scenario: guide flies a share of every flight for the pilots, and a "
+                "competition's flights are its pilots' alone: remove guide"
+            ]
+        )
+    return scenario
 
 
 class _Pilots:

@@ -88,7 +88,8 @@ def format_path(path: Iterable[str | int]) -> str:
     return text or "(top level)"
 
 
-def _describe_value(value: Any) -> str:
+def describe_value(value: Any) -> str:
+    """A value as an error message may show it: its repr, cut to 60 characters."""
     text = repr(value)
     return text if len(text) <= 60 else text[:57] + "..."
 
@@ -212,7 +213,7 @@ def problems(
                 if template
                 else item["msg"][0].lower() + item["msg"][1:]
             )
-            got = "" if kind == "missing" or not echo else f", got {_describe_value(item['input'])}"
+            got = "" if kind == "missing" or not echo else f", got {describe_value(item['input'])}"
             found.append((path, f"{message}{got}{_field_hint(owner, key)}"))
     return found
 

@@ -45,12 +45,14 @@ def draws_its_wind(scenario: Scenario) -> bool:
 
 
 def planning_scenario(scenario: Scenario, wind: WindField | WindSchedule | None) -> Scenario:
-    """The scenario to plan ``scenario`` in: itself, or to plan in ``wind`` instead of its own,
-    without the draws of its wind and without a briefing."""
+    """The scenario to plan ``scenario`` in: itself without a guide (a plan is the whole
+    flight), or to plan in ``wind`` instead of its own, also without the draws of its wind and
+    without a briefing."""
+    unguided = scenario if scenario.guide is None else load_scenario(scenario, guide=None)
     if wind is None:
-        return scenario
+        return unguided
     return load_scenario(
-        scenario, wind_randomization=None, wind_observation="truth", forecast=None, felt_steps=0
+        unguided, wind_randomization=None, wind_observation="truth", forecast=None, felt_steps=0
     )
 
 

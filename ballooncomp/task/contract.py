@@ -162,6 +162,16 @@ class Learning:
     curriculum: Literal["vertical_speed", "along_plan"] = "vertical_speed"
     reward: Literal["sparse", "result", "rank"] | None = None
 
+    def __post_init__(self) -> None:
+        if self.curriculum not in ("vertical_speed", "along_plan"):
+            raise ValueError(
+                f"Learning.curriculum is 'vertical_speed' or 'along_plan', not {self.curriculum!r}"
+            )
+        if self.reward not in (None, "sparse", "result", "rank"):
+            raise ValueError(
+                f"Learning.reward is None, 'sparse', 'result' or 'rank', not {self.reward!r}"
+            )
+
 
 class Task(ABC):
     """A competition task, batched over E environments × N balloons.

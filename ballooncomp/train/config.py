@@ -14,7 +14,7 @@ from typing import Any, Literal
 
 from pydantic import Field, PrivateAttr, ValidationError, field_validator, model_validator
 
-from ballooncomp.core.errors import ConfigError, FieldProblem, explain
+from ballooncomp.core.errors import ConfigError, FieldProblem, describe_value, explain
 from ballooncomp.core.schema import Seed, StrictModel
 from ballooncomp.scenario import Scenario, load_scenario
 from ballooncomp.scenario.overrides import changed_fields
@@ -246,7 +246,8 @@ class CurriculumConfig(StrictModel):
         if data.get("parameter", GUIDE_PARAMETER) != GUIDE_PARAMETER:
             raise FieldProblem.at(
                 ("parameter",),
-                f"schedule {ALONG_PLAN} varies {GUIDE_PARAMETER}, not {data['parameter']!r}: "
+                f"schedule {ALONG_PLAN} varies {GUIDE_PARAMETER}, not "
+                f"{describe_value(data['parameter'])}: "
                 "remove parameter (or use schedule custom)",
             )
         return {"parameter": GUIDE_PARAMETER, "values": ALONG_PLAN_SHARES, **data}
@@ -260,12 +261,14 @@ class CurriculumConfig(StrictModel):
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value < 1:
                 raise FieldProblem.at(
                     ("values", i),
-                    f"{value!r} is no share of the planner's flight: give a number in [0, 1)",
+                    f"{describe_value(value)} is no share of the planner's flight: give a "
+                    "number in [0, 1)",
                 )
         if not self.values or self.values[-1] != 0:
             raise FieldProblem.at(
                 ("values",),
-                f"the last share is {self.values[-1] if self.values else None!r}: end with 0, "
+                f"the last share is {describe_value(self.values[-1] if self.values else None)}: "
+                "end with 0, "
                 "so that the final task is the whole flight",
             )
         return self
@@ -402,6 +405,14 @@ class TrainConfig(StrictModel):
         curriculum = self.curriculum
         if curriculum.schedule == ALONG_PLAN:
             self._final = final = along_plan_final(final)
+            steps = len(final.guide.actions)  # type: ignore[union-attr]
+            for i, share in enumerate(curriculum.values[:-1]):  # type: ignore[index]
+                if int(share * steps) == 0:
+                    raise FieldProblem.at(
+                        ("curriculum", "values", i),
+                        f"a share of {share:g} of the planner's {steps}-step flight is no step: "
+                        "give a larger share (only the last is 0)",
+                    )
         if curriculum.schedule == "adaptive":
             named = {
                 ("adaptive", "start"): curriculum.adaptive.start,
@@ -492,6 +503,10 @@ class TrainConfig(StrictModel):
         return data
 
 
+class NoPlannedFlight(FieldProblem):
+    """along_plan's final scenario has no planned flight to start along (drawn episodes)."""
+
+
 def along_plan_final(final: Scenario) -> Scenario:
     """The final scenario of an along_plan curriculum: ``final`` with the planner's flight as
     its guide, at a share of 0 (the task itself); a scenario that has it already is kept (a run
@@ -510,7 +525,7 @@ def along_plan_final(final: Scenario) -> Scenario:
     try:
         plan = guide_flight(final)
     except UserError as error:
-        raise FieldProblem.at(
+        raise NoPlannedFlight.at(
             ("curriculum", "schedule"),
             f"{ALONG_PLAN} starts along the planner's flight, and there is none: {error}; use "
             "another schedule",

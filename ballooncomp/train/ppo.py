@@ -27,6 +27,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from ballooncomp.core.errors import UserError
 from ballooncomp.envs.rollout import Rollout, RolloutStep
 from ballooncomp.envs.simulator import Simulator
 from ballooncomp.train.acting import AgentPilot, Policy
@@ -102,6 +103,11 @@ class Samples:
 
         arrays = {name: grow(array) for name, array in vars(self).items() if name != "episodes"}
         return Samples(**arrays, episodes=self.episodes)
+
+
+#: how many times its rows an iteration's collection may grow where a guide flies most steps
+#: (past it, the guide ends nearly every flight before handing over: an error, not a hang)
+MOST_GUIDED_GROWTH = 64
 
 
 class Collector:
@@ -183,6 +189,12 @@ class Collector:
         real = filled = 0
         while real < steps:
             if filled + self.block > len(samples.valid):
+                if len(samples.valid) >= MOST_GUIDED_GROWTH * rows:
+                    raise UserError(
+                        f"the scenario's guide flies nearly every flight to its end: "
+                        f"{real:,} of the pilot's steps in {filled:,} rows; give guide.share "
+                        "(the curriculum's shares) a smaller value"
+                    )
                 samples = samples.grown(2 * len(samples.valid))
             for row in range(filled, filled + self.block):
                 real += self._record(samples, row, rollout.step(), count, parts)

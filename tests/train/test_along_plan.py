@@ -11,7 +11,7 @@ import pytest
 import torch
 
 import ballooncomp
-from ballooncomp.core.errors import ConfigError
+from ballooncomp.core.errors import ConfigError, UserError
 from ballooncomp.envs.rollout import Rollout
 from ballooncomp.envs.simulator import Simulator
 from ballooncomp.pilots.scripted import PlanPilot, RandomPilot, plan_in
@@ -180,3 +180,70 @@ def test_an_along_plan_run_reads_back_without_planning(tmp_path: Path, monkeypat
     saved = run_config(tmp_path / "run")
     assert saved.final_scenario.guide.share == 0.0
     assert saved.curriculum.values == [0.5, 0.0]
+
+
+def test_a_guide_that_ends_every_flight_is_an_error_not_a_hang():
+    # Descending from the launch lands at once: no flight reaches the handover, so no step
+    # is ever the pilot's; the collection says so once its rows have grown 64 times.
+    paper = ballooncomp.load_scenario("paper")
+    scenario = guided(paper, [0] * 200, 0.9)
+    torch.manual_seed(0)
+    sim = Simulator(scenario, 4, 1)
+    policy = MLPAgent(sim.observation_size, sim.actions.nvec, (8,)).policy()
+    with pytest.raises(UserError, match="the scenario's guide flies nearly every flight"):
+        Collector(sim, seed=0).collect(policy, 40, np.random.default_rng(0))
+
+
+def test_every_balloon_of_a_world_flies_the_guide():
+    paper = ballooncomp.load_scenario("paper", **FAST)
+    plan = plan_in(paper)
+    scenario = guided(paper, plan.tolist(), 0.5)
+    flights = Rollout(Simulator(scenario, 2, 3), RandomPilot.of(scenario), seed=2).run_each()
+    steps = scenario.guide.steps
+    for flight in flights:
+        np.testing.assert_array_equal(flight.actions[:steps], plan[:steps])
+        np.testing.assert_array_equal(
+            flight.positions[: steps + 1], flights[0].positions[: steps + 1]
+        )
+
+
+def test_planners_plan_the_whole_flight_and_competitions_refuse_a_guide():
+    from ballooncomp.competition.fly import flight_scenario
+    from ballooncomp.competition.model import FlightSpec
+
+    paper = ballooncomp.load_scenario("paper", **FAST)
+    plan = plan_in(paper)
+    scenario = guided(paper, [1 - int(a) for a in plan], 0.5)  # a guide the plan contradicts
+    np.testing.assert_array_equal(plan_in(scenario), plan)
+    spec = FlightSpec(name="guided", scenario=scenario.to_dict())
+    with pytest.raises(ConfigError, match="a competition's flights are its pilots' alone"):
+        flight_scenario(spec, Path("."))
+
+
+def test_a_share_of_no_step_is_refused():
+    with pytest.raises(ConfigError) as error:
+        load_train_config(
+            {"scenario": "paper", "curriculum": {"schedule": "along_plan", "values": [0.01, 0.0]}}
+        )
+    assert "curriculum.values[0]: a share of 0.01 of the planner's" in str(error.value)
+    assert "flight is no step" in str(error.value)
+
+
+def test_a_long_bad_value_is_not_echoed_whole():
+    with pytest.raises(ConfigError) as error:
+        load_train_config(
+            {
+                "scenario": "paper",
+                "curriculum": {"schedule": "along_plan", "parameter": "x" * 10_000},
+            }
+        )
+    assert len(str(error.value)) < 400
+
+
+def test_a_task_declaring_an_unknown_learning_is_refused():
+    from ballooncomp.task import Learning
+
+    with pytest.raises(ValueError, match="Learning.curriculum is 'vertical_speed' or 'along_plan'"):
+        Learning("along-plan")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="Learning.reward is None"):
+        Learning(reward="dense")  # type: ignore[arg-type]
