@@ -119,6 +119,12 @@ def searchable_by_states(scenario: Scenario) -> bool:
     return task.task_actions == 1 and not task.verdict_state()
 
 
+def planned_wind(scenario: Scenario) -> WindField | WindSchedule | None:
+    """The wind a flight of ``scenario`` is planned in: the briefing where the wind flown is
+    drawn per episode or is not the briefing, else None (its own)."""
+    return scenario.build_forecast().wind if draws_its_wind(scenario) else None
+
+
 def planned_pilot(scenario: Scenario) -> PlanPilot:
     """A pilot flying a planned flight: the shortest successful one by exhaustive search
     (:mod:`ballooncomp.pilots.planner`) where the task allows it, else the best one the
@@ -127,7 +133,7 @@ def planned_pilot(scenario: Scenario) -> PlanPilot:
     (:meth:`~ballooncomp.scenario.Scenario.build_forecast`) and flown open loop: the pilot who
     never looks out; where nothing succeeds in the briefing, it flies the best attempt the
     cross-entropy search finds (it is flown in another wind, which may be kinder)."""
-    wind = scenario.build_forecast().wind if draws_its_wind(scenario) else None
+    wind = planned_wind(scenario)
     if scenario.balloon.launch_area is not None:  # where nothing succeeds: the best attempt
         require_fixed_episode(a_launch(scenario), wind)  # refused now, not at the first flight
         return EachLaunchPilot(
@@ -146,7 +152,7 @@ def guide_flight(scenario: Scenario) -> np.ndarray:
     attempt where nothing succeeds there). A UserError where there is none to start along."""
     if scenario.balloon.launch_area is not None:
         raise UserError("a guide is one flight, from one launch point: remove balloon.launch_area")
-    wind = scenario.build_forecast().wind if draws_its_wind(scenario) else None
+    wind = planned_wind(scenario)
     return plan_in(scenario, wind, best_attempt=wind is not None)
 
 
