@@ -25,6 +25,7 @@ from ballooncomp.train.schedules import (
     ALONG_PLAN_SHARES,
     CURRICULA,
     GUIDE_PARAMETER,
+    VALUED,
     fixed_schedule,
     listed,
 )
@@ -279,9 +280,11 @@ class CurriculumConfig(StrictModel):
             raise FieldProblem.at(
                 ("values",), "schedule custom needs a list of values, one per task"
             )
-        if self.schedule not in ("custom", ALONG_PLAN) and self.values is not None:
+        if self.schedule not in VALUED and self.values is not None:
             raise FieldProblem.at(
-                ("values",), f"only schedule custom takes values (schedule is {self.schedule})"
+                ("values",),
+                f"only schedules {listed(list(VALUED), 'and')} take values (schedule is "
+                f"{self.schedule})",
             )
         unset = {"start", "goal"} - self.adaptive.model_fields_set
         if self.schedule == "adaptive" and self.parameter != NAMED_PARAMETER and unset:
@@ -296,7 +299,7 @@ class CurriculumConfig(StrictModel):
                 "the adaptive schedule ends by its sampling iterations: remove total_steps "
                 "(or give max_steps per task)",
             )
-        named = self.schedule not in ("custom", "adaptive", ALONG_PLAN)
+        named = self.schedule not in (*VALUED, "adaptive")
         if named and self.parameter != NAMED_PARAMETER:
             raise FieldProblem.at(
                 ("parameter",),
@@ -418,7 +421,7 @@ class TrainConfig(StrictModel):
                 ("adaptive", "start"): curriculum.adaptive.start,
                 ("adaptive", "goal"): curriculum.adaptive.goal,
             }
-        elif curriculum.schedule in ("custom", ALONG_PLAN):
+        elif curriculum.schedule in VALUED:
             named = {("values", i): value for i, value in enumerate(curriculum.values or [])}
         else:
             named = {

@@ -15,12 +15,12 @@ import numpy as np
 
 from ballooncomp.scenario import Scenario, load_scenario
 from ballooncomp.train.config import AdaptiveConfig, CurriculumConfig
-from ballooncomp.train.schedules import ALONG_PLAN, fixed_schedule
+from ballooncomp.train.schedules import VALUED, fixed_schedule
 
 
 def schedule_values(config: CurriculumConfig) -> list[Any]:
     """The parameter's value per task, for a fixed (or custom) curriculum."""
-    if config.schedule in ("custom", ALONG_PLAN):
+    if config.schedule in VALUED:
         return list(config.values or [])
     return fixed_schedule(config.schedule)
 

@@ -42,6 +42,8 @@ ALONG_PLAN = "along_plan"
 GUIDE_PARAMETER = "guide.share"
 #: along_plan's shares by default: most of the flight flown for the pilot, then less, then none
 ALONG_PLAN_SHARES = [0.8, 0.6, 0.4, 0.2, 0.0]
+#: the schedules whose tasks are the configuration's own `values`
+VALUED = ("custom", ALONG_PLAN)
 
 
 def fixed_schedule(name: str) -> list[float]:
