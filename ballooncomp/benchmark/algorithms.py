@@ -65,8 +65,10 @@ class Ours:
     """ballooncomp's trainer: PPO with the ``fast`` preset on the reverse curriculum the task
     declares (:class:`~ballooncomp.task.Learning`: the vertical speed's, or along the
     planner's flight), learning from the reward it declares, until the task's last stage is
-    mastered or the budget is used (``curriculum.total_steps``); the final agent (the best of
-    the stage it reached) flies greedily. The trial is a run directory in ``folder``, so an
+    mastered or the budget is used (``curriculum.total_steps``) — on the result reward until
+    the budget, since a result can still be bettered once every flight succeeds; the final
+    agent (the best of the stage it reached: the highest success, then test reward) flies
+    greedily. The trial is a run directory in ``folder``, so an
     interrupted benchmark resumes it.
 
     ``curriculum`` and ``ppo``: fields over those (the fast preset's PPO); ``scenario``:
@@ -94,12 +96,17 @@ class Ours:
         from ballooncomp.train.schedules import ALONG_PLAN
 
         scenario = load_scenario(source)
-        learning = registry.get_task(scenario.task.id).learning
+        task = registry.get_task(scenario.task.id)
+        learning = task.learning
         declared: dict[str, Any] = {}
         if learning.reward is not None and scenario.task.params.reward is None:
             declared["task.reward"] = learning.reward
         scenario = load_scenario(scenario, **{**declared, **dict(self.scenario)})
         curriculum = dict(self.curriculum)
+        learned_on = scenario.task.params.reward or task.reward_default
+        if learned_on == "result" and curriculum.get("schedule") != "adaptive":
+            # a result is bettered after success is reached: the last stage trains on
+            curriculum = {"until": "budget", **curriculum}
         if learning.curriculum == ALONG_PLAN:
             curriculum = {"schedule": ALONG_PLAN, **curriculum}
         if curriculum.get("schedule") == ALONG_PLAN:

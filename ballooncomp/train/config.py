@@ -233,6 +233,12 @@ class CurriculumConfig(StrictModel):
         description="training steps of the whole trial: once used, it ends on the task it "
         "reached, with its final tests (None: no budget but the tasks')",
     )
+    until: Literal["mastered", "budget"] = Field(
+        "mastered",
+        description="when training on the last task stops: once it is mastered (the "
+        "paper's), or only when its iterations, its steps or the trial's budget are used "
+        "(where a flight can still be bettered after it succeeds, e.g. on the result reward)",
+    )
     test: TestConfig = Field(TestConfig(), description="the test after every iteration")
     adaptive: AdaptiveConfig = Field(
         AdaptiveConfig(), description="settings of the adaptive curriculum"
@@ -292,6 +298,12 @@ class CurriculumConfig(StrictModel):
                 ("adaptive", sorted(unset)[0]),
                 f"the adaptive schedule's default start and goal are vertical speeds; give "
                 f"adaptive.start and adaptive.goal as values of {self.parameter!r}",
+            )
+        if self.schedule == "adaptive" and self.until != "mastered":
+            raise FieldProblem.at(
+                ("until",),
+                "the adaptive schedule has no last task: it ends by its goal tests; remove "
+                "until (or use a fixed schedule)",
             )
         if self.schedule == "adaptive" and self.total_steps is not None:
             raise FieldProblem.at(

@@ -80,6 +80,14 @@ def derive_seed(seed: int, *keys: int | str) -> int:
     return int(np.random.SeedSequence(words).generate_state(1)[0])
 
 
+def _better(result: TestResult, task: TaskRecord) -> bool:
+    """Whether a test beats the task's best version: a higher success rate, or the same with a
+    higher test reward (a result bettered after success is reached)."""
+    if result.success != task.best_success:
+        return result.success > task.best_success
+    return task.best_reward is not None and result.reward > task.best_reward
+
+
 @dataclass
 class TaskRecord:
     """One task of the curriculum as trained: its parameter value and how it went."""
@@ -90,6 +98,7 @@ class TaskRecord:
     steps: int = 0
     best_success: float = -1.0  # below any success rate: no test yet
     best_iteration: int = 0
+    best_reward: float | None = None  # the best version's test reward: it breaks ties of success
     last_success: float = 0.0
     mastered: bool = False
 
@@ -525,10 +534,12 @@ class Trial:
         return None
 
     def _finished(self, task: TaskSummary | TaskRecord) -> bool:
-        """Whether training on ``task`` is over: mastered, or out of iterations or steps."""
+        """Whether training on ``task`` is over: mastered (unless it is the last task and the
+        curriculum trains on ``until`` its budget), or out of iterations or steps."""
         budget = self.curriculum.max_steps
+        last = not self.adaptive and task.number == len(self.values)
         return (
-            task.mastered
+            (task.mastered and not (last and self.curriculum.until == "budget"))
             or task.iterations >= self.curriculum.max_iterations
             or (budget is not None and task.steps >= budget)
         )
@@ -649,8 +660,9 @@ class Trial:
         self.train_log.append(rows)
         result = self._test(task.value, "task", task.number, task.iterations)
         task.last_success = result.success
-        if result.success > task.best_success:
+        if _better(result, task):
             task.best_success, task.best_iteration = result.success, task.iterations
+            task.best_reward = result.reward
             self._checkpoint(task, result)
         episodes = samples.episodes
         mean_reward = float(np.mean([e[0] for e in episodes])) if episodes else 0.0

@@ -32,6 +32,11 @@ class TaskSummary(StrictModel):
         ge=-1, le=1, description="the best test success rate (its agent version); -1: no test yet"
     )
     best_iteration: int = Field(ge=0, description="the iteration that reached it")
+    best_reward: float | None = Field(
+        None,
+        description="that version's test reward, which breaks ties of success; None: no test "
+        "yet (or a run written before it was kept)",
+    )
     last_success: float = Field(ge=0, le=1, description="the last test's success rate")
     mastered: bool = Field(description="the last test reached the threshold")
 

@@ -134,11 +134,18 @@ def test_ours_learns_a_task_as_it_declares(tmp_path):
     assert config.curriculum.schedule == "along_plan"
     assert [list(a) for a in config.final_scenario.guide.actions] == plan_in(hnh).tolist()
     assert config.final_scenario.task.params.reward == "result"
+    # on the result reward, the last stage trains on until the budget
+    assert config.curriculum.until == "budget"
     # JDG declares nothing: the vertical speed's curriculum on its sparse reward.
     algorithms.algorithm("ours").train("task:jdg", 100, 0, tmp_path / "jdg")
     config = run_config(tmp_path / "jdg")
     assert config.curriculum.schedule == "fast" and config.final_scenario.guide is None
     assert config.final_scenario.task.params.reward is None
+    assert config.curriculum.until == "mastered"
+    # XDT's own default reward is its result: it trains on, on the vertical speed's curriculum
+    algorithms.algorithm("ours").train("task:xdt", 100, 0, tmp_path / "xdt")
+    config = run_config(tmp_path / "xdt")
+    assert config.curriculum.schedule == "fast" and config.curriculum.until == "budget"
 
 
 def test_ours_along_the_plan_without_one_falls_back_to_the_vertical_speed(tmp_path, monkeypatch):

@@ -278,3 +278,69 @@ def test_a_trial_budget_is_for_fixed_curricula(tmp_path):
 
     with pytest.raises(ConfigError, match="total_steps: the adaptive schedule ends"):
         load_train_config({"curriculum": {"schedule": "adaptive", "total_steps": 600}})
+
+
+#: one fast task, mastered by any test (threshold 0), up to three iterations
+MASTERED_AT_ONCE = {
+    **FAST_SHORT,
+    "curriculum": {**FAST_SHORT["curriculum"], "values": [0.25], "threshold": 0.0},
+}
+
+
+def _until(until: str) -> dict:
+    return {**MASTERED_AT_ONCE, "curriculum": {**MASTERED_AT_ONCE["curriculum"], "until": until}}
+
+
+def test_the_last_task_trains_on_until_its_budget(tmp_path):
+    mastered = Trial(TrainConfig(**_until("mastered")), tmp_path / "mastered").run()
+    assert [t.iterations for t in mastered.task_list] == [1]  # mastered by its first test
+    budget = Trial(TrainConfig(**_until("budget")), tmp_path / "budget").run()
+    assert [t.iterations for t in budget.task_list] == [3]  # on until max_iterations
+    assert budget.task_list[0].mastered
+
+
+@pytest.mark.parametrize(
+    ("tests", "best"),
+    [
+        ([(0.5, 1.0), (0.5, 3.0), (0.5, 2.0)], 2),  # a tie of success: the higher reward
+        ([(0.5, 9.0), (1.0, 1.0), (1.0, 1.0)], 2),  # success first; the first among equals
+        ([(1.0, 1.0), (0.5, 9.0), (1.0, 2.0)], 3),
+    ],
+)
+def test_the_best_version_is_the_best_success_then_the_best_test_reward(
+    tmp_path, monkeypatch, tests, best
+):
+    from ballooncomp.train.evaluate import TestResult
+
+    scripted = iter(tests)
+    test = Trial._test
+
+    def scripted_test(self, value, kind, *keys, **options):
+        if kind != "task":
+            return test(self, value, kind, *keys, **options)
+        success, reward = next(scripted)
+        return TestResult(success, reward, 4, int(4 * success), 10.0, 10, 10)
+
+    monkeypatch.setattr(Trial, "_test", scripted_test)
+    summary = Trial(TrainConfig(**_until("budget")), tmp_path / "run").run()
+    task = summary.task_list[0]
+    assert task.best_iteration == best
+    assert (task.best_success, task.best_reward) == tests[best - 1]
+    # the final agent is that version's: its checkpoint was written at that iteration
+    saved = rundir.load_checkpoint(rundir.checkpoint_path(tmp_path / "run", 1))
+    assert saved["iteration"] == best
+
+
+def test_a_trial_training_on_after_mastery_resumes_as_an_uninterrupted_one(tmp_path):
+    whole = Trial(TrainConfig(**_until("budget")), tmp_path / "whole").run()
+    resumed = interrupt_and_resume(_until("budget"), tmp_path / "resumed", task=1, iteration=1)
+    assert comparable(resumed) == comparable(whole)
+
+
+def test_training_on_until_the_budget_is_for_fixed_curricula():
+    from ballooncomp.core.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="until: the adaptive schedule has no last task"):
+        load_train_config({"curriculum": {"schedule": "adaptive", "until": "budget"}})
+    with pytest.raises(ConfigError, match="until"):
+        load_train_config({"curriculum": {"until": "forever"}})
