@@ -505,16 +505,19 @@ class TrainConfig(StrictModel):
 
     def as_run(self) -> dict[str, Any]:
         """The configuration as run: the scenario in full and the PPO fields after the preset.
-        The network's fields are left out where they are at their defaults (the mlp, no
-        options), so that a run made before networks had names reads as one made now."""
+        Fields added later are left out where they are at their defaults (the network's: the
+        mlp, no options; the curriculum's ``until``: mastered), so that a run made before
+        they existed reads as one made now and resumes."""
         data = self.model_dump(mode="json")
         data["scenario"] = self._final.to_dict()
         data["ppo"] = self._ppo_config.model_dump(mode="json")
-        for key in ("network", "network_options"):
-            if data["ppo"][key] == PPOConfig.model_fields[key].get_default(
-                call_default_factory=True
-            ):
-                del data["ppo"][key]
+        for section, model, key in (
+            ("ppo", PPOConfig, "network"),
+            ("ppo", PPOConfig, "network_options"),
+            ("curriculum", CurriculumConfig, "until"),
+        ):
+            if data[section][key] == model.model_fields[key].get_default(call_default_factory=True):
+                del data[section][key]
         return data
 
 

@@ -4,7 +4,8 @@ The trial is a small state machine. Each unit of work (one training iteration wi
 one goal test, one round of candidate tests) ends by saving the whole state, so a trial killed at
 any moment resumes from the last unit and, on the CPU, ends exactly as an uninterrupted one.
 
-Phases: ``train`` (iterate on the current task until it is mastered or out of iterations), then
+Phases: ``train`` (iterate on the current task until it is mastered or out of iterations; the
+last with ``curriculum.until: budget``, until out of iterations or steps), then
 ``goal`` and ``sample`` for the adaptive curriculum (Algorithm 3), then ``final`` (test the
 final agent) and ``done``.
 """

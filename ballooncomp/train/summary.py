@@ -38,7 +38,10 @@ class TaskSummary(StrictModel):
         "yet (or a run written before it was kept)",
     )
     last_success: float = Field(ge=0, le=1, description="the last test's success rate")
-    mastered: bool = Field(description="the last test reached the threshold")
+    mastered: bool = Field(
+        description="the last test reached the threshold (with until: budget the last task "
+        "may have been mastered before, and its best version kept)"
+    )
 
 
 class GoalTest(StrictModel):

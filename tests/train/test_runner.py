@@ -297,6 +297,19 @@ def test_the_last_task_trains_on_until_its_budget(tmp_path):
     budget = Trial(TrainConfig(**_until("budget")), tmp_path / "budget").run()
     assert [t.iterations for t in budget.task_list] == [3]  # on until max_iterations
     assert budget.task_list[0].mastered
+    # only the last task trains on: the one before moves on once mastered
+    two = _until("budget")
+    two["curriculum"] = {**two["curriculum"], "values": [0.25, 0.125]}
+    summary = Trial(TrainConfig(**two), tmp_path / "two").run()
+    assert [t.iterations for t in summary.task_list] == [1, 3]
+
+
+def test_a_run_at_the_default_until_records_no_until_and_resumes_as_one_made_before_it():
+    # a run made before `until` existed has none in its run.json: the same as one made now
+    assert "until" not in load_train_config({}).as_run()["curriculum"]
+    budget = load_train_config({"curriculum": {"until": "budget"}})
+    assert budget.as_run()["curriculum"]["until"] == "budget"
+    assert load_train_config(budget.as_run()).as_run() == budget.as_run()
 
 
 @pytest.mark.parametrize(
@@ -331,9 +344,13 @@ def test_the_best_version_is_the_best_success_then_the_best_test_reward(
     assert saved["iteration"] == best
 
 
-def test_a_trial_training_on_after_mastery_resumes_as_an_uninterrupted_one(tmp_path):
-    whole = Trial(TrainConfig(**_until("budget")), tmp_path / "whole").run()
-    resumed = interrupt_and_resume(_until("budget"), tmp_path / "resumed", task=1, iteration=1)
+@pytest.mark.parametrize("task", [1, 2])
+def test_a_trial_training_on_after_mastery_resumes_as_an_uninterrupted_one(tmp_path, task):
+    config = _until("budget")
+    config["curriculum"] = {**config["curriculum"], "values": [0.25, 0.125]}
+    whole = Trial(TrainConfig(**config), tmp_path / "whole").run()
+    # interrupted on a mastered task: the one before the last, or the last training on
+    resumed = interrupt_and_resume(config, tmp_path / "resumed", task=task, iteration=1)
     assert comparable(resumed) == comparable(whole)
 
 
