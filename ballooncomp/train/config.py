@@ -235,8 +235,8 @@ class CurriculumConfig(StrictModel):
     )
     until: Literal["mastered", "budget"] = Field(
         "mastered",
-        description="when training on the last task stops: once it is mastered (the "
-        "paper's), or only when its iterations, its steps or the trial's budget are used "
+        description="when training on the last task stops: once it is mastered or out of its "
+        "iterations or steps (the paper's), or only when the trial's total_steps are used "
         "(where a flight can still be bettered after it succeeds, e.g. on the result reward)",
     )
     test: TestConfig = Field(TestConfig(), description="the test after every iteration")
@@ -304,6 +304,12 @@ class CurriculumConfig(StrictModel):
                 ("until",),
                 "the adaptive schedule has no last task: it ends by its goal tests; remove "
                 "until (or use a fixed schedule)",
+            )
+        if self.until == "budget" and self.total_steps is None:
+            raise FieldProblem.at(
+                ("until",),
+                "until budget trains the last task until the trial's total_steps are used: "
+                "give total_steps (or remove until)",
             )
         if self.schedule == "adaptive" and self.total_steps is not None:
             raise FieldProblem.at(

@@ -5,7 +5,7 @@ one goal test, one round of candidate tests) ends by saving the whole state, so 
 any moment resumes from the last unit and, on the CPU, ends exactly as an uninterrupted one.
 
 Phases: ``train`` (iterate on the current task until it is mastered or out of iterations; the
-last with ``curriculum.until: budget``, until out of iterations or steps), then
+last with ``curriculum.until: budget``, until the trial's steps are used), then
 ``goal`` and ``sample`` for the adaptive curriculum (Algorithm 3), then ``final`` (test the
 final agent) and ``done``.
 """
@@ -483,7 +483,7 @@ class Trial:
 
     def _tasks_problem(self, saved: SavedState) -> str | None:
         """The tasks: the curriculum's, within its iterations and their steps."""
-        tasks, most = saved.tasks, self.curriculum.max_iterations
+        tasks = saved.tasks
         if [task.number for task in tasks] != list(range(1, len(tasks) + 1)):
             return "its tasks are not numbered 1, 2, 3 ..."
         if not self.adaptive and _plain([t.value for t in tasks]) != _plain(
@@ -491,10 +491,14 @@ class Trial:
         ):
             return "its tasks are not the curriculum's"
         for task in tasks:
+            # trained on until the budget: as many iterations as steps at most
+            most, name = (
+                (self.curriculum.total_steps, "total_steps")
+                if self._trains_on(task)
+                else (self.curriculum.max_iterations, "max_iterations")
+            )
             if task.iterations > most:
-                return (
-                    f"task {task.number} has {task.iterations} iterations, more than max_iterations"
-                )
+                return f"task {task.number} has {task.iterations} iterations, more than {name}"
             if task.steps > task.iterations * most_iteration_steps(
                 self.ppo_config, self.config.balloons, self._block
             ):
@@ -534,13 +538,23 @@ class Trial:
             return f"collector_task {saved.collector_task} is no task of it"
         return None
 
-    def _finished(self, task: TaskSummary | TaskRecord) -> bool:
-        """Whether training on ``task`` is over: mastered (unless it is the last task and the
-        curriculum trains on ``until`` its budget), or out of iterations or steps."""
-        budget = self.curriculum.max_steps
-        last = not self.adaptive and task.number == len(self.values)
+    def _trains_on(self, task: TaskSummary | TaskRecord) -> bool:
+        """Whether ``task`` is the last one and the curriculum trains it ``until`` the trial's
+        budget (its own mastery, iterations and steps do not end it)."""
         return (
-            (task.mastered and not (last and self.curriculum.until == "budget"))
+            self.curriculum.until == "budget"
+            and not self.adaptive
+            and task.number == len(self.values)
+        )
+
+    def _finished(self, task: TaskSummary | TaskRecord) -> bool:
+        """Whether training on ``task`` is over: mastered, or out of iterations or steps (the
+        last task trained on until the budget: never, the budget ends the trial)."""
+        if self._trains_on(task):
+            return False
+        budget = self.curriculum.max_steps
+        return (
+            task.mastered
             or task.iterations >= self.curriculum.max_iterations
             or (budget is not None and task.steps >= budget)
         )

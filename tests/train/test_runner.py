@@ -280,10 +280,17 @@ def test_a_trial_budget_is_for_fixed_curricula(tmp_path):
         load_train_config({"curriculum": {"schedule": "adaptive", "total_steps": 600}})
 
 
-#: one fast task, mastered by any test (threshold 0), up to three iterations
+#: one fast task, mastered by any test (threshold 0), at most two iterations of 128 steps;
+#: the trial's budget: five iterations
 MASTERED_AT_ONCE = {
     **FAST_SHORT,
-    "curriculum": {**FAST_SHORT["curriculum"], "values": [0.25], "threshold": 0.0},
+    "curriculum": {
+        **FAST_SHORT["curriculum"],
+        "values": [0.25],
+        "threshold": 0.0,
+        "max_iterations": 2,
+        "total_steps": 5 * 128,
+    },
 }
 
 
@@ -291,23 +298,24 @@ def _until(until: str) -> dict:
     return {**MASTERED_AT_ONCE, "curriculum": {**MASTERED_AT_ONCE["curriculum"], "until": until}}
 
 
-def test_the_last_task_trains_on_until_its_budget(tmp_path):
+def test_the_last_task_trains_on_until_the_trials_budget(tmp_path):
     mastered = Trial(TrainConfig(**_until("mastered")), tmp_path / "mastered").run()
     assert [t.iterations for t in mastered.task_list] == [1]  # mastered by its first test
     budget = Trial(TrainConfig(**_until("budget")), tmp_path / "budget").run()
-    assert [t.iterations for t in budget.task_list] == [3]  # on until max_iterations
-    assert budget.task_list[0].mastered
+    # on past its mastery and its max_iterations, until total_steps
+    assert [t.iterations for t in budget.task_list] == [5]
+    assert budget.training_steps == 5 * 128 and budget.task_list[0].mastered
     # only the last task trains on: the one before moves on once mastered
     two = _until("budget")
     two["curriculum"] = {**two["curriculum"], "values": [0.25, 0.125]}
     summary = Trial(TrainConfig(**two), tmp_path / "two").run()
-    assert [t.iterations for t in summary.task_list] == [1, 3]
+    assert [t.iterations for t in summary.task_list] == [1, 4]
 
 
 def test_a_run_at_the_default_until_records_no_until_and_resumes_as_one_made_before_it():
     # a run made before `until` existed has none in its run.json: the same as one made now
     assert "until" not in load_train_config({}).as_run()["curriculum"]
-    budget = load_train_config({"curriculum": {"until": "budget"}})
+    budget = load_train_config({"curriculum": {"until": "budget", "total_steps": 1000}})
     assert budget.as_run()["curriculum"]["until"] == "budget"
     assert load_train_config(budget.as_run()).as_run() == budget.as_run()
 
@@ -335,7 +343,9 @@ def test_the_best_version_is_the_best_success_then_the_best_test_reward(
         return TestResult(success, reward, 4, int(4 * success), 10.0, 10, 10)
 
     monkeypatch.setattr(Trial, "_test", scripted_test)
-    summary = Trial(TrainConfig(**_until("budget")), tmp_path / "run").run()
+    config = _until("budget")
+    config["curriculum"] = {**config["curriculum"], "total_steps": len(tests) * 128}
+    summary = Trial(TrainConfig(**config), tmp_path / "run").run()
     task = summary.task_list[0]
     assert task.best_iteration == best
     assert (task.best_success, task.best_reward) == tests[best - 1]
@@ -361,3 +371,5 @@ def test_training_on_until_the_budget_is_for_fixed_curricula():
         load_train_config({"curriculum": {"schedule": "adaptive", "until": "budget"}})
     with pytest.raises(ConfigError, match="until"):
         load_train_config({"curriculum": {"until": "forever"}})
+    with pytest.raises(ConfigError, match="until: until budget .* give total_steps"):
+        load_train_config({"curriculum": {"until": "budget"}})
