@@ -11,6 +11,7 @@ from pydantic import Field
 from ballooncomp.task import (
     Batch,
     Drawing,
+    Learning,
     ObservationKey,
     Task,
     TaskConfig,
@@ -55,6 +56,9 @@ class ThreeDShape(Task):
     Config = ThreeDShapeConfig
     better = "larger"
     name = "3-D Shape"
+    #: along the planner's flight, in steps of a tenth: in steps of a fifth the handover at
+    #: 40 % was never learned (docs/benchmark.md)
+    learning = Learning("along_plan", stages=10)
     result_description = "distance flown inside the airspace"
     aliases = {"time_limit": "task.time_limit"}
     result_scale = 0.5

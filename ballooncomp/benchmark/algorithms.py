@@ -108,7 +108,9 @@ class Ours:
             # a result is bettered after success is reached: the last stage trains on
             curriculum = {"until": "budget", **curriculum}
         if learning.curriculum == ALONG_PLAN:
-            curriculum = {"schedule": ALONG_PLAN, **curriculum}
+            shares = learning.shares()
+            declared_values = {} if shares is None else {"values": shares}
+            curriculum = {"schedule": ALONG_PLAN, **declared_values, **curriculum}
         if curriculum.get("schedule") == ALONG_PLAN:
             try:
                 scenario = along_plan_final(scenario)  # planned here: the config keeps it

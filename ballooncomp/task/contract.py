@@ -157,10 +157,14 @@ class Learning:
     a marker dropped or a goal declared at the right place). ``reward``: the reward mode it
     learns from where the scenario leaves ``task.reward`` unset (None: the task's default),
     e.g. ``result`` where success alone is a needle a random flight never finds.
+    ``stages``: along the planner's flight, how many stages the handover moves back in, evenly
+    (5: at 80 %, 60 %, 40 %, 20 % of the flight, then at the launch; None: the curriculum's
+    default), more where each step back must be small to be learned.
     """
 
     curriculum: Literal["vertical_speed", "along_plan"] = "vertical_speed"
     reward: Literal["sparse", "result", "rank"] | None = None
+    stages: int | None = None
 
     def __post_init__(self) -> None:
         if self.curriculum not in ("vertical_speed", "along_plan"):
@@ -171,6 +175,22 @@ class Learning:
             raise ValueError(
                 f"Learning.reward is None, 'sparse', 'result' or 'rank', not {self.reward!r}"
             )
+        if self.stages is not None and (
+            self.curriculum != "along_plan"
+            or isinstance(self.stages, bool)
+            or not isinstance(self.stages, int)
+            or not 1 <= self.stages <= 100
+        ):
+            raise ValueError(
+                f"Learning.stages is None or a number of stages from 1 to 100 along_plan, not "
+                f"{self.stages!r} with curriculum {self.curriculum!r}"
+            )
+
+    def shares(self) -> list[float] | None:
+        """The guide's shares of the stages along the planner's flight (None: the default)."""
+        if self.stages is None:
+            return None
+        return [round(1 - k / self.stages, 12) for k in range(1, self.stages + 1)]
 
 
 class Task(ABC):

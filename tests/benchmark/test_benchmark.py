@@ -142,6 +142,11 @@ def test_ours_learns_a_task_as_it_declares(tmp_path):
     assert config.curriculum.schedule == "fast" and config.final_scenario.guide is None
     assert config.final_scenario.task.params.reward is None
     assert config.curriculum.until == "mastered"
+    # 3DT declares ten stages along the plan, on its own (sparse) reward
+    algorithms.algorithm("ours").train("task:3dt", 100, 0, tmp_path / "3dt")
+    config = run_config(tmp_path / "3dt")
+    assert config.curriculum.schedule == "along_plan" and config.curriculum.until == "mastered"
+    assert config.curriculum.values == [0.9, 0.8, 0.7, 0.6, 0.5, 0.4, 0.3, 0.2, 0.1, 0.0]
     # XDT's own default reward is its result: it trains on, on the vertical speed's curriculum
     algorithms.algorithm("ours").train("task:xdt", 100, 0, tmp_path / "xdt")
     config = run_config(tmp_path / "xdt")

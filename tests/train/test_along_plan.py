@@ -247,3 +247,17 @@ def test_a_task_declaring_an_unknown_learning_is_refused():
         Learning("along-plan")  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="Learning.reward is None"):
         Learning(reward="dense")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="Learning.stages is None or a number of stages"):
+        Learning(stages=10)  # along the vertical speed: no stages to declare
+    for stages in (0, 101, True, 2.5):
+        with pytest.raises(ValueError, match="Learning.stages"):
+            Learning("along_plan", stages=stages)  # type: ignore[arg-type]
+
+
+def test_a_task_declares_how_many_stages_the_handover_moves_back_in():
+    from ballooncomp.task import Learning
+
+    assert Learning("along_plan").shares() is None  # the curriculum's default
+    assert Learning("along_plan", stages=5).shares() == [0.8, 0.6, 0.4, 0.2, 0.0]
+    assert Learning("along_plan", stages=4).shares() == [0.75, 0.5, 0.25, 0.0]
+    assert Learning("along_plan", stages=1).shares() == [0.0]  # the task from its launch
