@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from pydantic import Field
 
-from ballooncomp.task import TaskStep
+from ballooncomp.task import Learning, TaskStep
 from ballooncomp.task.areas import AreaConfig, CylinderConfig
 from ballooncomp.task.marks import marker_step
 from ballooncomp.tasks.xdi import MaximumDistance, MaximumDistanceConfig
@@ -40,6 +40,9 @@ class ShortestFlight(MaximumDistance):
     Config = ShortestFlightConfig
     better = "smaller"
     name = "Shortest Flight"
+    #: XDI's, with a fresh policy that rarely drops: without it three seeds of five ended
+    #: without a result, with it all five scored 0.92 or more (docs/benchmark.md)
+    learning = Learning("along_plan", "result", task_action_prior=0.95)
 
     def step(self, world: World, left: np.ndarray, task_action: np.ndarray | None) -> TaskStep:
         return marker_step(

@@ -64,7 +64,8 @@ class Scripted:
 class Ours:
     """ballooncomp's trainer: PPO with the ``fast`` preset on the reverse curriculum the task
     declares (:class:`~ballooncomp.task.Learning`: the vertical speed's, or along the
-    planner's flight), learning from the reward it declares, until the task's last stage is
+    planner's flight, in the stages it declares), from the reward it declares (and with the
+    fresh policy's task-action prior it declares), until the task's last stage is
     mastered or the budget is used (``curriculum.total_steps``) — on the result reward until
     the budget, since a result can still be bettered once every flight succeeds; the final
     agent (the best of the stage it reached: the highest success, then test reward) flies
@@ -103,6 +104,11 @@ class Ours:
             declared["task.reward"] = learning.reward
         scenario = load_scenario(scenario, **{**declared, **dict(self.scenario)})
         curriculum = dict(self.curriculum)
+        declared_ppo = (
+            {}
+            if learning.task_action_prior is None
+            else {"task_action_prior": learning.task_action_prior}
+        )
         learned_on = scenario.task.params.reward or task.reward_default
         if learned_on == "result" and curriculum.get("schedule") != "adaptive":
             # a result is bettered after success is reached: the last stage trains on
@@ -122,7 +128,7 @@ class Ours:
             {
                 "scenario": scenario,
                 "preset": "fast",
-                "ppo": dict(self.ppo),
+                "ppo": {**declared_ppo, **dict(self.ppo)},
                 "seed": seed,
                 "curriculum": {**curriculum, "total_steps": steps},
             }

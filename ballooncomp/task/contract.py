@@ -160,11 +160,15 @@ class Learning:
     ``stages``: along the planner's flight, how many stages the handover moves back in, evenly
     (5: at 80 %, 60 %, 40 %, 20 % of the flight, then at the launch; None: the curriculum's
     default), more where each step back must be small to be learned.
+    ``task_action_prior``: where the task has an action of its own, the fresh policy's
+    probability of its action 0, nothing (None: as initialised), for a flight-ending action
+    that, taken at random, ends the flights before they reach what is to be learned.
     """
 
     curriculum: Literal["vertical_speed", "along_plan"] = "vertical_speed"
     reward: Literal["sparse", "result", "rank"] | None = None
     stages: int | None = None
+    task_action_prior: float | None = None
 
     def __post_init__(self) -> None:
         if self.curriculum not in ("vertical_speed", "along_plan"):
@@ -184,6 +188,14 @@ class Learning:
             raise ValueError(
                 f"Learning.stages is None or a number of stages from 1 to 100 along_plan, not "
                 f"{self.stages!r} with curriculum {self.curriculum!r}"
+            )
+
+        prior = self.task_action_prior
+        if prior is not None and (
+            isinstance(prior, bool) or not isinstance(prior, (int, float)) or not 0 < prior < 1
+        ):
+            raise ValueError(
+                f"Learning.task_action_prior is None or a probability in (0, 1), not {prior!r}"
             )
 
     def shares(self) -> list[float] | None:

@@ -147,6 +147,12 @@ def test_ours_learns_a_task_as_it_declares(tmp_path):
     config = run_config(tmp_path / "3dt")
     assert config.curriculum.schedule == "along_plan" and config.curriculum.until == "mastered"
     assert config.curriculum.values == [0.9, 0.8, 0.7, 0.6, 0.5, 0.4, 0.3, 0.2, 0.1, 0.0]
+    assert config.resolved_ppo().task_action_prior is None
+    # SFL declares XDI's learning with a fresh policy that rarely drops its marker
+    algorithms.algorithm("ours").train("task:sfl", 100, 0, tmp_path / "sfl")
+    config = run_config(tmp_path / "sfl")
+    assert config.curriculum.schedule == "along_plan"
+    assert config.resolved_ppo().task_action_prior == 0.95
     # XDT's own default reward is its result: it trains on, on the vertical speed's curriculum
     algorithms.algorithm("ours").train("task:xdt", 100, 0, tmp_path / "xdt")
     config = run_config(tmp_path / "xdt")

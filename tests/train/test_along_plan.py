@@ -252,6 +252,9 @@ def test_a_task_declaring_an_unknown_learning_is_refused():
     for stages in (0, 101, True, 2.5):
         with pytest.raises(ValueError, match="Learning.stages"):
             Learning("along_plan", stages=stages)  # type: ignore[arg-type]
+    for prior in (0, 1, 1.5, True, "0.9"):
+        with pytest.raises(ValueError, match="Learning.task_action_prior is None or a probability"):
+            Learning(task_action_prior=prior)  # type: ignore[arg-type]
 
 
 def test_a_task_declares_how_many_stages_the_handover_moves_back_in():
