@@ -186,10 +186,9 @@ class Learning:
             or not 1 <= self.stages <= 100
         ):
             raise ValueError(
-                f"Learning.stages is None or a number of stages from 1 to 100 along_plan, not "
-                f"{self.stages!r} with curriculum {self.curriculum!r}"
+                f"Learning.stages is None or, with curriculum 'along_plan', a whole number from "
+                f"1 to 100; not {self.stages!r} with curriculum {self.curriculum!r}"
             )
-
         prior = self.task_action_prior
         if prior is not None and (
             isinstance(prior, bool) or not isinstance(prior, (int, float)) or not 0 < prior < 1
