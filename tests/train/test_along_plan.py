@@ -247,7 +247,9 @@ def test_a_task_declaring_an_unknown_learning_is_refused():
         Learning("along-plan")  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="Learning.reward is None"):
         Learning(reward="dense")  # type: ignore[arg-type]
-    with pytest.raises(ValueError, match="Learning.stages is None or, with curriculum .along_plan., a whole number"):
+    with pytest.raises(
+        ValueError, match="Learning.stages is None or, with curriculum .along_plan., a whole number"
+    ):
         Learning(stages=10)  # along the vertical speed: no stages to declare
     for stages in (0, 101, True, 2.5):
         with pytest.raises(ValueError, match="Learning.stages"):
