@@ -11,6 +11,7 @@ from pydantic import Field
 from ballooncomp.task import (
     Batch,
     BestTrackPoint,
+    Learning,
     ObservationKey,
     Task,
     TaskConfig,
@@ -49,6 +50,9 @@ class MaximumDistanceTime(Task):
     aliases = {"time_limit": "task.time_limit"}
     reward_default = "result"
     result_scale = 1.0  # the reward is the distance flown, in cube units
+    #: along the planner's flight (on its result, the default reward): five seeds 0.89–1.02,
+    #: against 0.59–1.00 on the vertical speed's curriculum (docs/benchmark.md)
+    learning = Learning("along_plan")
 
     @classmethod
     def reference(cls) -> dict[str, Any]:

@@ -153,10 +153,11 @@ def test_ours_learns_a_task_as_it_declares(tmp_path):
     config = run_config(tmp_path / "sfl")
     assert config.curriculum.schedule == "along_plan"
     assert config.resolved_ppo().task_action_prior == 0.95
-    # XDT's own default reward is its result: it trains on, on the vertical speed's curriculum
+    # XDT declares along_plan; its own default reward is its result: it trains on
     algorithms.algorithm("ours").train("task:xdt", 100, 0, tmp_path / "xdt")
     config = run_config(tmp_path / "xdt")
-    assert config.curriculum.schedule == "fast" and config.curriculum.until == "budget"
+    assert config.curriculum.schedule == "along_plan" and config.curriculum.until == "budget"
+    assert config.final_scenario.task.params.reward is None  # its default, not declared
 
 
 def test_ours_along_the_plan_without_one_falls_back_to_the_vertical_speed(tmp_path, monkeypatch):
