@@ -30,6 +30,7 @@ from ballooncomp.core.version import package_version, source_commit
 from ballooncomp.envs.conventions import generator_from
 from ballooncomp.envs.rollout import ALONE, Fleet
 from ballooncomp.envs.simulator import Simulator
+from ballooncomp.pilots.scripted import PlanPilot
 from ballooncomp.scenario import Scenario, carry_wind_files, load_shared_scenario
 from ballooncomp.scenario.overrides import changed_fields
 from ballooncomp.train import curriculum as schedules
@@ -220,6 +221,8 @@ class Trial:
         self._resumable: bool | None = None
         #: the policy of the agent being trained (once :meth:`run` has one)
         self.policy: Policy | None = None
+        #: the mean test reward of the guide's flight (mastery plan_reward), once flown
+        self._guide_reward: float | None = None
 
     @classmethod
     def resuming(
@@ -706,7 +709,7 @@ class Trial:
                 "total_steps": state.total_steps,
             }
         )
-        task.mastered = result.success >= self.curriculum.threshold
+        task.mastered = self._mastered(result)
         budget = self.curriculum.total_steps
         if budget is not None and state.total_steps >= budget:  # the trial's steps are used
             state.phase = "final"
@@ -719,6 +722,37 @@ class Trial:
             state.tasks.append(TaskRecord(task.number + 1, self.values[task.number]))
         else:
             state.phase = "final"
+
+    def _mastered(self, result: TestResult) -> bool:
+        """Whether a test masters its task: its success rate reaches the threshold, or (mastery
+        plan_reward) its mean reward reaches the threshold's share of the guide's flight's;
+        where the guide's flight earns nothing, its success rate."""
+        threshold = self.curriculum.threshold
+        if self.curriculum.mastery == "plan_reward":
+            plan = self._plan_reward()
+            if plan > 0:
+                return result.reward >= threshold * plan
+        return result.success >= threshold
+
+    def _plan_reward(self) -> float:
+        """The mean reward of the guide's own flight on the configured test (the planner's flight
+        along_plan hands over from), flown once per trial: the same for every task, since the
+        guide flies the whole of it."""
+        if self._guide_reward is None:
+            final, test = self.final_scenario, self.curriculum.test
+            assert final.guide is not None  # along_plan's final scenario has its guide
+            parts = len(self.simulators(final, 1).actions.nvec)
+            self._guide_reward = run_test(
+                PlanPilot(final.guide.action_array(parts)),
+                final,
+                steps=test.steps,
+                envs=test.envs,
+                seed=derive_seed(self.config.seed, "plan"),
+                episodes=test.episodes,
+                simulators=self.simulators,
+                fleet=self.test_fleet,
+            ).reward
+        return self._guide_reward
 
     def _collector(self, task: TaskRecord) -> Collector:
         """The collector of ``task``: ``num_envs`` environments × ``balloons`` balloons."""

@@ -266,3 +266,69 @@ def test_a_task_declares_how_many_stages_the_handover_moves_back_in():
     assert Learning("along_plan", stages=5).shares() == [0.8, 0.6, 0.4, 0.2, 0.0]
     assert Learning("along_plan", stages=4).shares() == [0.75, 0.5, 0.25, 0.0]
     assert Learning("along_plan", stages=1).shares() == [0.0]  # the task from its launch
+
+
+def _plan_reward_config() -> dict:
+    """Along the plan on JDG's result reward, two tasks of at most four iterations, mastery by
+    the guide's reward."""
+    return {
+        "scenario": ballooncomp.load_scenario("paper", **FAST, **{"task.reward": "result"}).to_dict(),
+        "preset": "fast",
+        "ppo": {"steps_per_iteration": 128, "epochs": 1},
+        "curriculum": {
+            "schedule": "along_plan",
+            "values": [0.5, 0.0],
+            "max_iterations": 4,
+            "mastery": "plan_reward",
+            "test": {"episodes": 2, "envs": 2},
+        },
+    }
+
+
+def test_mastery_by_the_plans_reward_compares_the_test_with_the_guides_flight(
+    tmp_path: Path, monkeypatch
+):
+    from ballooncomp.train.evaluate import TestResult
+
+    config = load_train_config(_plan_reward_config())
+    final = config.final_scenario
+    # the guide's own flight, flown whole: what a test is measured against
+    flight = Rollout(Simulator(final, 1, 1), PlanPilot(final.guide.actions), seed=0).run_each()[0]
+    assert flight.success and 0 < flight.reward < 1
+    plan = flight.reward
+    # every test of the first task succeeds; its reward reaches 0.75 of the plan's at the third
+    scripted = iter([(1.0, 0.5 * plan), (1.0, 0.7 * plan), (0.0, 0.76 * plan)])
+    test = Trial._test
+
+    def scripted_test(self, value, kind, *keys, **options):
+        if kind != "task" or value != 0.5:
+            return test(self, value, kind, *keys, **options)
+        success, reward = next(scripted)
+        return TestResult(success, reward, 2, int(2 * success), 10.0, 10, 10)
+
+    monkeypatch.setattr(Trial, "_test", scripted_test)
+    summary = Trial(config, tmp_path / "run").run()
+    first = summary.task_list[0]
+    # success did not master it (it would have at the first test), the plan's reward did
+    assert (first.iterations, first.mastered) == (3, True)
+
+
+def test_where_the_guides_flight_earns_nothing_mastery_is_by_success(tmp_path: Path, monkeypatch):
+    from ballooncomp.train.evaluate import TestResult
+
+    trial = Trial(load_train_config(_plan_reward_config()), tmp_path / "run")
+    monkeypatch.setattr(Trial, "_plan_reward", lambda self: 0.0)
+    assert trial._mastered(TestResult(0.75, 0.0, 4, 3, 10.0, 10, 10))
+    assert not trial._mastered(TestResult(0.5, 5.0, 4, 2, 10.0, 10, 10))
+
+
+def test_mastery_by_the_plans_reward_needs_along_plan_and_is_left_out_of_run_json():
+    with pytest.raises(ConfigError, match="curriculum.mastery: plan_reward compares the test"):
+        load_train_config({"curriculum": {"mastery": "plan_reward"}})
+    with pytest.raises(ConfigError, match="curriculum.mastery"):
+        load_train_config({"curriculum": {"mastery": "reward"}})
+    # a run made before mastery existed has none in its run.json: the same as one made now
+    assert "mastery" not in load_train_config({}).as_run()["curriculum"]
+    config = load_train_config(_plan_reward_config())
+    assert config.as_run()["curriculum"]["mastery"] == "plan_reward"
+    assert load_train_config(config.as_run()).as_run() == config.as_run()
