@@ -272,7 +272,9 @@ def _plan_reward_config() -> dict:
     """Along the plan on JDG's result reward, two tasks of at most four iterations, mastery by
     the guide's reward."""
     return {
-        "scenario": ballooncomp.load_scenario("paper", **FAST, **{"task.reward": "result"}).to_dict(),
+        "scenario": ballooncomp.load_scenario(
+            "paper", **FAST, **{"task.reward": "result"}
+        ).to_dict(),
         "preset": "fast",
         "ppo": {"steps_per_iteration": 128, "epochs": 1},
         "curriculum": {
