@@ -724,15 +724,19 @@ class Trial:
             state.phase = "final"
 
     def _mastered(self, result: TestResult) -> bool:
-        """Whether a test masters its task: its success rate reaches the threshold, or (mastery
-        plan_reward) its mean reward reaches the threshold's share of the guide's flight's;
-        where the guide's flight earns nothing, its success rate."""
+        """Whether a test masters its task (:meth:`_meets`)."""
+        return self._meets(result.success, result.reward)
+
+    def _meets(self, success: float, reward: float) -> bool:
+        """Whether a test's success rate and mean reward master a task: the success rate
+        reaches the threshold, or (mastery plan_reward) the reward reaches the threshold's share
+        of the guide's flight's; where the guide's flight earns nothing, the success rate."""
         threshold = self.curriculum.threshold
         if self.curriculum.mastery == "plan_reward":
             plan = self._plan_reward()
             if plan > 0:
-                return result.reward >= threshold * plan
-        return result.success >= threshold
+                return reward >= threshold * plan
+        return success >= threshold
 
     def _plan_reward(self) -> float:
         """The mean reward of the guide's own flight on the configured test (the planner's flight
@@ -879,8 +883,9 @@ class Trial:
             # As the paper reports it: the goal-task test after the last sampling iteration;
             # the fresh retest of the same agent stays in the summary beside it.
             reward, success = state.goal_tests[-1]["reward"], state.goal_tests[-1]["success"]
-        # Solved by the policy that judged mastery: sampling (the paper's) or greedy.
-        judged = final["greedy_success"] if greedy else success
+        # Solved by the policy that judged mastery (sampling, the paper's, or greedy), by the
+        # curriculum's rule of mastery.
+        judged = (final["greedy_success"], final["greedy_reward"]) if greedy else (success, reward)
         return RunSummary(
             trial=self.config.trial,
             seed=self.config.seed,
@@ -895,7 +900,7 @@ class Trial:
             final_retest_reward=final["reward"],
             final_greedy_success=final["greedy_success"],
             final_greedy_reward=final["greedy_reward"],
-            solved=judged >= self.curriculum.threshold,
+            solved=self._meets(*judged),
             wall_seconds=round(state.wall_seconds, 3),
             finished_at=time.time(),  # when the trial ended (reproductions time presets by it)
             task_list=[TaskSummary(**asdict(task)) for task in state.tasks],
