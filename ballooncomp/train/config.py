@@ -239,13 +239,6 @@ class CurriculumConfig(StrictModel):
         "iterations or steps (the paper's), or only when the trial's total_steps are used "
         "(where a flight can still be bettered after it succeeds, e.g. on the result reward)",
     )
-    mastery: Literal["success", "plan_reward"] = Field(
-        "success",
-        description="what the test measures against threshold: its success rate (the "
-        "paper's), or (schedule along_plan) its mean reward as a share of the reward the "
-        "guide's own flight earns on the same test, where a flight can succeed and still be "
-        "far from the plan's result, or come near it without succeeding",
-    )
     test: TestConfig = Field(TestConfig(), description="the test after every iteration")
     adaptive: AdaptiveConfig = Field(
         AdaptiveConfig(), description="settings of the adaptive curriculum"
@@ -311,13 +304,6 @@ class CurriculumConfig(StrictModel):
                 ("until",),
                 "the adaptive schedule has no last task: it ends by its goal tests; remove "
                 "until (or use a fixed schedule)",
-            )
-        if self.mastery == "plan_reward" and self.schedule != ALONG_PLAN:
-            raise FieldProblem.at(
-                ("mastery",),
-                f"plan_reward compares the test with the guide's flight, which only schedule "
-                f"{ALONG_PLAN} has (schedule is {self.schedule}): remove mastery (or use "
-                f"schedule {ALONG_PLAN})",
             )
         if self.until == "budget" and self.total_steps is None:
             raise FieldProblem.at(
@@ -526,8 +512,8 @@ class TrainConfig(StrictModel):
     def as_run(self) -> dict[str, Any]:
         """The configuration as run: the scenario in full and the PPO fields after the preset.
         Fields added later are left out where they are at their defaults (the network's: the
-        mlp, no options; the curriculum's ``until``: mastered, its ``mastery``: success), so
-        that a run made before they existed reads as one made now and resumes."""
+        mlp, no options; the curriculum's ``until``: mastered), so that a run made before
+        they existed reads as one made now and resumes."""
         data = self.model_dump(mode="json")
         data["scenario"] = self._final.to_dict()
         data["ppo"] = self._ppo_config.model_dump(mode="json")
@@ -535,7 +521,6 @@ class TrainConfig(StrictModel):
             ("ppo", PPOConfig, "network"),
             ("ppo", PPOConfig, "network_options"),
             ("curriculum", CurriculumConfig, "until"),
-            ("curriculum", CurriculumConfig, "mastery"),
         ):
             if data[section][key] == model.model_fields[key].get_default(call_default_factory=True):
                 del data[section][key]

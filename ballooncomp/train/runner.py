@@ -30,7 +30,6 @@ from ballooncomp.core.version import package_version, source_commit
 from ballooncomp.envs.conventions import generator_from
 from ballooncomp.envs.rollout import ALONE, Fleet
 from ballooncomp.envs.simulator import Simulator
-from ballooncomp.pilots.scripted import PlanPilot
 from ballooncomp.scenario import Scenario, carry_wind_files, load_shared_scenario
 from ballooncomp.scenario.overrides import changed_fields
 from ballooncomp.train import curriculum as schedules
@@ -221,8 +220,6 @@ class Trial:
         self._resumable: bool | None = None
         #: the policy of the agent being trained (once :meth:`run` has one)
         self.policy: Policy | None = None
-        #: the mean test reward of the guide's flight (mastery plan_reward), once flown
-        self._guide_reward: float | None = None
 
     @classmethod
     def resuming(
@@ -709,7 +706,7 @@ class Trial:
                 "total_steps": state.total_steps,
             }
         )
-        task.mastered = self._mastered(result)
+        task.mastered = result.success >= self.curriculum.threshold
         budget = self.curriculum.total_steps
         if budget is not None and state.total_steps >= budget:  # the trial's steps are used
             state.phase = "final"
@@ -722,41 +719,6 @@ class Trial:
             state.tasks.append(TaskRecord(task.number + 1, self.values[task.number]))
         else:
             state.phase = "final"
-
-    def _mastered(self, result: TestResult) -> bool:
-        """Whether a test masters its task (:meth:`_meets`)."""
-        return self._meets(result.success, result.reward)
-
-    def _meets(self, success: float, reward: float) -> bool:
-        """Whether a test's success rate and mean reward master a task: the success rate
-        reaches the threshold, or (mastery plan_reward) the reward reaches the threshold's share
-        of the guide's flight's; where the guide's flight earns nothing, the success rate."""
-        threshold = self.curriculum.threshold
-        if self.curriculum.mastery == "plan_reward":
-            plan = self._plan_reward()
-            if plan > 0:
-                return reward >= threshold * plan
-        return success >= threshold
-
-    def _plan_reward(self) -> float:
-        """The mean reward of the guide's own flight on the configured test (the planner's flight
-        along_plan hands over from), flown once per trial: the same for every task, since the
-        guide flies the whole of it."""
-        if self._guide_reward is None:
-            final, test = self.final_scenario, self.curriculum.test
-            assert final.guide is not None  # along_plan's final scenario has its guide
-            parts = len(self.simulators(final, 1).actions.nvec)
-            self._guide_reward = run_test(
-                PlanPilot(final.guide.action_array(parts)),
-                final,
-                steps=test.steps,
-                envs=test.envs,
-                seed=derive_seed(self.config.seed, "plan"),
-                episodes=test.episodes,
-                simulators=self.simulators,
-                fleet=self.test_fleet,
-            ).reward
-        return self._guide_reward
 
     def _collector(self, task: TaskRecord) -> Collector:
         """The collector of ``task``: ``num_envs`` environments × ``balloons`` balloons."""
@@ -883,9 +845,8 @@ class Trial:
             # As the paper reports it: the goal-task test after the last sampling iteration;
             # the fresh retest of the same agent stays in the summary beside it.
             reward, success = state.goal_tests[-1]["reward"], state.goal_tests[-1]["success"]
-        # Solved by the policy that judged mastery (sampling, the paper's, or greedy), by the
-        # curriculum's rule of mastery.
-        judged = (final["greedy_success"], final["greedy_reward"]) if greedy else (success, reward)
+        # Solved by the policy that judged mastery: sampling (the paper's) or greedy.
+        judged = final["greedy_success"] if greedy else success
         return RunSummary(
             trial=self.config.trial,
             seed=self.config.seed,
@@ -900,7 +861,7 @@ class Trial:
             final_retest_reward=final["reward"],
             final_greedy_success=final["greedy_success"],
             final_greedy_reward=final["greedy_reward"],
-            solved=self._meets(*judged),
+            solved=judged >= self.curriculum.threshold,
             wall_seconds=round(state.wall_seconds, 3),
             finished_at=time.time(),  # when the trial ended (reproductions time presets by it)
             task_list=[TaskSummary(**asdict(task)) for task in state.tasks],
