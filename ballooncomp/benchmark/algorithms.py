@@ -18,7 +18,8 @@ from typing import Any, Protocol
 from ballooncomp.core.errors import UserError
 from ballooncomp.envs.rollout import Pilot
 from ballooncomp.pilots.by_name import make_pilot
-from ballooncomp.scenario import load_scenario
+from ballooncomp.pilots.planner import draws_its_wind
+from ballooncomp.scenario import Scenario, load_scenario
 from ballooncomp.task import registry
 
 
@@ -60,6 +61,37 @@ class Scripted:
             raise CannotFly(str(error)) from None
 
 
+#: PPO where the wind flown is drawn per episode (examples/train/forecast.yaml's): one day's
+#: flight is a noisy sample, so an iteration flies about eighty days, not the fast preset's ten
+DRAWN_TRUTHS_PPO = {"num_envs": 32, "steps_per_iteration": 4096, "minibatch_size": 512}
+#: its mastery test: thirty flights, each on another day, so that a lucky test ends a task less
+#: often
+DRAWN_TRUTHS_TEST = {"episodes": 30, "envs": 10}
+#: where the wind is drawn, a task is mastered when the agent lands in this share of the flights
+#: the oracle lands in: a day's truth may allow no landing, so no fixed rate fits every task
+ORACLE_SHARE = 0.75
+
+
+def drawn_truths_fields(scenario: Scenario, seed: int) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The PPO and curriculum fields ours trains with where the wind flown is drawn per
+    episode: :data:`DRAWN_TRUTHS_PPO`, the test :data:`DRAWN_TRUTHS_TEST`, the mastery
+    threshold :data:`ORACLE_SHARE` of the oracle's success on such a test (its days drawn
+    from ``seed``, apart from the benchmark's test days), and the last task trained on until
+    the budget (a success rate below the oracle's can still be bettered once mastered)."""
+    from ballooncomp.pilots.episodes import fly_pilot
+    from ballooncomp.train.runner import derive_seed
+
+    oracle = fly_pilot(
+        scenario, "oracle", DRAWN_TRUTHS_TEST["episodes"], seed=derive_seed(seed, "oracle bar")
+    )
+    curriculum = {
+        "threshold": ORACLE_SHARE * oracle.success,
+        "test": DRAWN_TRUTHS_TEST,
+        "until": "budget",
+    }
+    return dict(DRAWN_TRUTHS_PPO), curriculum
+
+
 @dataclass(frozen=True)
 class Ours:
     """ballooncomp's trainer: PPO with the ``fast`` preset on the reverse curriculum the task
@@ -75,7 +107,9 @@ class Ours:
     ``curriculum`` and ``ppo``: fields over those (the fast preset's PPO); ``scenario``:
     fields over the scenario learned (not the one tested), e.g. ``task.reward``. Along the
     planner's flight, a scenario the planner has no flight for (drawn episodes) is learned on
-    the vertical speed's curriculum instead."""
+    the vertical speed's curriculum instead. Where the wind flown is drawn per episode (the
+    ``forecast`` condition), it learns as :func:`drawn_truths_fields` says: longer iterations,
+    larger tests, and a task mastered at three quarters of the oracle's success."""
 
     description: str = (
         "ballooncomp's PPO (fast preset) on the reverse curriculum the task declares, greedy "
@@ -113,6 +147,10 @@ class Ours:
         if learned_on == "result" and curriculum.get("schedule") != "adaptive":
             # a result is bettered after success is reached: the last stage trains on
             curriculum = {"until": "budget", **curriculum}
+        if draws_its_wind(scenario) and curriculum.get("schedule") != "adaptive":
+            drawn_ppo, drawn_curriculum = drawn_truths_fields(scenario, seed)
+            declared_ppo = {**drawn_ppo, **declared_ppo}
+            curriculum = {**drawn_curriculum, **curriculum}
         if learning.curriculum == ALONG_PLAN:
             shares = learning.shares()
             declared_values = {} if shares is None else {"values": shares}
