@@ -160,6 +160,31 @@ def test_ours_learns_a_task_as_it_declares(tmp_path):
     assert config.final_scenario.task.params.reward is None  # its default, not declared
 
 
+def test_ours_under_drawn_truths_is_mastered_against_the_oracle(tmp_path):
+    from ballooncomp.pilots.episodes import fly_pilot
+    from ballooncomp.train.config import run_config
+    from ballooncomp.train.runner import derive_seed
+
+    # the forecast condition's scenario, written as the benchmark writes it
+    scenario = protocol.condition_scenario("jdg", "forecast")
+    suite.write_condition_scenarios(tmp_path, {("jdg", "forecast"): scenario})
+    source = str(tmp_path / suite.SCENARIOS / "jdg-forecast.json")
+    algorithms.algorithm("ours").train(source, 100, 3, tmp_path / "run")
+    config = run_config(tmp_path / "run")
+    ppo, curriculum = config.resolved_ppo(), config.curriculum
+    assert (ppo.num_envs, ppo.steps_per_iteration, ppo.minibatch_size) == (32, 4096, 512)
+    assert curriculum.test.episodes == 30 and curriculum.test.greedy  # the preset's greedy test
+    assert curriculum.until == "budget"
+    # three quarters of what the oracle lands in on thirty drawn days of the trial's own
+    oracle = fly_pilot(scenario, "oracle", 30, seed=derive_seed(3, "oracle bar")).success
+    assert 0 < oracle < 1  # the drawn truths allow some landings, not all
+    assert curriculum.threshold == pytest.approx(0.75 * oracle)
+    # the reference scenario is learned as before
+    algorithms.algorithm("ours").train("task:jdg", 100, 3, tmp_path / "reference")
+    reference = run_config(tmp_path / "reference")
+    assert reference.curriculum.threshold == 0.75 and reference.resolved_ppo().num_envs == 8
+
+
 def test_ours_along_the_plan_without_one_falls_back_to_the_vertical_speed(tmp_path, monkeypatch):
     # A task declaring along_plan whose scenario the planner cannot plan (drawn goals): the
     # vertical speed's curriculum instead, not an error.
