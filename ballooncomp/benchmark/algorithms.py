@@ -77,19 +77,19 @@ def drawn_truths_fields(scenario: Scenario, seed: int) -> tuple[dict[str, Any], 
     episode: :data:`DRAWN_TRUTHS_PPO`, the test :data:`DRAWN_TRUTHS_TEST`, the mastery
     threshold :data:`ORACLE_SHARE` of the oracle's success on such a test (its days drawn
     from ``seed``, apart from the benchmark's test days), and the last task trained on until
-    the budget (a success rate below the oracle's can still be bettered once mastered)."""
+    the budget (a success rate below the oracle's can still be bettered once mastered). Where
+    the oracle cannot fly the scenario (nothing to plan: the mixture draws its task), the
+    threshold stays the preset's."""
     from ballooncomp.pilots.episodes import fly_pilot
     from ballooncomp.train.runner import derive_seed
 
-    oracle = fly_pilot(
-        scenario, "oracle", DRAWN_TRUTHS_TEST["episodes"], seed=derive_seed(seed, "oracle bar")
-    )
-    curriculum = {
-        "threshold": ORACLE_SHARE * oracle.success,
-        "test": DRAWN_TRUTHS_TEST,
-        "until": "budget",
-    }
-    return dict(DRAWN_TRUTHS_PPO), curriculum
+    curriculum: dict[str, Any] = {"test": DRAWN_TRUTHS_TEST, "until": "budget"}
+    days = DRAWN_TRUTHS_TEST["episodes"]
+    try:
+        oracle = fly_pilot(scenario, "oracle", days, seed=derive_seed(seed, "oracle bar"))
+    except UserError:
+        return dict(DRAWN_TRUTHS_PPO), curriculum
+    return dict(DRAWN_TRUTHS_PPO), {**curriculum, "threshold": ORACLE_SHARE * oracle.success}
 
 
 @dataclass(frozen=True)

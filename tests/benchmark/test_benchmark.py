@@ -185,6 +185,17 @@ def test_ours_under_drawn_truths_is_mastered_against_the_oracle(tmp_path):
     assert reference.curriculum.threshold == 0.75 and reference.resolved_ppo().num_envs == 8
 
 
+def test_where_the_oracle_cannot_fly_ours_keeps_the_presets_threshold(monkeypatch):
+    def cannot(*args, **kwargs):
+        raise UserError("planning needs one episode")
+
+    scenario = protocol.condition_scenario("jdg", "forecast")
+    monkeypatch.setattr("ballooncomp.pilots.episodes.fly_pilot", cannot)
+    ppo, curriculum = algorithms.drawn_truths_fields(scenario, 0)
+    assert "threshold" not in curriculum and curriculum["until"] == "budget"
+    assert ppo == algorithms.DRAWN_TRUTHS_PPO
+
+
 def test_ours_along_the_plan_without_one_falls_back_to_the_vertical_speed(tmp_path, monkeypatch):
     # A task declaring along_plan whose scenario the planner cannot plan (drawn goals): the
     # vertical speed's curriculum instead, not an error.
