@@ -42,8 +42,10 @@ class TaskMixture(SeveralTasks):
     The observation holds every task's entries, prefixed ``t1_``, ``t2_``, …, and ``task_id``:
     a one-hot vector of the drawn task. Rewards, the end of the flight and success are the drawn
     task's; each task is scored as its own part (no result where it was not drawn), and the
-    result (:meth:`results`) is 1 where the drawn task has one. Task action: the drawn task's,
-    as wide as the widest task's (a value beyond the drawn task's actions means nothing).
+    result (:meth:`results`) is 1 where the drawn task has one. A mixture that always flies
+    its ``chosen`` task scores as that task: its result, which results are better, its scale.
+    Task action: the drawn task's, as wide as the widest task's (a value beyond the drawn
+    task's actions means nothing).
     """
 
     Config = MixtureConfig
@@ -65,6 +67,16 @@ class TaskMixture(SeveralTasks):
             }
         }
 
+    @classmethod
+    def components(cls, config: MixtureConfig) -> dict[str, dict[str, Any]]:
+        """Each task of the mixture, chosen in every episode (none where one already is)."""
+        if config.chosen is not None:
+            return {}
+        ids = [str(spec["id"]) for spec in config.tasks]
+        unique = len(set(ids)) == len(ids)
+        names = ids if unique else [f"{number + 1}-{id_}" for number, id_ in enumerate(ids)]
+        return {name: {"chosen": number} for number, name in enumerate(names)}
+
     def __init__(self, config: MixtureConfig, batch: Batch) -> None:
         super().__init__(config, batch)
         first = 0 if config.chosen is None else config.chosen
@@ -74,6 +86,11 @@ class TaskMixture(SeveralTasks):
         self._task_id = ShownState(self.shape, len(self.tasks), self._task_id_values)
         self._task_id.changed()  # the first draw's (or the chosen task's), not the blank
         self._ons: list[np.ndarray] | None = None  # each task's balloons, until the next draw
+        if config.chosen is not None:  # one task flown with the mixture's layout: scored as it
+            alone = self.tasks[config.chosen]
+            self.better = alone.better
+            self.result_unit = alone.result_unit
+            self.result_resolution = alone.result_resolution
 
     def _on(self, number: int) -> np.ndarray:
         if self._ons is None:
@@ -160,7 +177,14 @@ class TaskMixture(SeveralTasks):
             for number, task in enumerate(self.tasks)
         ]
 
+    @property
+    def scale(self) -> float:
+        chosen = self.config.chosen
+        return super().scale if chosen is None else self.tasks[chosen].scale
+
     def results(self, world: World) -> np.ndarray:
+        if self.config.chosen is not None:
+            return self.tasks[self.config.chosen].results(world)
         drawn = self._drawn(
             [
                 task.results(world) if any_true(self._on(n)) else None

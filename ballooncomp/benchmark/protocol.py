@@ -18,6 +18,7 @@ planner where the wind flown is the one known, the oracle where it is drawn.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -25,6 +26,7 @@ from ballooncomp.envs.rollout import Flight
 from ballooncomp.envs.simulator import Simulator
 from ballooncomp.scenario import Scenario, load_scenario
 from ballooncomp.scenario.builtin import REFERENCE_PREFIX
+from ballooncomp.task import registry
 from ballooncomp.task.scoring import result_rewards
 
 #: training steps per task and seed, the same for every learner
@@ -55,8 +57,30 @@ def reference_scenario(task_id: str) -> Scenario:
     return load_scenario(f"{REFERENCE_PREFIX}{task_id}")
 
 
-def condition_scenario(task_id: str, condition: str) -> Scenario:
-    """The task's reference scenario under ``condition`` (one of :data:`CONDITIONS`)."""
+def components(task_id: str) -> dict[str, dict[str, Any]]:
+    """The parts of a task's reference scenario that are scored apart
+    (:meth:`~ballooncomp.task.Task.components`: a mixture's tasks), by name: their task fields."""
+    scenario = reference_scenario(task_id)
+    parts = registry.get_task(task_id).components(scenario.task.params)
+    for name in parts:
+        if not (0 < len(name) <= 100 and all(c.isalnum() or c in "-_" for c in name)):
+            raise ValueError(
+                f"task {task_id!r} names a component {name!r}: use 1-100 letters, digits, - and _"
+            )
+    return parts
+
+
+def condition_scenario(task_id: str, condition: str, part: str | None = None) -> Scenario:
+    """The task's reference scenario under ``condition`` (one of :data:`CONDITIONS`); with
+    ``part``, that component of it flown alone (:func:`components`)."""
+    whole = _condition_scenario(task_id, condition)
+    if part is None:
+        return whole
+    fields = components(task_id)[part]
+    return load_scenario(whole, **{f"task.{name}": value for name, value in fields.items()})
+
+
+def _condition_scenario(task_id: str, condition: str) -> Scenario:
     reference = reference_scenario(task_id)
     if condition == REFERENCE:
         return reference

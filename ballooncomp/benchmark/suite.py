@@ -6,7 +6,8 @@ The folder: ``benchmark.json`` (the protocol, the code that made it, one row per
 condition × algorithm × seed), ``benchmark.md`` and ``benchmark.png``
 (:mod:`~ballooncomp.benchmark.table`), ``scenarios/<task>-<condition>.json`` (the scenario a
 task flies under a condition other than its reference, as every algorithm learns and is tested
-on it) and ``runs/<task>[-<condition>]/<algorithm>-seed<k>/`` for what a learner keeps (ours:
+on it), ``scenarios/<task>-<condition>-<part>.json`` (each component of a task,
+:meth:`~ballooncomp.task.Task.components`, flown alone by what learned the whole) and ``runs/<task>[-<condition>]/<algorithm>-seed<k>/`` for what a learner keeps (ours:
 its run directory).
 """
 
@@ -24,7 +25,7 @@ import numpy as np
 from pydantic import Field, ValidationError
 
 from ballooncomp.benchmark import protocol
-from ballooncomp.benchmark.algorithms import CannotFly, algorithm
+from ballooncomp.benchmark.algorithms import CannotFly, Trained, algorithm
 from ballooncomp.benchmark.table import write_table
 from ballooncomp.core.errors import ConfigError, UserError, explain
 from ballooncomp.core.files import atomic_write, link_out_of, read_text
@@ -46,6 +47,11 @@ class Row(StrictModel):
 
     task: str = Field(max_length=100)
     condition: str = Field(max_length=100)
+    part: str | None = Field(
+        None,
+        max_length=100,
+        description="the task's component flown alone (Task.components); None: the whole task",
+    )
     algo: str = Field(max_length=100)
     seed: int = Field(ge=0, lt=2**32)
     training_steps: int = Field(ge=0, le=10**12)
@@ -89,6 +95,8 @@ class Job:
     episodes: int
     folder: str
     source: str  # the scenario learned and tested: task:<id>, or its condition's file
+    #: the task's components (name, scenario file), each flown apart by what learned the whole
+    parts: tuple[tuple[str, str], ...] = ()
 
     @property
     def key(self) -> tuple[str, str, str, int]:
@@ -104,31 +112,58 @@ def row_key(row: dict[str, Any]) -> tuple[str, str, str, int]:
     return (row["task"], row["condition"], row["algo"], row["seed"])
 
 
-def run_job(job: Job) -> dict[str, Any]:
-    """Train and test one row (in a worker process)."""
+def run_job(job: Job) -> list[dict[str, Any]]:
+    """Train and test one row (in a worker process), then fly what learned the whole on each
+    of the task's components: its rows, the whole's first. An algorithm that cannot fly the
+    whole (the planner, where the task is drawn per episode) flies each component as a
+    scenario of its own."""
+    started = time.perf_counter()
+    learner = algorithm(job.algo)
+    try:
+        trained: Trained | str = learner.train(job.source, job.budget, job.seed, Path(job.folder))
+    except CannotFly as error:  # e.g. the planner on a task that draws its episodes
+        trained = str(error)
+    rows = [_tested(job, None, job.source, trained, started)]
+    for part, source in job.parts:
+        started = time.perf_counter()
+        flown = trained
+        if isinstance(flown, str):
+            try:
+                flown = learner.train(source, job.budget, job.seed, Path(job.folder) / part)
+            except CannotFly as error:
+                flown = str(error)
+        rows.append(_tested(job, part, source, flown, started))
+    return rows
+
+
+def _tested(
+    job: Job, part: str | None, source: str, trained: Trained | str, started: float
+) -> dict[str, Any]:
+    """The row of ``trained``'s pilot flown on the test episodes of ``source`` (a string:
+    why the algorithm cannot fly it)."""
     from ballooncomp.train.evaluate import test_flights
     from ballooncomp.train.runner import derive_seed
 
-    started = time.perf_counter()
-    folder = Path(job.folder)
-    try:
-        trained = algorithm(job.algo).train(job.source, job.budget, job.seed, folder)
-    except CannotFly as error:  # e.g. the planner on a task that draws its episodes
+    common: dict[str, Any] = {
+        "task": job.task,
+        "condition": job.condition,
+        "part": part,
+        "algo": job.algo,
+        "seed": job.seed,
+        "commit": source_commit(),
+    }
+    if isinstance(trained, str):
         return Row(
-            task=job.task,
-            condition=job.condition,
-            algo=job.algo,
-            seed=job.seed,
+            **common,
             training_steps=0,
             wall_seconds=round(time.perf_counter() - started, 3),
             episodes=0,
             success=0.0,
             mean_result=None,
             score=0.0,
-            skipped=str(error)[:1000],
-            commit=source_commit(),
+            skipped=trained[:1000],
         ).model_dump()
-    scenario = load_scenario(job.source)
+    scenario = load_scenario(source)
     flights = test_flights(
         trained.pilot,
         scenario,
@@ -139,17 +174,13 @@ def run_job(job: Job) -> dict[str, Any]:
     values = protocol.episode_values(flights, scenario)
     results = [flight.result for flight in flights if flight.result is not None]
     return Row(
-        task=job.task,
-        condition=job.condition,
-        algo=job.algo,
-        seed=job.seed,
+        **common,
         training_steps=trained.training_steps,
         wall_seconds=round(time.perf_counter() - started, 3),
         episodes=len(flights),
         success=float(np.mean([flight.success for flight in flights])) if flights else 0.0,
         mean_result=float(np.mean(results)) if results else None,
         score=float(values.mean()) if len(values) else 0.0,
-        commit=source_commit(),
     ).model_dump()
 
 
@@ -184,45 +215,53 @@ def plan(
             reference = condition == protocol.REFERENCE
             place = task if reference else f"{task}-{condition}"
             source = f"task:{task}" if reference else str(_scenario_path(out, task, condition))
+            parts = tuple(
+                (part, str(_scenario_path(out, task, condition, part)))
+                for part in protocol.components(task)
+            )
             for name in names:
                 count = 1 if algorithm(name).seedless else seeds
                 for seed in range(count):
-                    folder = out / "runs" / place / f"{name}-seed{seed}"
+                    folder = str(out / "runs" / place / f"{name}-seed{seed}")
                     jobs.append(
-                        Job(task, condition, name, seed, budget, episodes, str(folder), source)
+                        Job(task, condition, name, seed, budget, episodes, folder, source, parts)
                     )
     return jobs
 
 
-def _scenario_path(out: Path, task: str, condition: str) -> Path:
-    return out / SCENARIOS / f"{task}-{condition}.json"
+def _scenario_path(out: Path, task: str, condition: str, part: str | None = None) -> Path:
+    return out / SCENARIOS / f"{task}-{condition}{'' if part is None else '-' + part}.json"
 
 
-def condition_scenarios(jobs: Sequence[Job]) -> dict[tuple[str, str], Scenario]:
-    """The scenario of every task under each condition other than its reference that ``jobs``
-    fly; a task whose reference cannot fly a condition is a UserError naming both."""
+def condition_scenarios(jobs: Sequence[Job]) -> dict[str, Scenario]:
+    """The scenario files ``jobs`` fly, by path: each task under each condition other than its
+    reference, and each component of a task under each condition; a task whose reference
+    cannot fly a condition is a UserError naming both."""
     scenarios = {}
-    for task, condition in dict.fromkeys((job.task, job.condition) for job in jobs):
-        if condition == protocol.REFERENCE:
-            continue
-        try:
-            scenarios[task, condition] = protocol.condition_scenario(task, condition)
-        except ConfigError as error:
-            raise UserError(
-                f"--conditions: task {task!r} cannot fly {condition!r}: {'; '.join(error.problems)}"
-            ) from None
+    for job in jobs:
+        wanted = [] if job.condition == protocol.REFERENCE else [(None, job.source)]
+        for part, source in [*wanted, *job.parts]:
+            if source in scenarios:
+                continue
+            try:
+                scenarios[source] = protocol.condition_scenario(job.task, job.condition, part)
+            except ConfigError as error:
+                raise UserError(
+                    f"--conditions: task {job.task!r} cannot fly {job.condition!r}: "
+                    f"{'; '.join(error.problems)}"
+                ) from None
     return scenarios
 
 
-def write_condition_scenarios(out: Path, scenarios: dict[tuple[str, str], Scenario]) -> None:
-    """Write each task's scenario under a condition, with the wind files it reads carried
-    beside it: what its rows learn and are tested on."""
+def write_condition_scenarios(out: Path, scenarios: dict[str, Scenario]) -> None:
+    """Write each scenario file (:func:`condition_scenarios`), with the wind files it reads
+    carried beside it: what the rows learn and are tested on."""
     folder = out / SCENARIOS
-    for (task, condition), scenario in scenarios.items():
+    for path, scenario in scenarios.items():
         folder.mkdir(parents=True, exist_ok=True)
         data = carry_wind_files(scenario.to_dict(), folder)
         text = json.dumps(data, indent=1) + "\n"
-        atomic_write(_scenario_path(out, task, condition), text.encode())
+        atomic_write(Path(path), text.encode())
 
 
 def read_benchmark(path: Path) -> Benchmark:
@@ -239,14 +278,17 @@ def read_benchmark(path: Path) -> Benchmark:
 
 def with_normalised(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """The rows with their normalised scores, from each task's random and ceiling rows under
-    the same condition (the mean of random's seeds; the ceiling is scripted: one)."""
+    the same condition, on the same component (the mean of random's seeds; the ceiling is
+    scripted: one)."""
+
+    def flown(row: dict[str, Any]) -> tuple[str, str, str | None]:
+        return row["task"], row["condition"], row.get("part")
 
     def mean_of(row: dict[str, Any], algo: str) -> float | None:
         scores = [
             r["score"]
             for r in rows
-            if (r["task"], r["condition"], r["algo"]) == (row["task"], row["condition"], algo)
-            and r.get("skipped") is None
+            if flown(r) == flown(row) and r["algo"] == algo and r.get("skipped") is None
         ]
         return float(np.mean(scores)) if scores else None
 
@@ -304,7 +346,7 @@ def run_benchmark(
             )
         rows = [row.model_dump() for row in stored.rows]
     planned = plan(out, tasks or registry.task_ids(), algos, seeds, budget, episodes, conditions)
-    done = {row_key(row) for row in rows}
+    done = {row_key(row) for row in rows if row.get("part") is None}
     pending = [job for job in planned if job.key not in done]
     made_by = {"version": package_version(), "commit": source_commit()}
     header = {"made_by": made_by, "protocol": {"budget": budget, "episodes": episodes}}
@@ -323,15 +365,15 @@ def run_benchmark(
     if jobs <= 1 and backend == "local":  # in this process: nothing to start
         for job in pending:
             say(finished, total, job.label)
-            rows.append(run_job(job))
+            rows.extend(run_job(job))
             finished += 1
             data = save()
     else:
         results = as_finished(run_job, pending, jobs, backend, address)
         try:
             with contextlib.closing(results):  # an error here cancels the rows not started
-                for index, row in results:
-                    rows.append(row)
+                for index, job_rows in results:
+                    rows.extend(job_rows)
                     finished += 1
                     say(finished, total, pending[index].label)
                     data = save()

@@ -15,9 +15,16 @@ TABLE, FIGURE = "benchmark.md", "benchmark.png"
 
 
 def entry(row: dict[str, Any]) -> str:
-    """A row's line of the table: its task, under a condition other than the reference."""
+    """A row's line of the table: its task, under a condition other than the reference, and
+    the component flown alone (``mixture [jdg]``)."""
     condition = row.get("condition", protocol.REFERENCE)
-    return row["task"] if condition == protocol.REFERENCE else f"{row['task']} · {condition}"
+    name = row["task"] if condition == protocol.REFERENCE else f"{row['task']} · {condition}"
+    return name if row.get("part") is None else f"{name} [{row['part']}]"
+
+
+def _wholes(rows: Sequence[dict[str, Any]]) -> list[str]:
+    """The table's lines of whole tasks (not components): what the mean over tasks averages."""
+    return list(dict.fromkeys(entry(row) for row in rows if row.get("part") is None))
 
 
 def _algos(rows: Sequence[dict[str, Any]]) -> list[str]:
@@ -76,7 +83,8 @@ def table_markdown(data: dict[str, Any]) -> str:
         "# Benchmark",
         "",
         f"Made by commit {', '.join(commits)} (ballooncomp {made['version']}). Each task's "
-        "reference scenario (`task · condition`: under that condition); a budget of "
+        "reference scenario (`task · condition`: under that condition; `task [part]`: "
+        "what learned the whole task flown on that part of it alone); a budget of "
         f"{budget:,} training steps per task and seed; {episodes} test episodes per row. "
         "Normalised score: 0 is the random pilot, 1 the ceiling — the planner, the oracle "
         "under `forecast` (docs/benchmark.md); the median over seeds (min–max); — where "
@@ -95,7 +103,7 @@ def table_markdown(data: dict[str, Any]) -> str:
         lines.append(f"| {task} | " + " | ".join(cells) + " |")
     means = []
     for algo in algos:
-        medians = [median_normalised(rows, task, algo) for task in tasks]
+        medians = [median_normalised(rows, task, algo) for task in _wholes(rows)]
         known = [m for m in medians if m is not None]
         means.append(f"{_number(statistics.mean(known))} ({len(known)} tasks)" if known else "—")
     lines += ["| **mean over tasks** | " + " | ".join(means) + " |", ""]

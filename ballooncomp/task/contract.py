@@ -282,6 +282,15 @@ class Task(ABC):
         ``ballooncomp/<ID>-v0`` flies, e.g. ``{"max_steps": 100}``. Empty by default."""
         return {}
 
+    @classmethod
+    def components(cls, config: TaskConfig) -> dict[str, dict[str, Any]]:
+        """The tasks this one is made of that a policy learned on the whole can fly one at a
+        time, with the same observation and action spaces: each a name (letters, digits, ``-``
+        and ``_``) and the task fields that fly it alone, e.g. a mixture's
+        ``{"jdg": {"chosen": 0}, ...}``. The benchmark scores an agent on each apart (its
+        per-task score, beside the agents that learned that task alone). None by default."""
+        return {}
+
     # ----------------------------------------------------------- to implement
     @abstractmethod
     def observation_keys(self) -> dict[str, ObservationKey]:

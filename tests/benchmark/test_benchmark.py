@@ -167,8 +167,8 @@ def test_ours_under_drawn_truths_is_mastered_against_the_oracle(tmp_path):
 
     # the forecast condition's scenario, written as the benchmark writes it
     scenario = protocol.condition_scenario("jdg", "forecast")
-    suite.write_condition_scenarios(tmp_path, {("jdg", "forecast"): scenario})
     source = str(tmp_path / suite.SCENARIOS / "jdg-forecast.json")
+    suite.write_condition_scenarios(tmp_path, {source: scenario})
     algorithms.algorithm("ours").train(source, 100, 3, tmp_path / "run")
     config = run_config(tmp_path / "run")
     ppo, curriculum = config.resolved_ppo(), config.curriculum
@@ -264,16 +264,58 @@ def test_a_damaged_benchmark_file_is_refused_on_resume(tmp_path):
     assert "secret text" not in result.output
 
 
-def test_a_task_the_planner_cannot_fly_has_no_normalised_score(tmp_path):
-    # the mixture draws its task per episode: the planner needs one episode
+def test_a_mixtures_tasks_are_scored_apart_as_the_tasks_themselves(tmp_path):
+    """The mixture draws its task per episode: the planner cannot fly it and the whole has no
+    normalised score. Each of its tasks, chosen in every episode, is a row of its own, scored
+    as that task: random, the planner and hover fly it as they fly the task itself."""
+    out = tmp_path / "b"
     data = suite.run_benchmark(
-        tmp_path / "b", tasks=["mixture"], algos=["hover"], seeds=1, budget=1, episodes=2
+        out, tasks=["jdg", "xdt", "mixture"], algos=["hover"], seeds=1, budget=1, episodes=4
     )
-    rows = {row["algo"]: row for row in data["rows"]}
-    assert "planning needs one episode" in rows["planner"]["skipped"]
-    assert all(row["normalised"] is None for row in data["rows"])
-    table = (tmp_path / "b" / "benchmark.md").read_text()
+    rows = {(row["task"], row["part"], row["algo"]): row for row in data["rows"]}
+    assert "planning needs one episode" in rows["mixture", None, "planner"]["skipped"]
+    assert all(rows["mixture", None, algo]["normalised"] is None for algo in ("random", "hover"))
+    same = ("success", "mean_result", "score", "normalised")
+    for task in ("jdg", "xdt"):
+        for algo in ("random", "planner", "hover"):
+            part, alone = rows["mixture", task, algo], rows[task, None, algo]
+            assert [part[k] for k in same] == [alone[k] for k in same], (task, algo)
+    assert rows["mixture", "xdt", "planner"]["normalised"] == 1.0
+    assert {part for (task, part, _) in rows if task == "mixture"} == {None, "jdg", "hwz", "xdt"}
+    flown = load_scenario(str(out / "scenarios" / "mixture-reference-hwz.json"))
+    assert flown.task.params.chosen == 1
+    table = (out / "benchmark.md").read_text()
     assert "| mixture | — | skipped | — |" in table and "- mixture · planner: planning" in table
+    assert "| mixture [jdg] | 0.00 | 1.00 |" in table
+    assert "| **mean over tasks** | 0.00 (2 tasks) | 1.00 (2 tasks) |" in table  # the wholes
+
+
+@dataclass
+class Counting:
+    """Hover, trained once per call: what a learner of the mixture is asked to train on."""
+
+    description: str = "hover, counting its trainings"
+    seedless: bool = False
+    sources: tuple[str, ...] = ()
+
+    def train(self, source: str, steps: int, seed: int, folder: Path) -> Trained:
+        from ballooncomp.pilots.by_name import make_pilot
+
+        self.sources += (source,)
+        return Trained(make_pilot("hover", load_scenario(source)), 7)
+
+
+def test_what_learned_the_mixture_flies_each_of_its_tasks_untrained_again(tmp_path, monkeypatch):
+    monkeypatch.setattr(algorithms, "ALGORITHMS", dict(algorithms.ALGORITHMS))
+    counting = Counting()
+    register_algorithm("counting", counting)
+    data = suite.run_benchmark(
+        tmp_path / "b", tasks=["mixture"], algos=["counting"], seeds=1, budget=5, episodes=2
+    )
+    assert counting.sources == ("task:mixture",)  # trained once, on the whole
+    mine = [row for row in data["rows"] if row["algo"] == "counting"]
+    assert [row["part"] for row in mine] == [None, "jdg", "hwz", "xdt"]
+    assert {row["training_steps"] for row in mine} == {7}
 
 
 @pytest.mark.parametrize("name", ["benchmark.json", "benchmark-conditions.json"])
@@ -341,7 +383,7 @@ def test_each_condition_flies_its_own_scenario_scored_against_its_ceiling(tmp_pa
 def test_a_task_that_cannot_fly_a_condition_is_refused_and_leaves_nothing(tmp_path, monkeypatch):
     from ballooncomp.core.errors import ConfigError
 
-    def refused(task, condition):
+    def refused(task, condition, part=None):
         raise ConfigError(["balloon.vertical_speed_range: applies to the kinematic balloon only"])
 
     monkeypatch.setattr(protocol, "condition_scenario", refused)

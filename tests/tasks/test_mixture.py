@@ -55,7 +55,21 @@ def test_the_drawn_task_alone_is_scored():
     assert [p.name for p in parts] == [f"{n}. {name}" for n, name in enumerate(TASKS, 1)]
     assert math.isnan(parts[0].results[0, 0]) and math.isnan(parts[2].results[0, 0])
     assert parts[1].results[0, 0] < 0.03
-    assert sim.results()[0, 0] == 1.0
+    # always flying HWZ, the mixture scores as HWZ: its result, not "has one"
+    assert sim.results()[0, 0] == parts[1].results[0, 0]
+
+
+def test_a_drawn_task_counts_as_a_result_and_a_chosen_one_as_its_own():
+    sim = mixture(envs=60)
+    plan = shortest_flight(ballooncomp.load_scenario("paper"))
+    fly(sim, plan)
+    results = sim.results()[:, 0]
+    assert set(results[np.isfinite(results)]) == {1.0}  # drawn: 1 where the drawn task has one
+    assert sim.task.better == "larger"
+    xdt = ballooncomp.load_scenario("task:xdt")
+    alone = mixture(chosen=2).task
+    assert (alone.better, alone.scale) == ("larger", Simulator(xdt, 1, 1).task.scale)
+    assert (alone.result_unit, mixture(chosen=0).task.better) == ("distance", "smaller")
 
 
 def test_hovering_reaches_no_goal_of_the_drawn_hwz():
@@ -115,3 +129,20 @@ def test_a_mixture_of_tasks_that_draw_fixes_every_tasks_draws():
 def test_a_mixture_has_no_result_reward():
     with pytest.raises(ConfigError, match="task.reward: result is not a reward of a task mixture"):
         ballooncomp.load_scenario("task:mixture", **{"task.reward": "result"})
+
+
+def test_a_mixtures_components_are_its_tasks_each_chosen():
+    from ballooncomp.tasks.mixture import TaskMixture
+
+    config = ballooncomp.load_scenario("task:mixture").task.params
+    assert TaskMixture.components(config) == {
+        "jdg": {"chosen": 0},
+        "hwz": {"chosen": 1},
+        "xdt": {"chosen": 2},
+    }
+    twice = ballooncomp.load_scenario(
+        "task:mixture", **{"task.tasks": [{"id": "jdg"}, {"id": "jdg", "goal": [0.3, 0.5, 0]}]}
+    ).task.params
+    assert TaskMixture.components(twice) == {"1-jdg": {"chosen": 0}, "2-jdg": {"chosen": 1}}
+    chosen = ballooncomp.load_scenario("task:mixture", **{"task.chosen": 1}).task.params
+    assert TaskMixture.components(chosen) == {}  # it flies one task already
