@@ -68,7 +68,7 @@ class TaskMixture(SeveralTasks):
         }
 
     @classmethod
-    def components(cls, config: MixtureConfig) -> dict[str, dict[str, Any]]:
+    def components(cls, config: MixtureConfig) -> dict[str, dict[str, Any]]:  # type: ignore[override]
         """Each task of the mixture, chosen in every episode (none where one already is)."""
         if config.chosen is not None:
             return {}

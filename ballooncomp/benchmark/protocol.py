@@ -63,7 +63,9 @@ def components(task_id: str) -> dict[str, dict[str, Any]]:
     scenario = reference_scenario(task_id)
     parts = registry.get_task(task_id).components(scenario.task.params)
     for name in parts:
-        if not (0 < len(name) <= 100 and all(c.isalnum() or c in "-_" for c in name)):
+        if not (
+            0 < len(name) <= 100 and name.isascii() and all(c.isalnum() or c in "-_" for c in name)
+        ):
             raise ValueError(
                 f"task {task_id!r} names a component {name!r}: use 1-100 letters, digits, - and _"
             )

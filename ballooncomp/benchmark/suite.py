@@ -114,9 +114,9 @@ def row_key(row: dict[str, Any]) -> tuple[str, str, str, int]:
 
 def run_job(job: Job) -> list[dict[str, Any]]:
     """Train and test one row (in a worker process), then fly what learned the whole on each
-    of the task's components: its rows, the whole's first. An algorithm that cannot fly the
-    whole (the planner, where the task is drawn per episode) flies each component as a
-    scenario of its own."""
+    of the task's components: its rows, the whole's first. What learned nothing (a scripted
+    pilot: no training steps) or cannot fly the whole (the planner, where the task is drawn
+    per episode) is made for each component, as for a task of its own."""
     started = time.perf_counter()
     learner = algorithm(job.algo)
     try:
@@ -127,7 +127,7 @@ def run_job(job: Job) -> list[dict[str, Any]]:
     for part, source in job.parts:
         started = time.perf_counter()
         flown = trained
-        if isinstance(flown, str):
+        if isinstance(flown, str) or flown.training_steps == 0:
             try:
                 flown = learner.train(source, job.budget, job.seed, Path(job.folder) / part)
             except CannotFly as error:
@@ -304,6 +304,12 @@ def with_normalised(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
 Progress = Callable[[int, int, str], None]
 
 
+def _replace(rows: list[dict[str, Any]], job: Job, job_rows: list[dict[str, Any]]) -> None:
+    """``job``'s rows in ``rows``, in place of any it had (a whole written without its
+    components)."""
+    rows[:] = [row for row in rows if row_key(row) != job.key] + job_rows
+
+
 def run_benchmark(
     out: Path,
     tasks: Sequence[str] | None = None,
@@ -346,8 +352,15 @@ def run_benchmark(
             )
         rows = [row.model_dump() for row in stored.rows]
     planned = plan(out, tasks or registry.task_ids(), algos, seeds, budget, episodes, conditions)
-    done = {row_key(row) for row in rows if row.get("part") is None}
-    pending = [job for job in planned if job.key not in done]
+    written: dict[tuple[str, str, str, int], set[str | None]] = {}
+    for row in rows:
+        written.setdefault(row_key(row), set()).add(row.get("part"))
+    # a job is done when its whole and every component are (an older file may lack them)
+    pending = [
+        job
+        for job in planned
+        if not {None, *(part for part, _ in job.parts)} <= written.get(job.key, set())
+    ]
     made_by = {"version": package_version(), "commit": source_commit()}
     header = {"made_by": made_by, "protocol": {"budget": budget, "episodes": episodes}}
 
@@ -365,7 +378,7 @@ def run_benchmark(
     if jobs <= 1 and backend == "local":  # in this process: nothing to start
         for job in pending:
             say(finished, total, job.label)
-            rows.extend(run_job(job))
+            _replace(rows, job, run_job(job))
             finished += 1
             data = save()
     else:
@@ -373,7 +386,7 @@ def run_benchmark(
         try:
             with contextlib.closing(results):  # an error here cancels the rows not started
                 for index, job_rows in results:
-                    rows.extend(job_rows)
+                    _replace(rows, pending[index], job_rows)
                     finished += 1
                     say(finished, total, pending[index].label)
                     data = save()

@@ -47,8 +47,8 @@ class OraclePilot:
         self.scenario = scenario
         #: over a launch area, each balloon's flight is planned from where it launched
         self.each_launch = scenario.balloon.launch_area is not None
-        if self.each_launch:  # refused now, not at the first flight
-            require_fixed_episode(a_launch(scenario), scenario.build_forecast().wind)
+        # refused now, not at the first flight: an episode that draws more than its wind
+        require_fixed_episode(a_launch(scenario), scenario.build_forecast().wind)
         self._nothing = no_plan(scenario)
         self._plans: dict[int, np.ndarray] = {}  # row → the plan of its episode
         self._known: dict[bytes, np.ndarray] = {}  # a wind's tables (and launch) → its plan

@@ -503,7 +503,9 @@ class Scenario(StrictModel):
         site = self.build_site()
         if site is None:
             return f"{value:.4g}"
-        unit = unit or _task_class(self.task.id).result_unit
+        if unit is None:  # the instance's: a mixture always flying one task has that task's
+            task = _task_class(self.task.id)(self.task.params, Batch(1, 1, self.max_steps))
+            unit = task.result_unit
         return f"{value:.4g} ({site.result_text(value, unit)})"
 
     def to_dict(self) -> dict[str, Any]:

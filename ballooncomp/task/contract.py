@@ -288,7 +288,8 @@ class Task(ABC):
         time, with the same observation and action spaces: each a name (letters, digits, ``-``
         and ``_``) and the task fields that fly it alone, e.g. a mixture's
         ``{"jdg": {"chosen": 0}, ...}``. The benchmark scores an agent on each apart (its
-        per-task score, beside the agents that learned that task alone). None by default."""
+        per-task score, beside the agents that learned that task alone). Nothing by
+        default."""
         return {}
 
     # ----------------------------------------------------------- to implement

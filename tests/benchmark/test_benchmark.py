@@ -270,13 +270,13 @@ def test_a_mixtures_tasks_are_scored_apart_as_the_tasks_themselves(tmp_path):
     as that task: random, the planner and hover fly it as they fly the task itself."""
     out = tmp_path / "b"
     data = suite.run_benchmark(
-        out, tasks=["jdg", "xdt", "mixture"], algos=["hover"], seeds=1, budget=1, episodes=4
+        out, tasks=["jdg", "hwz", "xdt", "mixture"], algos=["hover"], seeds=1, budget=1, episodes=4
     )
     rows = {(row["task"], row["part"], row["algo"]): row for row in data["rows"]}
     assert "planning needs one episode" in rows["mixture", None, "planner"]["skipped"]
     assert all(rows["mixture", None, algo]["normalised"] is None for algo in ("random", "hover"))
     same = ("success", "mean_result", "score", "normalised")
-    for task in ("jdg", "xdt"):
+    for task in ("jdg", "hwz", "xdt"):
         for algo in ("random", "planner", "hover"):
             part, alone = rows["mixture", task, algo], rows[task, None, algo]
             assert [part[k] for k in same] == [alone[k] for k in same], (task, algo)
@@ -287,7 +287,42 @@ def test_a_mixtures_tasks_are_scored_apart_as_the_tasks_themselves(tmp_path):
     table = (out / "benchmark.md").read_text()
     assert "| mixture | — | skipped | — |" in table and "- mixture · planner: planning" in table
     assert "| mixture [jdg] | 0.00 | 1.00 |" in table
-    assert "| **mean over tasks** | 0.00 (2 tasks) | 1.00 (2 tasks) |" in table  # the wholes
+    assert "| **mean over tasks** | 0.00 (3 tasks) | 1.00 (3 tasks) |" in table  # the wholes
+
+
+def test_an_older_file_without_components_gains_them_on_resume(tmp_path):
+    out = tmp_path / "b"
+    asked = {"tasks": ["mixture"], "algos": ["hover"], "seeds": 1, "budget": 1, "episodes": 2}
+    first = suite.run_benchmark(out, **asked)
+    stored = json.loads((out / "benchmark.json").read_text())
+    stored["rows"] = [  # as a version before components wrote it: wholes, no part field
+        {k: v for k, v in row.items() if k != "part"} for row in stored["rows"] if not row["part"]
+    ]
+    (out / "benchmark.json").write_text(json.dumps(stored))
+    again = suite.run_benchmark(out, resume=True, **asked)
+    assert comparable_rows(again) == comparable_rows(first)  # each once, none twice
+    assert suite.run_benchmark(out, resume=True, **asked)["rows"] == again["rows"]  # all done
+
+
+def test_a_mixtures_tasks_under_conditions_are_scored_against_their_ceilings(tmp_path):
+    """The oracle cannot fly the drawn mixture under forecast (refused when it is made, not at
+    its first flight) and plans each task of it; under thermal the planner does."""
+    data = suite.run_benchmark(
+        tmp_path / "b",
+        tasks=["mixture"],
+        algos=[],
+        seeds=1,
+        budget=1,
+        episodes=2,
+        conditions=["forecast", "thermal"],
+    )
+    rows = {(row["condition"], row["part"], row["algo"]): row for row in data["rows"]}
+    assert "planning needs one episode" in rows["forecast", None, "oracle"]["skipped"]
+    for part in ("jdg", "hwz", "xdt"):
+        assert rows["forecast", part, "oracle"]["normalised"] == 1.0
+        assert rows["thermal", part, "planner"]["normalised"] == 1.0
+    thermal = load_scenario(str(tmp_path / "b" / "scenarios" / "mixture-thermal-jdg.json"))
+    assert thermal.result_text(0.03) == "0.03 (300 m)"  # the chosen task's unit: a distance
 
 
 @dataclass
