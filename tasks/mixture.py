@@ -22,12 +22,6 @@ class MixtureConfig(SequenceConfig):
 
     @model_validator(mode="after")
     def _chosen_exists(self) -> MixtureConfig:
-        if self.reward == "result":
-            raise FieldProblem.at(
-                ("reward",),
-                "result is not a reward of a task mixture (its result only says whether the "
-                "drawn task has one); use sparse (the drawn task's own) or rank",
-            )
         if self.chosen is not None and self.chosen >= len(self.tasks):
             raise FieldProblem.at(
                 ("chosen",), f"{self.chosen} is not a task index (0–{len(self.tasks) - 1})"
@@ -42,7 +36,8 @@ class TaskMixture(SeveralTasks):
     The observation holds every task's entries, prefixed ``t1_``, ``t2_``, …, and ``task_id``:
     a one-hot vector of the drawn task. Rewards, the end of the flight and success are the drawn
     task's; each task is scored as its own part (no result where it was not drawn), and the
-    result (:meth:`results`) is 1 where the drawn task has one. A mixture that always flies
+    result (:meth:`results`) is 1 where the drawn task has one; the ``result`` reward pays the
+    drawn task's result reward (its result, by its own rules and scale). A mixture that always flies
     its ``chosen`` task scores as that task: its result, which results are better, its scale.
     Task action: the drawn task's, as wide as the widest task's (a value beyond the drawn
     task's actions means nothing).
@@ -76,6 +71,20 @@ class TaskMixture(SeveralTasks):
         unique = len(set(ids)) == len(ids)
         names = ids if unique else [f"{number + 1}-{id_}" for number, id_ in enumerate(ids)]
         return {name: {"chosen": number} for number, name in enumerate(names)}
+
+    @classmethod
+    def scenario_problems(cls, config: MixtureConfig, scenario: Any) -> list:  # type: ignore[override]
+        found = super().scenario_problems(config, scenario)
+        if config.reward == "result" and scenario.rules is not None:
+            # rules around the mixture judge its own result (1 where the drawn task has one)
+            found.append(
+                (
+                    ("reward",),
+                    "result with rules is not a reward of a task mixture (the rules would judge "
+                    "whether the drawn task has a result, not the result): use sparse or rank",
+                )
+            )
+        return found
 
     def __init__(self, config: MixtureConfig, batch: Batch) -> None:
         super().__init__(config, batch)
@@ -181,6 +190,15 @@ class TaskMixture(SeveralTasks):
     def scale(self) -> float:
         chosen = self.config.chosen
         return super().scale if chosen is None else self.tasks[chosen].scale
+
+    def result_reward(self, world: World) -> np.ndarray:
+        return self._drawn(
+            [
+                task.result_reward(world) if any_true(self._on(n)) else None
+                for n, task in enumerate(self.tasks)
+            ],
+            0.0,
+        )
 
     def results(self, world: World) -> np.ndarray:
         if self.config.chosen is not None:

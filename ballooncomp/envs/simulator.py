@@ -49,7 +49,7 @@ from ballooncomp.task import Batch, Task, registry
 from ballooncomp.task.contract import Part
 from ballooncomp.task.entries import every_env
 from ballooncomp.task.rules import with_rules
-from ballooncomp.task.scoring import FlightScores, flight_scores, rank_rewards, result_rewards
+from ballooncomp.task.scoring import FlightScores, flight_scores, rank_rewards
 from ballooncomp.world import (
     Site,
     WindField,
@@ -306,7 +306,7 @@ class Simulator:
             ending = outcome.terminated | outcome.truncated
             if not any_true(ending):  # the results are read only when a flight ends
                 return outcome._replace(reward=np.zeros(self.shape))
-            reward = np.where(ending, result_rewards(self.results(), task.better, task.scale), 0.0)
+            reward = np.where(ending, task.result_reward(self.world), 0.0)
             return outcome._replace(reward=reward)
         # rank: flights ended by the rules wait until their world's last flight ends
         held = self.held

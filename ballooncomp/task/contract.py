@@ -26,6 +26,7 @@ from pydantic import BaseModel, ConfigDict, Field
 # the cube's coordinates, defined in the core (wind configs use them too), part of the contract
 from ballooncomp.core.schema import Point as Point
 from ballooncomp.core.schema import Unit as Unit
+from ballooncomp.task.scoring import result_rewards
 from ballooncomp.world import World, copy_into
 from ballooncomp.world.site import ResultUnit
 
@@ -329,6 +330,13 @@ class Task(ABC):
         """
 
     # ------------------------------------------------------- may override
+    def result_reward(self, world: World) -> np.ndarray:
+        """What the ``result`` reward mode pays each balloon whose flight ends now, (E, N): its
+        result's reward (:func:`~ballooncomp.task.scoring.result_rewards`, by ``better`` and
+        :attr:`scale`). A task whose balloons are scored by different rules overrides it (the
+        mixture: each balloon's drawn task's)."""
+        return result_rewards(self.results(world), self.better, self.scale)
+
     def reset(  # noqa: B027 - an optional hook: most tasks keep no state of their own
         self, world: World, env_ids: np.ndarray, rngs: Sequence[np.random.Generator]
     ) -> None:

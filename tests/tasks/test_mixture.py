@@ -126,9 +126,43 @@ def test_a_mixture_of_tasks_that_draw_fixes_every_tasks_draws():
         assert jdg["goal_area"] is None and len(jdg["goal"]) == 3
 
 
-def test_a_mixture_has_no_result_reward():
-    with pytest.raises(ConfigError, match="task.reward: result is not a reward of a task mixture"):
-        ballooncomp.load_scenario("task:mixture", **{"task.reward": "result"})
+def test_the_result_reward_pays_the_drawn_tasks_result_reward():
+    from ballooncomp.task.scoring import result_rewards
+
+    tasks = [
+        {"id": "jdg"},
+        {"id": "hwz", "goals": [[0.4, 0.5, 0.0]]},
+        {"id": "xdt", "time_limit": 30},
+    ]
+    scenario = ballooncomp.load_scenario(
+        "task:mixture", **{"task.reward": "result", "task.tasks": tasks}
+    )
+    sim = Simulator(scenario, 30, 1)
+    sim.reset(seed=0)
+    chosen = sim.task.chosen.copy()
+    assert set(chosen) == {0, 1, 2}
+    # JDG and HWZ fly the paper's flight to (0.4, 0.5); XDT hovers east for its 30 steps
+    plan = shortest_flight(ballooncomp.load_scenario("paper"))
+    steps = max(len(plan), 30)  # the landed balloons' actions after their flight mean nothing
+    flights = np.where(chosen[:, None] == 2, hover(steps), plan + [DOWN] * (steps - len(plan)))
+    paid = np.zeros(30)
+    for step in range(steps):
+        paid += sim.step(flights[:, step : step + 1]).reward[:, 0]
+    parts = sim.task.parts(sim.world)
+    for env in range(30):
+        task, part = sim.task.tasks[chosen[env]], parts[chosen[env]]
+        expected = result_rewards(part.results[env, 0], task.better, task.scale)
+        assert paid[env] == pytest.approx(float(expected)), env
+    # by hand: JDG's and HWZ's goal 0.0269 away, 1 − 0.0269 (smaller is better, scale 1);
+    # XDT 0.3 from the launch, 0.3 (larger is better, scale 1)
+    assert paid[chosen != 2] == pytest.approx(1 - 0.0269, abs=1e-4)
+    assert paid[chosen == 2] == pytest.approx(0.3)
+
+
+def test_a_mixture_under_rules_has_no_result_reward():
+    rules = {"altitude": {"max": 0.9}}
+    with pytest.raises(ConfigError, match="task.reward: result with rules is not a reward"):
+        ballooncomp.load_scenario("task:mixture", **{"task.reward": "result", "rules": rules})
 
 
 def test_a_mixtures_components_are_its_tasks_each_chosen():
