@@ -7,8 +7,9 @@ condition × algorithm × seed), ``benchmark.md`` and ``benchmark.png``
 (:mod:`~ballooncomp.benchmark.table`), ``scenarios/<task>-<condition>.json`` (the scenario a
 task flies under a condition other than its reference, as every algorithm learns and is tested
 on it), ``scenarios/<task>-<condition>-<part>.json`` (each component of a task,
-:meth:`~ballooncomp.task.Task.components`, flown alone by what learned the whole) and ``runs/<task>[-<condition>]/<algorithm>-seed<k>/`` for what a learner keeps (ours:
-its run directory).
+:meth:`~ballooncomp.task.Task.components`, flown alone by what learned the whole) and
+``runs/<task>[-<condition>]/<algorithm>-seed<k>/`` for what a learner keeps (ours: its run
+directory).
 """
 
 from __future__ import annotations
