@@ -37,9 +37,9 @@ class TaskMixture(SeveralTasks):
     a one-hot vector of the drawn task. Rewards, the end of the flight and success are the drawn
     task's; each task is scored as its own part (no result where it was not drawn), and the
     result (:meth:`results`) is 1 where the drawn task has one; the ``result`` reward pays the
-    drawn task's result reward (its result, by its own rules and scale). A mixture that always flies
-    its ``chosen`` task scores as that task: its result, which results are better, its scale.
-    Task action: the drawn task's, as wide as the widest task's (a value beyond the drawn
+    drawn task's result reward (its result, by its own rules and scale). A mixture that always
+    flies its ``chosen`` task scores as that task: its result, which results are better, its
+    scale. Task action: the drawn task's, as wide as the widest task's (a value beyond the drawn
     task's actions means nothing).
     """
 
@@ -201,8 +201,6 @@ class TaskMixture(SeveralTasks):
         )
 
     def results(self, world: World) -> np.ndarray:
-        if self.config.chosen is not None:
-            return self.tasks[self.config.chosen].results(world)
         drawn = self._drawn(
             [
                 task.results(world) if any_true(self._on(n)) else None
@@ -210,6 +208,8 @@ class TaskMixture(SeveralTasks):
             ],
             np.nan,
         )
+        if self.config.chosen is not None:  # one task flown: its own result
+            return drawn
         return np.where(np.isfinite(drawn), 1.0, np.nan)
 
     def penalties(self, world: World) -> np.ndarray:
