@@ -5,7 +5,10 @@ An algorithm is an object with a ``description``, a ``seedless`` flag and
 (``task:<id>``) within ``steps`` environment steps, from ``seed``, keeping whatever it writes in
 ``folder``, and returns the pilot that flies the test episodes with the steps it used. A
 scripted pilot learns nothing (``seedless``: its flights are the same for every seed, so one
-seed is flown). Add one with :func:`register_algorithm`; docs/benchmark.md shows the SB3 peer
+seed is flown). An algorithm that can learn among other balloons (the ``fleet`` condition:
+several balloons in each world, one policy flying them all) sets ``fleets`` and takes
+``balloons``, the balloons per world, as a keyword of ``train``; one without ``fleets`` is
+skipped there. Add one with :func:`register_algorithm`; docs/benchmark.md shows the SB3 peer
 as the example.
 """
 
@@ -45,6 +48,12 @@ class Algorithm(Protocol):
     def train(self, source: str, steps: int, seed: int, folder: Path) -> Trained: ...
 
 
+def can_fly_fleets(learner: Algorithm) -> bool:
+    """Whether ``learner`` learns among other balloons: its ``fleets`` flag (absent: it does
+    not, as an algorithm written before the flag)."""
+    return bool(getattr(learner, "fleets", False))
+
+
 @dataclass(frozen=True)
 class Scripted:
     """A pilot that is not learned (:mod:`ballooncomp.pilots.by_name`); trains nothing."""
@@ -52,8 +61,10 @@ class Scripted:
     pilot: str
     description: str
     seedless: bool = True
+    #: a pilot flies each balloon of a world as it would fly it alone
+    fleets: bool = True
 
-    def train(self, source: str, steps: int, seed: int, folder: Path) -> Trained:
+    def train(self, source: str, steps: int, seed: int, folder: Path, balloons: int = 1) -> Trained:
         scenario = load_scenario(source)
         try:
             return Trained(make_pilot(self.pilot, scenario), 0)
@@ -116,6 +127,8 @@ class Ours:
         "final agent"
     )
     seedless: bool = False
+    #: trains one policy shared by every balloon of its worlds (``balloons``)
+    fleets: bool = True
     #: PPO fields over the fast preset's
     ppo: tuple[tuple[str, Any], ...] = ()
     #: curriculum fields over the default ones
@@ -123,7 +136,7 @@ class Ours:
     #: scenario fields (dotted) over the scenario learned
     scenario: tuple[tuple[str, Any], ...] = ()
 
-    def train(self, source: str, steps: int, seed: int, folder: Path) -> Trained:
+    def train(self, source: str, steps: int, seed: int, folder: Path, balloons: int = 1) -> Trained:
         from ballooncomp.train import rundir
         from ballooncomp.train.acting import AgentPilot
         from ballooncomp.train.config import NoPlannedFlight, along_plan_final, load_train_config
@@ -168,6 +181,7 @@ class Ours:
                 "preset": "fast",
                 "ppo": {**declared_ppo, **dict(self.ppo)},
                 "seed": seed,
+                "balloons": balloons,
                 "curriculum": {**curriculum, "total_steps": steps},
             }
         )
@@ -184,6 +198,8 @@ class SB3PPO:
 
     description: str = "Stable-Baselines3's PPO, its defaults, flat observation, deterministic"
     seedless: bool = False
+    #: a Gymnasium environment flies one balloon: no fleet
+    fleets: bool = False
 
     def train(self, source: str, steps: int, seed: int, folder: Path) -> Trained:
         import gymnasium

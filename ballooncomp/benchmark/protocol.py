@@ -3,7 +3,9 @@
 Each task is flown on its reference scenario (``task:<id>``), under a *condition*
 (:data:`CONDITIONS`): ``reference`` as it is; ``forecast``, the pilot shown the briefing while
 each episode flies a truth drawn with errors (:data:`FORECAST_ERRORS`); ``thermal``, a hot-air
-balloon that answers late (:data:`THERMAL_SITE` where the scenario has no site). An algorithm trains within a
+balloon that answers late (:data:`THERMAL_SITE` where the scenario has no site); ``fleet``,
+:data:`FLEET_BALLOONS` balloons in each world, each paid the points of its rank among them
+(the task's ``rank`` reward, PettingZoo's). An algorithm trains within a
 budget of environment steps (:data:`BUDGET`), then its policy (greedy for a learner) flies
 :data:`TEST_EPISODES` test episodes, seeded apart from training. Each test episode is worth
 its result's ``result`` reward (:func:`~ballooncomp.task.scoring.result_rewards`: 0 without a
@@ -38,10 +40,10 @@ ZERO, ONE = "random", "planner"
 #: below this gap between the ceiling and random, the normalised score is undefined
 MIN_GAP = 1e-9
 #: what a task is flown under, the first its reference as it is
-CONDITIONS = ("reference", "forecast", "thermal")
+CONDITIONS = ("reference", "forecast", "thermal", "fleet")
 REFERENCE = CONDITIONS[0]
 #: the score's 1 per condition: the planner where the wind is known, the oracle where drawn
-CEILING = {"reference": ONE, "forecast": "oracle", "thermal": ONE}
+CEILING = {"reference": ONE, "forecast": "oracle", "thermal": ONE, "fleet": ONE}
 #: the forecast condition's drawn truths (examples/scenarios/perturbed.yaml's): the field
 #: turned by up to ±15°, its speeds scaled by 0.8–1.2, each altitude turned by 10° (sd)
 FORECAST_ERRORS = {"rotation_deg": 15.0, "speed_scale": [0.8, 1.2], "layer_rotation_deg": 10.0}
@@ -50,6 +52,14 @@ FORECAST_ERRORS = {"rotation_deg": 15.0, "speed_scale": [0.8, 1.2], "layer_rotat
 THERMAL_SITE = {"size_m": 10_000.0, "ceiling_m": 3_000.0, "step_s": 60.0}
 #: a thermal balloon's burn runs the burner this share of a step (floating: about 3 in 5)
 THERMAL_BURN_SHARE = 1.0 / 3.0
+#: the fleet condition's balloons per world, learned among and tested among: the field of a
+#: small competition, and the multi-balloon training docs/multi-agent.md measures
+FLEET_BALLOONS = 8
+
+
+def balloons(condition: str) -> int:
+    """How many balloons fly together in each world under ``condition``: one, but the fleet's."""
+    return FLEET_BALLOONS if condition == "fleet" else 1
 
 
 def reference_scenario(task_id: str) -> Scenario:
@@ -96,6 +106,8 @@ def _condition_scenario(task_id: str, condition: str) -> Scenario:
         return load_scenario(
             reference, site=site, **{"balloon.kind": "thermal", "balloon.envelope": envelope}
         )
+    if condition == "fleet":  # the balloons' rank among their world's: a competition's points
+        return load_scenario(reference, **{"task.reward": "rank"})
     raise ValueError(f"unknown condition {condition!r}; use one of {', '.join(CONDITIONS)}")
 
 

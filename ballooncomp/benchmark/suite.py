@@ -19,6 +19,7 @@ import json
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import Any, Literal
 
@@ -26,13 +27,14 @@ import numpy as np
 from pydantic import Field, ValidationError
 
 from ballooncomp.benchmark import protocol
-from ballooncomp.benchmark.algorithms import CannotFly, Trained, algorithm
+from ballooncomp.benchmark.algorithms import CannotFly, Trained, algorithm, can_fly_fleets
 from ballooncomp.benchmark.table import write_table
 from ballooncomp.core.errors import ConfigError, UserError, explain
 from ballooncomp.core.files import atomic_write, link_out_of, read_text
 from ballooncomp.core.parallel import as_finished, check_backend
 from ballooncomp.core.schema import StrictModel
 from ballooncomp.core.version import COMMIT_PATTERN, UNKNOWN, package_version, source_commit
+from ballooncomp.envs.rollout import Fleet
 from ballooncomp.scenario import Scenario, carry_wind_files, load_scenario
 from ballooncomp.task import registry
 
@@ -119,22 +121,32 @@ def run_job(job: Job) -> list[dict[str, Any]]:
     pilot: no training steps) or cannot fly the whole (the planner, where the task is drawn
     per episode) is made for each component, as for a task of its own."""
     started = time.perf_counter()
-    learner = algorithm(job.algo)
-    try:
-        trained: Trained | str = learner.train(job.source, job.budget, job.seed, Path(job.folder))
-    except CannotFly as error:  # e.g. the planner on a task that draws its episodes
-        trained = str(error)
+    trained = _trained(job, job.source, Path(job.folder))
     rows = [_tested(job, None, job.source, trained, started)]
     for part, source in job.parts:
         started = time.perf_counter()
         flown = trained
         if isinstance(flown, str) or flown.training_steps == 0:
-            try:
-                flown = learner.train(source, job.budget, job.seed, Path(job.folder) / part)
-            except CannotFly as error:
-                flown = str(error)
+            flown = _trained(job, source, Path(job.folder) / part)
         rows.append(_tested(job, part, source, flown, started))
     return rows
+
+
+def _trained(job: Job, source: str, folder: Path) -> Trained | str:
+    """What ``job``'s algorithm learned on ``source``, among the condition's balloons; a
+    string: why it cannot fly it."""
+    learner = algorithm(job.algo)
+    balloons = protocol.balloons(job.condition)
+    if balloons == 1:  # the interface as every algorithm has it
+        learn = partial(learner.train, source, job.budget, job.seed, folder)
+    elif can_fly_fleets(learner):
+        learn = partial(learner.train, source, job.budget, job.seed, folder, balloons=balloons)
+    else:
+        return f"{job.algo} learns one balloon per world, not {balloons} together"
+    try:
+        return learn()
+    except CannotFly as error:  # e.g. the planner on a task that draws its episodes
+        return str(error)
 
 
 def _tested(
@@ -171,6 +183,7 @@ def _tested(
         episodes=job.episodes,
         envs=min(job.episodes, 25),
         seed=derive_seed(job.seed, "benchmark test"),
+        fleet=Fleet(protocol.balloons(job.condition)),
     )
     values = protocol.episode_values(flights, scenario)
     results = [flight.result for flight in flights if flight.result is not None]
