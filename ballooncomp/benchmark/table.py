@@ -144,7 +144,7 @@ def write_figure(path: Path, data: dict[str, Any]) -> None:
     algos = [a for a in _algos(rows) if a != protocol.ZERO]
     tasks = list(dict.fromkeys(entry(row) for row in rows))
     height_in = max(2.5, 1.0 + 0.35 * len(tasks) * max(len(algos), 1) ** 0.5)
-    figure, axes = plt.subplots(figsize=(8, height_in))
+    figure, axes = plt.subplots(figsize=(9.5, height_in))
     height = 0.8 / max(len(algos), 1)
     for number, algo in enumerate(algos):
         values = [median_normalised(rows, task, algo) for task in tasks]
@@ -158,7 +158,8 @@ def write_figure(path: Path, data: dict[str, Any]) -> None:
         axes.text(x, -0.7, label, ha="center", fontsize=8, color="grey")
     axes.set_xlabel("normalised score (median over seeds)")
     if algos:
-        axes.legend(loc="lower right", fontsize=8)
+        # beside the bars, not over them: a row's bars reach either edge
+        axes.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     figure.tight_layout()
     image = io.BytesIO()
     figure.savefig(image, format="png", dpi=100)

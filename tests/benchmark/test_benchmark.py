@@ -426,3 +426,57 @@ def test_a_task_that_cannot_fly_a_condition_is_refused_and_leaves_nothing(tmp_pa
     with pytest.raises(UserError, match="task 'jdg' cannot fly 'thermal': balloon.vertical"):
         suite.run_benchmark(out, tasks=["jdg"], algos=["hover"], conditions=["thermal"])
     assert not out.exists()
+
+
+@dataclass(frozen=True)
+class FleetProbe:
+    """Learns nothing; records the balloons it was asked to learn among and flown among."""
+
+    seen: dict
+    description: str = "records its fleet"
+    seedless: bool = True
+    fleets: bool = True
+
+    def train(self, source: str, steps: int, seed: int, folder: Path, balloons: int = 1):
+        self.seen["trained among"] = balloons
+        seen = self.seen
+
+        class Pilot:
+            def act(self, view, rng):
+                seen["flown among"] = max(seen.get("flown among", 0), int(view.balloons.max()) + 1)
+                return np.ones(len(view.flat), dtype=np.int64)
+
+        return Trained(Pilot(), 0)
+
+
+def test_the_fleet_flies_eight_balloons_a_world_on_the_rank_reward(tmp_path, monkeypatch):
+    """Under fleet a learner trains among eight balloons and is tested among eight, on the
+    rank reward; an algorithm that learns one balloon per world (no ``fleets``: SB3's, or one
+    written before the flag) has its row skipped, saying why; pilots fly as alone."""
+    monkeypatch.setattr(algorithms, "ALGORITHMS", dict(algorithms.ALGORITHMS))
+    seen: dict = {}
+    register_algorithm("probe", FleetProbe(seen))
+    register_algorithm("always-up", AlwaysUp())
+    out = tmp_path / "b"
+    data = suite.run_benchmark(
+        out,
+        tasks=["jdg"],
+        algos=["probe", "always-up", "sb3", "ours"],
+        seeds=1,
+        budget=1,
+        episodes=16,
+        conditions=["fleet"],
+    )
+    assert seen == {"trained among": 8, "flown among": 8}
+    rows = {row["algo"]: row for row in data["rows"]}
+    assert rows["probe"]["episodes"] == 16 and rows["probe"]["skipped"] is None
+    for name in ("sb3", "always-up"):
+        assert rows[name]["skipped"] == f"{name} learns one balloon per world, not 8 together"
+    # the planner's flights are its flights alone: every balloon lands in the goal
+    assert rows["planner"]["success"] == 1.0 and rows["planner"]["normalised"] == 1.0
+    fleet = load_scenario(str(out / "scenarios" / "jdg-fleet.json"))
+    assert fleet.task.params.reward == "rank"
+    from ballooncomp.train.config import run_config
+
+    assert run_config(out / "runs" / "jdg-fleet" / "ours-seed0").balloons == 8
+    assert "| jdg · fleet |" in (out / "benchmark.md").read_text()
