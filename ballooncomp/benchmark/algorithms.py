@@ -40,7 +40,9 @@ class Trained:
 
 
 class Algorithm(Protocol):
-    """An algorithm of the benchmark (the module's docstring says the contract)."""
+    """An algorithm of the benchmark (the module's docstring says the contract). Optional: a
+    ``fleets`` flag, True where ``train`` also takes ``balloons`` (the balloons per world it
+    learns among, under the ``fleet`` condition; they do not observe each other)."""
 
     description: str
     seedless: bool
@@ -109,11 +111,11 @@ class Ours:
     declares (:class:`~ballooncomp.task.Learning`: the vertical speed's, or along the
     planner's flight, in the stages it declares), from the reward it declares (and with the
     fresh policy's task-action prior it declares), until the task's last stage is
-    mastered or the budget is used (``curriculum.total_steps``) — on the result reward until
-    the budget, since a result can still be bettered once every flight succeeds; the final
-    agent (the best of the stage it reached: the highest success, then test reward) flies
-    greedily. The trial is a run directory in ``folder``, so an
-    interrupted benchmark resumes it.
+    mastered or the budget is used (``curriculum.total_steps``) — on the result or rank
+    reward until the budget, since a result can still be bettered once every flight succeeds;
+    the final agent (the best of the stage it reached: the highest success, then test reward)
+    flies greedily. The trial is a run directory in ``folder``, so an interrupted benchmark
+    resumes it.
 
     ``curriculum`` and ``ppo``: fields over those (the fast preset's PPO); ``scenario``:
     fields over the scenario learned (not the one tested), e.g. ``task.reward``. Along the
@@ -157,8 +159,9 @@ class Ours:
             else {"task_action_prior": learning.task_action_prior}
         )
         learned_on = scenario.task.params.reward or task.reward_default
-        if learned_on == "result" and curriculum.get("schedule") != "adaptive":
-            # a result is bettered after success is reached: the last stage trains on
+        if learned_on in ("result", "rank") and curriculum.get("schedule") != "adaptive":
+            # a result (or a rank, made of results) is bettered after success is reached: the
+            # last stage trains on
             curriculum = {"until": "budget", **curriculum}
         if draws_its_wind(scenario) and curriculum.get("schedule") != "adaptive":
             drawn_ppo, drawn_curriculum = drawn_truths_fields(scenario, seed)
@@ -231,7 +234,8 @@ ALGORITHMS: dict[str, Algorithm] = {
 
 def register_algorithm(name: str, algorithm: Algorithm) -> None:
     """Add an algorithm under ``name`` (``ballooncomp benchmark --algos name``): an object with
-    ``description``, ``seedless`` and ``train`` (the module's docstring)."""
+    ``description``, ``seedless`` and ``train``, and optionally ``fleets`` (the module's
+    docstring)."""
     if not name or not all(c.isalnum() or c in "-_" for c in name):
         raise ValueError(f"an algorithm's name is letters, digits, - and _: not {name!r}")
     ALGORITHMS[name] = algorithm

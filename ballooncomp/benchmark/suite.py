@@ -142,7 +142,10 @@ def _trained(job: Job, source: str, folder: Path) -> Trained | str:
     elif can_fly_fleets(learner):
         learn = partial(learner.train, source, job.budget, job.seed, folder, balloons=balloons)
     else:
-        return f"{job.algo} learns one balloon per world, not {balloons} together"
+        return (
+            f"{job.algo} learns one balloon per world, not {balloons} together (an algorithm "
+            "that can sets fleets = True and takes train(..., balloons=N))"
+        )
     try:
         return learn()
     except CannotFly as error:  # e.g. the planner on a task that draws its episodes

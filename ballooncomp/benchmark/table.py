@@ -141,8 +141,13 @@ def write_figure(path: Path, data: dict[str, Any]) -> None:
     rows = data["rows"]
     # the ceiling's bars are 1 where it is the ceiling; the planner flies open loop under
     # forecast, where it is a pilot like the others
-    algos = [a for a in _algos(rows) if a != protocol.ZERO]
     tasks = list(dict.fromkeys(entry(row) for row in rows))
+    # an algorithm with no score anywhere (every row skipped) has no bar to draw
+    algos = [
+        a
+        for a in _algos(rows)
+        if a != protocol.ZERO and any(median_normalised(rows, t, a) is not None for t in tasks)
+    ]
     height_in = max(2.5, 1.0 + 0.35 * len(tasks) * max(len(algos), 1) ** 0.5)
     figure, axes = plt.subplots(figsize=(9.5, height_in))
     height = 0.8 / max(len(algos), 1)

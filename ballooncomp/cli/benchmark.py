@@ -57,7 +57,8 @@ def benchmark_command(
             help="Comma-separated conditions: reference (the task's reference scenario as it "
             "is), forecast (the briefing observed, each episode's truth drawn with errors; the "
             "oracle is the score's 1), thermal (a hot-air balloon that answers late), fleet "
-            "(eight balloons a world, each paid the points of its rank among them)."
+            "(eight balloons a world, learners trained on the points of their rank "
+            "among them; each flight still scored on its own result)."
         ),
     ] = "reference",
     jobs: Annotated[int, typer.Option(min=1, max=256, help="Rows side by side.")] = 1,

@@ -571,6 +571,23 @@ class TaskScenarios:
             self._built[key] = load_scenario(self.final, **{self.parameter: value})
         return self._built[key]
 
+    def judged(self, value: Any) -> Scenario:
+        """The scenario the tests of the task at ``value`` fly: the task's, but on the ``rank``
+        reward its ``result`` reward. A greedy policy's test flights cannot be told apart by
+        rank (alone, a field of one wins; in a fleet its clones tie, and a tie for the best is
+        a win for each), so a rank-trained agent is judged by the results its ranks are made
+        of. Where the result reward is refused (a mixture under rules), the task's own."""
+        scenario = self(value)
+        if scenario.task.params.reward != "rank":
+            return scenario
+        key = "judged " + json.dumps(value, sort_keys=True, default=repr)
+        if key not in self._built:
+            try:
+                self._built[key] = load_scenario(scenario, **{"task.reward": "result"})
+            except ConfigError:
+                self._built[key] = scenario
+        return self._built[key]
+
 
 def load_train_config(
     source: str | Path | Mapping[str, Any] | None = None,

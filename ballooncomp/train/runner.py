@@ -612,7 +612,7 @@ class Trial:
         than the configured one (which may be shorter, e.g. one greedy episode)."""
         test = TestConfig() if protocol else self.curriculum.test
         greedy = test.greedy if greedy is None else greedy
-        scenario = self.scenario_for(value)
+        scenario = self.scenario_for.judged(value)
         seed = derive_seed(self.config.seed, kind, *keys)
         result = run_test(
             pilot_of(self.policy, greedy, scenario),

@@ -471,7 +471,9 @@ def test_the_fleet_flies_eight_balloons_a_world_on_the_rank_reward(tmp_path, mon
     rows = {row["algo"]: row for row in data["rows"]}
     assert rows["probe"]["episodes"] == 16 and rows["probe"]["skipped"] is None
     for name in ("sb3", "always-up"):
-        assert rows[name]["skipped"] == f"{name} learns one balloon per world, not 8 together"
+        skipped = rows[name]["skipped"]
+        assert skipped.startswith(f"{name} learns one balloon per world, not 8 together")
+        assert "fleets = True" in skipped  # and how an algorithm flies fleets
     # the planner's flights are its flights alone: every balloon lands in the goal
     assert rows["planner"]["success"] == 1.0 and rows["planner"]["normalised"] == 1.0
     fleet = load_scenario(str(out / "scenarios" / "jdg-fleet.json"))

@@ -181,3 +181,31 @@ def test_the_multi_balloon_example_prints_a_ranking(tmp_path: Path):
     )
     assert "balloon_0" in result.stdout and "points" in result.stdout
     assert (tmp_path / "m.png").stat().st_size > 10_000
+
+
+def test_an_agent_learning_its_rank_is_tested_on_its_result(tmp_path: Path):
+    """On the rank reward every greedy test would earn 1 wherever it lands (alone, a field of
+    one wins), so the tests judge the result the ranks are made of: 1 − distance on JDG."""
+    scenario = ballooncomp.load_scenario("paper", **{"task.reward": "rank"})
+    config = TrainConfig(
+        scenario=scenario,
+        preset="fast",
+        balloons=4,
+        ppo={"num_envs": 2, "steps_per_iteration": 400, "epochs": 1, "minibatch_size": 200},
+        curriculum={
+            "schedule": "custom",
+            "values": [0.25],
+            "max_iterations": 2,
+            "test": {"episodes": 3, "envs": 3},
+        },
+        seed=1,
+    )
+    Trial(config, tmp_path / "run").run()
+    tests = [t for t in rundir.read_jsonl(tmp_path / "run" / "test.jsonl") if t["greedy"]]
+    assert tests and all(t["successes"] == 0 and t["median_result"] is not None for t in tests)
+    for test in tests:  # a greedy policy's flights here are one flight: one result
+        assert test["reward"] == pytest.approx(1.0 - test["median_result"])
+    # training itself is paid by rank: the run keeps its scenario
+    from ballooncomp.train.config import run_config
+
+    assert run_config(tmp_path / "run").scenario.task.params.reward == "rank"
