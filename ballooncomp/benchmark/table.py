@@ -142,12 +142,7 @@ def write_figure(path: Path, data: dict[str, Any]) -> None:
     # the ceiling's bars are 1 where it is the ceiling; the planner flies open loop under
     # forecast, where it is a pilot like the others
     tasks = list(dict.fromkeys(entry(row) for row in rows))
-    # an algorithm with no score anywhere (every row skipped) has no bar to draw
-    algos = [
-        a
-        for a in _algos(rows)
-        if a != protocol.ZERO and any(median_normalised(rows, t, a) is not None for t in tasks)
-    ]
+    algos = drawn_algos(rows, tasks)
     height_in = max(2.5, 1.0 + 0.35 * len(tasks) * max(len(algos), 1) ** 0.5)
     figure, axes = plt.subplots(figsize=(9.5, height_in))
     height = 0.8 / max(len(algos), 1)
@@ -170,6 +165,17 @@ def write_figure(path: Path, data: dict[str, Any]) -> None:
     figure.savefig(image, format="png", dpi=100)
     plt.close(figure)
     atomic_write(path, image.getvalue())  # never through a link planted in the folder
+
+
+def drawn_algos(rows: Sequence[dict[str, Any]], tasks: Sequence[str]) -> list[str]:
+    """The algorithms the figure draws: all but random (the 0 of every bar), and but those
+    with no score anywhere (every row skipped): they have no bar to draw."""
+    return [
+        algo
+        for algo in _algos(rows)
+        if algo != protocol.ZERO
+        and any(median_normalised(rows, t, algo) is not None for t in tasks)
+    ]
 
 
 def write_table(out: Path, data: dict[str, Any]) -> None:

@@ -572,21 +572,28 @@ class TaskScenarios:
         return self._built[key]
 
     def judged(self, value: Any) -> Scenario:
-        """The scenario the tests of the task at ``value`` fly: the task's, but on the ``rank``
-        reward its ``result`` reward. A greedy policy's test flights cannot be told apart by
-        rank (alone, a field of one wins; in a fleet its clones tie, and a tie for the best is
-        a win for each), so a rank-trained agent is judged by the results its ranks are made
-        of. Where the result reward is refused (a mixture under rules), the task's own."""
+        """The scenario the tests of the task at ``value`` fly (:func:`judged_scenario`)."""
         scenario = self(value)
         if scenario.task.params.reward != "rank":
             return scenario
         key = "judged " + json.dumps(value, sort_keys=True, default=repr)
         if key not in self._built:
-            try:
-                self._built[key] = load_scenario(scenario, **{"task.reward": "result"})
-            except ConfigError:
-                self._built[key] = scenario
+            self._built[key] = judged_scenario(scenario)
         return self._built[key]
+
+
+def judged_scenario(scenario: Scenario) -> Scenario:
+    """The scenario an agent trained on ``scenario`` is tested on: the same, but on the ``rank``
+    reward its ``result`` reward. A greedy policy's test flights cannot be told apart by rank
+    (alone, a field of one wins; in a fleet its clones tie, and a tie for the best is a win for
+    each), so a rank-trained agent is judged by the results its ranks are made of. Where the
+    result reward is refused (a mixture under rules), the scenario as it is."""
+    if scenario.task.params.reward != "rank":
+        return scenario
+    try:
+        return load_scenario(scenario, **{"task.reward": "result"})
+    except ConfigError:
+        return scenario
 
 
 def load_train_config(

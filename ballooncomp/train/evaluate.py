@@ -300,11 +300,12 @@ def evaluate_run(
     only greedily with ``greedy``. For a multi-balloon run (or with ``balloons`` > 1) also fly
     that many balloons together and score them as a competition."""
     from ballooncomp.scenario import load_scenario
-    from ballooncomp.train.config import run_config
+    from ballooncomp.train.config import judged_scenario, run_config
 
     policy, checkpoint = load_policy(run, version)
     config = run_config(run)
-    target = load_scenario(config.scenario if scenario is None else scenario)
+    # the run's scenario as its training tested it (a rank reward judged by the result)
+    target = judged_scenario(config.scenario) if scenario is None else load_scenario(scenario)
     if vertical_speed is not None:
         if target.balloon.kind == "thermal":
             raise UserError(

@@ -398,7 +398,7 @@ class Trial:
         new run that carries wind files, the run's copies)."""
         ppo, protocol = self.ppo_config, TestConfig()
         sizes = self.simulators(
-            self.scenario_for(self.goal_value),
+            self.scenario_for.judged(self.goal_value),  # as the final test flies it
             side_by_side(protocol.envs, protocol.steps, protocol.episodes),
             keep=True,
             fleet=self.test_fleet,

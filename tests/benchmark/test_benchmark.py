@@ -480,5 +480,11 @@ def test_the_fleet_flies_eight_balloons_a_world_on_the_rank_reward(tmp_path, mon
     assert fleet.task.params.reward == "rank"
     from ballooncomp.train.config import run_config
 
-    assert run_config(out / "runs" / "jdg-fleet" / "ours-seed0").balloons == 8
+    ours = run_config(out / "runs" / "jdg-fleet" / "ours-seed0")
+    assert ours.balloons == 8
+    assert ours.curriculum.until == "budget"  # a rank, made of results, can still be bettered
     assert "| jdg · fleet |" in (out / "benchmark.md").read_text()
+    # the figure has bars for what flew, none for an algorithm skipped everywhere
+    from ballooncomp.benchmark.table import drawn_algos
+
+    assert drawn_algos(data["rows"], ["jdg · fleet"]) == ["planner", "probe", "ours"]

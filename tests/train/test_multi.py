@@ -202,10 +202,15 @@ def test_an_agent_learning_its_rank_is_tested_on_its_result(tmp_path: Path):
     )
     Trial(config, tmp_path / "run").run()
     tests = [t for t in rundir.read_jsonl(tmp_path / "run" / "test.jsonl") if t["greedy"]]
-    assert tests and all(t["successes"] == 0 and t["median_result"] is not None for t in tests)
+    assert tests and all(t["median_result"] is not None for t in tests)
     for test in tests:  # a greedy policy's flights here are one flight: one result
         assert test["reward"] == pytest.approx(1.0 - test["median_result"])
-    # training itself is paid by rank: the run keeps its scenario
-    from ballooncomp.train.config import run_config
-
-    assert run_config(tmp_path / "run").scenario.task.params.reward == "rank"
+    # training itself is paid by rank: its checkpoints keep the scenario trained on
+    checkpoint = rundir.load_checkpoint(rundir.checkpoint_path(tmp_path / "run", 1))
+    assert checkpoint["scenario"]["task"]["reward"] == "rank"
+    # and `eval` of the run tests it as its training did
+    result = CliRunner().invoke(
+        app, ["eval", str(tmp_path / "run"), "--episodes", "3"], env={"COLUMNS": "200"}
+    )
+    assert result.exit_code == 0, result.output
+    assert f"{tests[-1]['reward']:.3f}" in result.output and "1.000" not in result.output
