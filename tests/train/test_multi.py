@@ -208,4 +208,5 @@ def test_an_agent_learning_its_rank_is_tested_on_its_result(tmp_path: Path):
         app, ["eval", str(tmp_path / "run"), "--episodes", "3"], env={"COLUMNS": "200"}
     )
     assert result.exit_code == 0, result.output
-    assert f"{tests[-1]['reward']:.3f}" in result.output and "1.000" not in result.output
+    greedy = next(line for line in result.output.splitlines() if "(greedy)" in line)
+    assert f"test reward {tests[-1]['reward']:.3f}" in greedy, greedy
