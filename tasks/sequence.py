@@ -27,7 +27,8 @@ from ballooncomp.world import World, any_true, put_rows, restore_arrays
 class SequenceConfig(TaskConfig):
     tasks: list[dict[str, Any]] = Field(
         min_length=1,
-        max_length=16,
+        # room for every task of the catalogue in one mixture (21 built-ins mix), and a bound
+        max_length=32,
         description="the tasks in flight order, each {id: ..., its parameters}",
     )
     _parsed: list[tuple[str, type[Task], TaskConfig]] = PrivateAttr(default_factory=list)
