@@ -108,6 +108,22 @@ def test_a_chosen_index_must_exist():
         ballooncomp.load_scenario("task:mixture", **{"task.chosen": 3})
 
 
+def test_every_task_of_the_catalogue_mixes_in_one_mixture_and_no_more_than_32():
+    from ballooncomp.task import registry
+
+    def reference(task_id: str) -> dict:  # the task fields of its reference scenario
+        params = ballooncomp.load_scenario(f"task:{task_id}").task.params
+        return {"id": task_id, **params.model_dump(exclude_none=True)}
+
+    mixable = [reference(t) for t in registry.task_ids() if t not in ("mixture", "sequence")]
+    assert len(mixable) > 16  # more than a mixture held before
+    sim = Simulator(ballooncomp.load_scenario("task:mixture", **{"task.tasks": mixable}), 4, 1)
+    sim.reset(seed=0)
+    assert sim.observe()["task_id"].shape == (4, 1, len(mixable))
+    with pytest.raises(ConfigError, match="task.tasks: takes at most 32"):
+        ballooncomp.load_scenario("task:mixture", **{"task.tasks": [{"id": "jdg"}] * 33})
+
+
 def test_a_mixture_of_tasks_that_draw_fixes_every_tasks_draws():
     # JDG draws its goal even in episodes that fly HWZ (its entries are in the observation):
     # a fixed episode fixes them all, so the planner can fly each, and a held-out report tells
