@@ -187,6 +187,11 @@ class TaskMixture(SeveralTasks):
         ]
 
     @property
+    def meaningful_task_actions(self) -> int:
+        chosen = self.config.chosen
+        return self.task_actions if chosen is None else self.tasks[chosen].task_actions
+
+    @property
     def scale(self) -> float:
         chosen = self.config.chosen
         return super().scale if chosen is None else self.tasks[chosen].scale

@@ -80,14 +80,18 @@ def search_flight(
     better = sim.task.better
     p_vertical = np.full((horizon, vertical_count), 1.0 / vertical_count)
     p_task = None
+    # only the task actions that mean something are tried (a mixture's action is as wide as
+    # its widest task's, whatever task it flies); the others keep probability 0
+    meaningful = np.arange(task_count) < sim.task.meaningful_task_actions
     if task_count > 1:
         # Task actions end flights (a marker) or happen once (a declaration): rare at first,
         # except before launch, where a declaration is made.
-        rare = min(0.5, 4.0 / horizon)
+        count = int(meaningful.sum())
+        rare = min(0.5, 4.0 / horizon) if count > 1 else 0.0
         p_task = np.zeros((horizon, task_count))
         p_task[:, 0] = 1.0 - rare
-        p_task[:, 1:] = rare / (task_count - 1)
-        p_task[0] = 1.0 / task_count
+        p_task[:, 1:count] = rare / max(count - 1, 1)
+        p_task[0, :count] = 1.0 / count
     elites = max(2, int(population * elite_fraction))
     best: tuple | None = None
     for _ in range(iterations):
@@ -107,6 +111,9 @@ def search_flight(
         )
         if p_task is not None and task is not None:
             p_task = _update(p_task, task[order[:elites]], lengths[order[:elites]], smoothing)
+            if not meaningful.all():  # (else as it is, to the last bit)
+                p_task = np.where(meaningful, p_task, 0.0)
+                p_task /= p_task.sum(axis=1, keepdims=True)
     assert best is not None
     return Plan(best[3], best[0], best[1])
 

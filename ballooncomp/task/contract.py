@@ -272,6 +272,14 @@ class Task(ABC):
         return 1 if self.task_actions > 1 else None
 
     @property
+    def meaningful_task_actions(self) -> int:
+        """How many of the task actions (0 up to this) mean something in this batch: all of
+        them by default. The planner searches these only. A task made of others whose action
+        is as wide as the widest of them says less where it flies one (a mixture always
+        flying its ``chosen`` task: that task's)."""
+        return self.task_actions
+
+    @property
     def scale(self) -> float:
         """The ``result`` mode's scale: the config's, else the task's."""
         return self.config.result_scale or self.result_scale

@@ -196,3 +196,21 @@ def test_a_mixtures_components_are_its_tasks_each_chosen():
     assert TaskMixture.components(twice) == {"1-jdg": {"chosen": 0}, "2-jdg": {"chosen": 1}}
     chosen = ballooncomp.load_scenario("task:mixture", **{"task.chosen": 1}).task.params
     assert TaskMixture.components(chosen) == {}  # it flies one task already
+
+
+def test_the_planner_flies_a_chosen_task_among_wider_ones_with_its_own_actions():
+    """A mixture's task action is as wide as its widest task's (PDG declares one of ten
+    goals); the planner flying its chosen MDD searches MDD's two actions, not ten, and finds
+    the flight MDD alone plans (two markers 0.07 apart)."""
+    scenario = ballooncomp.load_scenario(
+        "task:mixture",
+        **{"task.tasks": [{"id": "pdg"}, {"id": "mdd"}], "task.chosen": 1},
+    )
+    sim = Simulator(scenario, 1, 1)
+    assert sim.actions.task == 10 and sim.task.meaningful_task_actions == 2
+    from ballooncomp.pilots.episodes import fly_pilot
+
+    flown = fly_pilot(scenario, "planner", 1, seed=0)
+    alone = fly_pilot(ballooncomp.load_scenario("task:mdd"), "planner", 1, seed=0)
+    assert flown.success == 1.0
+    assert flown.flights[0].result == pytest.approx(alone.flights[0].result)
