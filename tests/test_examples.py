@@ -1,5 +1,6 @@
 """The examples keep their promises: examples/multi_balloon.py's scripted pilots fly to
-different results, ranks and points (tests/train/test_multi.py runs the script itself)."""
+different results, ranks and points (tests/train/test_multi.py runs the script itself), and
+examples/catalogue_mixture.py's task mixes every task that mixes."""
 
 from __future__ import annotations
 
@@ -29,3 +30,30 @@ def test_the_scripted_pilots_of_multi_balloon_earn_different_marks():
     # float noise decides nothing): they tie for the win
     assert len({entry["points"] for entry in ranking.values()}) >= 3, ranking
     assert min(entry["rank"] for entry in ranking.values() if entry["rank"]) == 1
+
+
+def test_the_catalogue_mixture_mixes_every_task_that_mixes(monkeypatch):
+    """examples/catalogue_mixture.py's task: every registered task but the sequence and the
+    mixture, each a component flown on its own reference fields."""
+    import importlib.util
+
+    from ballooncomp.benchmark import protocol
+    from ballooncomp.envs.simulator import Simulator
+    from ballooncomp.task import registry
+
+    path = EXAMPLES / "catalogue_mixture.py"
+    spec = importlib.util.spec_from_file_location("catalogue_mixture", path)
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    registry.task_ids()  # the built-ins scanned, then a copy of the registry to add to
+    monkeypatch.setattr(registry.tasks, "entries", dict(registry.tasks.entries))
+    example.register()
+    mixed = [t for t in registry.task_ids() if t not in ("mixture", "sequence", "catalogue")]
+    assert list(protocol.components("catalogue")) == mixed and len(mixed) > 16
+    hwz = protocol.condition_scenario("catalogue", "reference", "hwz")
+    assert hwz.task.params.tasks[mixed.index("hwz")]["goals"] == [
+        list(goal) for goal in protocol.reference_scenario("hwz").task.params.goals
+    ]
+    sim = Simulator(hwz, 1, 1)
+    sim.reset(seed=0)
+    assert sim.task.episode_label(0) == "Hesitation Waltz"
