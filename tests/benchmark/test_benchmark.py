@@ -353,10 +353,13 @@ def test_what_learned_the_mixture_flies_each_of_its_tasks_untrained_again(tmp_pa
     assert {row["training_steps"] for row in mine} == {7}
 
 
-@pytest.mark.parametrize("name", ["benchmark.json", "benchmark-conditions.json"])
+@pytest.mark.parametrize(
+    "name", ["benchmark.json", "benchmark-conditions.json", "benchmark-catalogue.json"]
+)
 def test_the_committed_results_are_the_committed_benchmarks_table(name):
-    """docs/benchmark.md's results are the tables ``benchmark`` wrote from docs/benchmark.json
-    and docs/benchmark-conditions.json (a number edited in either one alone fails here)."""
+    """docs/benchmark.md's results are the tables ``benchmark`` wrote from docs/benchmark.json,
+    docs/benchmark-conditions.json and docs/benchmark-catalogue.json (a number edited in one
+    alone fails here)."""
     from ballooncomp.benchmark.table import table_markdown
 
     docs = Path(__file__).parents[2] / "docs"
