@@ -27,7 +27,8 @@ from ballooncomp.world import World, any_true, put_rows, restore_arrays
 class SequenceConfig(TaskConfig):
     tasks: list[dict[str, Any]] = Field(
         min_length=1,
-        # room for every task of the catalogue in one mixture (21 built-ins mix), and a bound
+        # room for every task of the catalogue in one mixture (20 built-ins mix, and plug-ins),
+        # and a bound
         max_length=32,
         description="the tasks in flight order, each {id: ..., its parameters}",
     )
