@@ -4,8 +4,9 @@ Each task is flown on its reference scenario (``task:<id>``), under a *condition
 (:data:`CONDITIONS`): ``reference`` as it is; ``forecast``, the pilot shown the briefing while
 each episode flies a truth drawn with errors (:data:`FORECAST_ERRORS`); ``thermal``, a hot-air
 balloon that answers late (:data:`THERMAL_SITE` where the scenario has no site); ``fleet``,
-:data:`FLEET_BALLOONS` balloons in each world, each paid the points of its rank among them
-(the task's ``rank`` reward, PettingZoo's). An algorithm trains within a
+:data:`FLEET_BALLOONS` balloons in each world, learners paid the points of each balloon's
+rank among them (the task's ``rank`` reward, PettingZoo's; the test still scores results). An
+algorithm trains within a
 budget of environment steps (:data:`BUDGET`), then its policy (greedy for a learner) flies
 :data:`TEST_EPISODES` test episodes, seeded apart from training. Each test episode is worth
 its result's ``result`` reward (:func:`~ballooncomp.task.scoring.result_rewards`: 0 without a

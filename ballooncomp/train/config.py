@@ -573,12 +573,9 @@ class TaskScenarios:
 
     def judged(self, value: Any) -> Scenario:
         """The scenario the tests of the task at ``value`` fly (:func:`judged_scenario`)."""
-        scenario = self(value)
-        if scenario.task.params.reward != "rank":
-            return scenario
         key = "judged " + json.dumps(value, sort_keys=True, default=repr)
         if key not in self._built:
-            self._built[key] = judged_scenario(scenario)
+            self._built[key] = judged_scenario(self(value))
         return self._built[key]
 
 
